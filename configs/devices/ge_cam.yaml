@@ -1,0 +1,63 @@
+# Wearable cam-forearm device of Ge et al. (seed 003_68be8273214cdcd3.txt).
+# Motor/servo numbers here; the cam and forearm geometry are read by the cam env (section cam).
+# Every number cites the seed (§, eq., figure) or is marked ASSUMPTION with its reason.
+name: ge_cam
+description: >-
+  SG90 micro servo (DC motor + 20:1 gear set) turning a cam against the forearm; phase-shift
+  (position) PID outer loop around a current PI inner loop (seed 003 §2.3).
+control_rate: 1000.0        # ASSUMPTION: servo controller rate (not printed)
+substeps: 4                 # ASSUMPTION
+computational_delay: false
+moment_arm: 0.028           # seed 003 eq. 5: L = 0.028 m, cam profile to cam centre
+mechanics:
+  inertia: 4.0e-4           # seed 003 §2.3: J_m^(out) = J / K^2 = 4.0e-4 kg·m²
+  viscous_damping: 1.0e-3   # ASSUMPTION: B of eq. 7 is not printed (fitted with the cam env)
+  max_angle: 6.3
+  max_speed: 100.0
+  effects: [viscous_damping]
+brake:                      # ASSUMPTION: no brake in seed 003; a small particle brake for the hybrid variant
+  rated_torque: 0.15
+  rated_current: 0.2
+  qs_poly: [1.0, 0.0, 0.0]
+  magnetic_hysteresis_width: 0.0
+  coil_model: first_order
+  coil_time_constant: 0.05
+  drag_torque: 0.002
+  effects: [electrical_lag, coulomb_drag, torque_saturation]
+motor:
+  # seed 003 eq. 6-7 print Ce = 1.2 V·s/rad and Cm = 0.2 N·cm/A = 0.002 N·m/A; an ideal DC
+  # motor has Ce = Cm in SI, and the two differ by 600x. We use Ce = Cm = 0.023 (SI), the value
+  # implied by SG90 stall torque (~0.18 N·m at 4.8 V through N = 20, eta = 0.8) and no-load speed
+  # (~0.1 s/60 deg): ASSUMPTION, see README.
+  torque_constant: 0.023
+  back_emf_constant: 0.023
+  resistance: 10.0          # seed 003 eq. 6: R = 10 Ohm
+  inductance: 3.0e-4        # seed 003 eq. 6: L = 3e-4 H
+  ratio: 20.0               # seed 003 eq. 7: K = 0.05 (output/motor), eq. 5: N = 20
+  efficiency: 0.8           # seed 003 eq. 5: eta = 0.8
+  max_current: 0.8          # ASSUMPTION: SG90 driver limit
+  max_voltage: 4.8          # ASSUMPTION: SG90 nominal 4.8 V supply
+  drive: voltage            # seed 003 §2.3: dual loop closes current and position loops around v
+  current_kp: 2.6           # seed 003 §2.3: current-loop PI Kp = 2.6 (used by ServoDualLoop)
+  current_ki: 0.8           # seed 003 §2.3: current-loop PI Ki = 0.8
+  effects: []
+sensors:
+  counts_per_rev: 4096      # ASSUMPTION: servo potentiometer digitised at 12 bit
+  velocity_cutoff: 50.0
+  torque_sensor: none
+  user_torque_sensor: false
+  effects: []
+hand:                       # the forearm is a contact in the cam env; here a light strap coupling
+  inertia: 1.0e-4
+  grip_stiffness: 0.0
+  grip_damping: 0.0
+  arm_damping: 0.0
+  arm_stiffness: 0.0
+servo:                      # seed 003 §2.3
+  position_pid: {kp: 9.7, ki: 38.7, kd: 0.05}
+  current_pi: {kp: 2.6, ki: 0.8}
+published:                  # seed 003 §3
+  force_at_90_7_deg_N: 32.37
+  force_at_59_4_deg_N: 11.57
+  force_at_60_1_deg_N: 11.86
+  first_contact_deg: 38.0

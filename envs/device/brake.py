@@ -1,0 +1,288 @@
+"""Particle / MR brake: coil electrics, quasi-static current-torque map with magnetic hysteresis,
+Dahl mechanical hysteresis or Karnopp stick-slip, off-state drag, saturation, backlash, delay.
+
+Sources (``../shared/seeds``):
+- electrical dynamics: seed 000 eq. 2, the amplifier's PI current loop on the coil,
+  ``I/I* = (Kp s + Ki) / (L s^2 + (R + Kp) s + Ki)``; seed 001 drives its brake with a voltage
+  (H-bridge), a first-order lag of rate beta (seed 001 eq. 5, beta = 5 1/s).
+- quasi-static current->torque with rate-independent magnetic hysteresis between a rising and a
+  falling third-order polynomial: seed 000 appendix A and Fig. 12.
+- mechanical hysteresis at velocity reversals, modified Dahl model, seed 000 eq. 1 with the slip
+  noted in seeds/README.md corrected: ``dtau/dtheta = sigma (1 - (tau/tau_c) sgn(dtheta))^alpha``.
+- stick-slip at zero velocity, Karnopp's model (seed 001 eq. 1): a stuck brake opposes the sum of
+  the other torques up to its capacity tau_c.
+
+Sign convention: ``friction`` (N·m) is the torque the brake transmits to its housing, positive when
+it resists positive rotation; the torque on the rotor is ``-friction`` (Coulomb/Karnopp) or the
+return value of :meth:`Brake.rotor_torque`.
+
+Energy: the Karnopp element is discretised implicitly (the brake never reverses the rotor's
+velocity within a substep), so its work on the rotor is never positive. The Dahl element stores at
+most ``tau_c^2 / (2 sigma)`` of strain energy (for alpha = 1) and dissipates for any alpha > 0:
+with s = (tau/tau_c) sgn(omega) the dissipated power is tau_c |omega| s (1 - (1 - s)^alpha) >= 0.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+
+from ..validation import ConfigError, param
+from .amplifier import pi_current_step
+
+
+@dataclass(frozen=True)
+class BrakeParams:
+    """Brake parameters, referred to the output shaft (SI)."""
+
+    rated_torque: float = param(0.11, "N·m", 0.0, 100.0, "rated (max) brake torque at output",
+                                lo_open=True)
+    rated_current: float = param(0.3, "A", 0.0, 100.0, "coil current giving rated torque",
+                                 lo_open=True)
+    # tau_ss(i)/rated_torque = a1 x + a2 x^2 + a3 x^3, x = i/rated_current; a1+a2+a3 = 1
+    qs_poly: tuple[float, ...] = param((0.3, 1.2, -0.5), "", None, None,
+                                       "mean quasi-static curve (seed 000 Fig. 12 shape)")
+    magnetic_hysteresis_width: float = param(0.05, "", 0.0, 0.5,
+                                             "half-gap between falling and rising branch at mid "
+                                             "current, fraction of rated torque")
+    magnetic_hysteresis_current_width: float = param(0.1, "", 0.0, 1.0,
+                                                     "current change (fraction of rated) over "
+                                                     "which the branch transition completes",
+                                                     lo_open=True)
+    coil_model: str = param("first_order", choices=("first_order", "pi_loop"))
+    coil_time_constant: float = param(0.2, "s", 0.0, 10.0, "first-order coil lag (1/beta)")
+    coil_resistance: float = param(10.0, "Ω", 0.0, 1e4, "coil resistance (pi_loop)", lo_open=True)
+    coil_inductance: float = param(0.05, "H", 0.0, 100.0, "coil inductance (pi_loop)",
+                                   lo_open=True)
+    amp_kp: float = param(50.0, "V/A", 0.0, 1e6, "amplifier PI proportional gain (pi_loop)")
+    amp_ki: float = param(5e4, "V/(A·s)", 0.0, 1e9, "amplifier PI integral gain (pi_loop)")
+    amp_max_voltage: float = param(24.0, "V", 0.0, 1e4, "amplifier supply (pi_loop)",
+                                   lo_open=True)
+    drag_torque: float = param(0.002, "N·m", 0.0, 10.0, "off-state (latent) drag")
+    dahl_stiffness: float = param(20.0, "N·m/rad", 0.0, 1e6, "Dahl sigma", lo_open=True)
+    dahl_alpha: float = param(1.0, "", 0.0, 10.0, "Dahl shape parameter", lo_open=True)
+    backlash: float = param(0.0, "rad", 0.0, 1.0, "total dead band at the brake rotor")
+    transport_delay: float = param(0.0, "s", 0.0, 1.0, "command-to-coil delay")
+    effects: tuple[str, ...] = param(("electrical_lag", "coulomb_drag", "torque_saturation"),
+                                     src="named effects switched on (envs.effects)")
+
+    def check(self, where: str) -> None:
+        if len(self.qs_poly) != 3:
+            raise ConfigError(f"{where}: qs_poly: expected 3 coefficients [a1, a2, a3], "
+                              f"got {len(self.qs_poly)}")
+        a1, a2, a3 = self.qs_poly
+        if abs(a1 + a2 + a3 - 1.0) > 1e-6:
+            raise ConfigError(f"{where}: qs_poly: coefficients must sum to 1 (rated torque at "
+                              f"rated current), got {a1 + a2 + a3:g}")
+        if min(a1 + 2 * a2 * x + 3 * a3 * x * x for x in (0.0, 0.25, 0.5, 0.75, 1.0)) <= 0:
+            raise ConfigError(f"{where}: qs_poly: curve must increase on [0, rated current]")
+        from ..effects import check_effects
+        check_effects(self.effects, f"{where}: effects")
+
+
+class Brake:
+    """Brake state and per-substep physics. ``command(torque)`` once per control tick."""
+
+    def __init__(self, p: BrakeParams, control_dt: float):
+        self.p = p
+        eff = set(p.effects)
+        self.has_lag = "electrical_lag" in eff
+        self.has_mag = "magnetic_hysteresis" in eff and p.magnetic_hysteresis_width > 0
+        self.has_dahl = "dahl_hysteresis" in eff
+        self.has_drag = "coulomb_drag" in eff
+        self.has_sat = "torque_saturation" in eff
+        self.has_backlash = "backlash" in eff and p.backlash > 0
+        self.delay_ticks = (int(round(p.transport_delay / control_dt))
+                            if "transport_delay" in eff else 0)
+        self.a1, self.a2, self.a3 = p.qs_poly
+        self.drag = p.drag_torque if self.has_drag else 0.0
+        self._lag_dt = None
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        self.current_cmd = 0.0  # coil current command [A]
+        self.current = 0.0      # coil current [A]
+        self.integrator = 0.0   # PI integrator [V]
+        self.voltage = 0.0      # coil voltage [V] (pi_loop)
+        self.lam = 1.0          # magnetic-hysteresis branch state in [-1, 1] (+1: rising)
+        self.x_prev = 0.0       # previous normalised current
+        self.tau_c = 0.0        # current-dependent capacity [N·m]
+        self.capacity = self.drag
+        self.friction = 0.0     # Dahl state / last Coulomb torque [N·m]
+        self.theta_b = 0.0      # brake-rotor angle behind the backlash [rad]
+        self._queue = deque([0.0] * self.delay_ticks) if self.delay_ticks else None
+
+    def set_angle(self, theta: float) -> None:
+        """Start the backlash element centred at ``theta`` (call after reset)."""
+        self.theta_b = theta
+
+    # ------------------------------------------------------------- controller
+    def current_for_torque(self, torque: float) -> float:
+        """Invert the mean quasi-static curve: coil current [A] for a steady torque [N·m]."""
+        y = min(max(torque / self.p.rated_torque, 0.0), 1.0)
+        if y == 0.0:
+            return 0.0
+        a1, a2, a3 = self.a1, self.a2, self.a3
+        x = y
+        for _ in range(6):  # Newton on a monotone cubic, started inside [0, 1]
+            f = ((a3 * x + a2) * x + a1) * x - y
+            x -= f / ((3 * a3 * x + 2 * a2) * x + a1)
+            x = min(max(x, 0.0), 1.0)
+        return x * self.p.rated_current
+
+    def command(self, torque: float) -> None:
+        """Brake torque command [N·m], clipped to [0, rated]; the driver inverts the mean
+        quasi-static curve (seed 000 Fig. 11) into a coil current command."""
+        i_cmd = self.current_for_torque(torque)
+        if self._queue is not None:
+            self._queue.append(i_cmd)
+            i_cmd = self._queue.popleft()
+        self.current_cmd = i_cmd
+
+    # ---------------------------------------------------------------- physics
+    def static_torque(self, x: float) -> float:
+        """Mean quasi-static torque [N·m] at normalised current x = i/rated_current."""
+        return self.p.rated_torque * ((self.a3 * x + self.a2) * x + self.a1) * x
+
+    def update_electrical(self, dt: float) -> None:
+        """Advance coil current and the current-dependent capacity tau_c over dt."""
+        p = self.p
+        i_cmd = self.current_cmd
+        if not self.has_lag:
+            self.current = i_cmd
+        elif p.coil_model == "first_order":
+            if self._lag_dt != dt:
+                self._lag_dt = dt
+                tc = p.coil_time_constant
+                self._lag_k = 1.0 - math.exp(-dt / tc) if tc > 0 else 1.0
+            self.current += (i_cmd - self.current) * self._lag_k
+        else:  # seed 000 eq. 2: PI current loop on the R-L coil
+            self.current, self.integrator, self.voltage = pi_current_step(
+                self.current, self.integrator, i_cmd, 0.0, dt, p.coil_inductance,
+                p.coil_resistance, p.amp_kp, p.amp_ki, p.amp_max_voltage)
+        x = self.current / p.rated_current
+        if x < 0.0:
+            x = 0.0
+        tau = self.static_torque(x)
+        if self.has_mag:
+            dx = x - self.x_prev
+            if dx != 0.0:
+                s = 1.0 if dx > 0 else -1.0
+                self.lam = s + (self.lam - s) * math.exp(-abs(dx) / p.magnetic_hysteresis_current_width)
+            if x < 1.0:  # branches meet at zero and at rated current: cubic polynomials
+                tau -= self.lam * 4.0 * p.magnetic_hysteresis_width * p.rated_torque * x * (1.0 - x)
+        self.x_prev = x
+        if self.has_sat and tau > p.rated_torque:
+            tau = p.rated_torque
+        self.tau_c = tau if tau > 0.0 else 0.0
+        self.capacity = self.tau_c + self.drag
+
+    def _dahl(self, dtheta: float) -> None:
+        """Exact update of the Dahl state along a monotone displacement dtheta [rad]."""
+        cap = self.capacity
+        if cap <= 0.0:
+            self.friction = 0.0
+            return
+        if dtheta != 0.0:
+            s = 1.0 if dtheta > 0 else -1.0
+            w0 = 1.0 - self.friction * s / cap  # in [0, 2]
+            if w0 < 0.0:
+                w0 = 0.0
+            d = self.p.dahl_stiffness * abs(dtheta) / cap
+            a = self.p.dahl_alpha
+            if a == 1.0:
+                w = w0 * math.exp(-d)
+            elif a > 1.0:
+                w = (w0 ** (1.0 - a) + (a - 1.0) * d) ** (1.0 / (1.0 - a)) if w0 > 0 else 0.0
+            else:
+                base = w0 ** (1.0 - a) - (1.0 - a) * d
+                w = base ** (1.0 / (1.0 - a)) if base > 0 else 0.0
+            self.friction = s * cap * (1.0 - w)
+        if self.friction > cap:
+            self.friction = cap
+        elif self.friction < -cap:
+            self.friction = -cap
+
+    def _play(self, theta: float) -> float:
+        """Backlash (play operator): move the brake rotor, return its displacement [rad]."""
+        half = 0.5 * self.p.backlash
+        tb = self.theta_b
+        if theta - tb > half:
+            tb = theta - half
+        elif tb - theta > half:
+            tb = theta + half
+        d = tb - self.theta_b
+        self.theta_b = tb
+        return d
+
+    def rotor_torque(self, theta: float, omega: float, tau_other: float, inertia: float,
+                     dt: float) -> float:
+        """Brake torque on a free rotor over the next substep [N·m].
+
+        ``tau_other`` is the sum of all other torques on the rotor and ``inertia`` its moment;
+        Karnopp stick is resolved implicitly: if the capacity suffices to bring the rotor to rest
+        at the end of the substep the brake does exactly that, otherwise it slides at capacity.
+        """
+        if self.has_dahl:
+            if self.has_backlash:
+                self._dahl(self._play(theta))
+            else:
+                self._dahl(theta - self.theta_b)
+                self.theta_b = theta
+            return -self.friction
+        cap = self.capacity
+        if self.has_backlash:
+            self._play(theta)
+            half = 0.5 * self.p.backlash
+            w_free = omega + tau_other * dt / inertia
+            gap = theta - self.theta_b
+            if not ((gap >= half - 1e-12 and w_free > 0) or (gap <= -half + 1e-12 and w_free < 0)):
+                self.friction = 0.0
+                return 0.0
+        if cap <= 0.0:
+            self.friction = 0.0
+            return 0.0
+        tau_stop = -(tau_other + inertia * omega / dt)
+        if -cap <= tau_stop <= cap:
+            self.friction = -tau_stop
+            return tau_stop
+        w_free = omega + tau_other * dt / inertia
+        tau = -cap if w_free > 0 else cap
+        self.friction = -tau
+        return tau
+
+    def prescribed_torque(self, theta: float, dt: float) -> float:
+        """Brake friction [N·m] (positive resists +rotation) under prescribed motion theta(t).
+
+        Coulomb/Karnopp: +/-capacity opposing the brake rotor's motion, holding its last value
+        (clipped to capacity) while the rotor is at rest. Dahl: the exact Dahl update.
+        """
+        d = self._play(theta) if self.has_backlash else theta - self.theta_b
+        if not self.has_backlash:
+            self.theta_b = theta
+        if self.has_dahl:
+            self._dahl(d)
+            return self.friction
+        cap = self.capacity
+        if d > 0.0:
+            self.friction = cap
+        elif d < 0.0:
+            self.friction = -cap
+        elif self.friction > cap:
+            self.friction = cap
+        elif self.friction < -cap:
+            self.friction = -cap
+        return self.friction
+
+    def strain_energy_bound(self) -> float:
+        """Upper bound [J] of the energy the Dahl state can give back: tau_max^2 / (2 sigma).
+
+        Unloading from tau0 follows a slope sigma (1 + |tau|/tau_c)^alpha >= sigma, so at most
+        tau0^2 / (2 sigma) is returned, for every alpha > 0. Zero without Dahl (pure dissipation).
+        """
+        if not self.has_dahl:
+            return 0.0
+        cap = self.p.rated_torque * (1.0 + self.p.magnetic_hysteresis_width) + self.drag
+        return cap * cap / (2.0 * self.p.dahl_stiffness)

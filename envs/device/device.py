@@ -1,0 +1,142 @@
+"""The rotary hybrid device: brake and DC motor in parallel on one shaft, a hand on the handle,
+sampled by a controller at ``control_rate`` with zero-order hold and optional one-sample
+computational delay; ``substeps`` physics steps per control tick (DESIGN §3).
+
+:meth:`HybridDevice.tick` is the hot path (millions of calls): plain floats, no numpy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..presets import DevicePreset
+from ..users import HandParams
+from .brake import Brake
+from .mechanics import Mechanics
+from .motor import DCMotor
+from .sensors import Sensors
+
+
+class HybridDevice:
+    """Device physics + sensors. Commands are a brake torque request [N·m, >= 0] and a motor
+    command (output torque [N·m] for a current-driven motor, voltage [V] for a voltage drive)."""
+
+    def __init__(self, preset: DevicePreset, hand: HandParams | None = None):
+        self.preset = preset
+        self.dt = preset.dt
+        self.substeps = preset.substeps
+        self.h = self.dt / self.substeps
+        self.hand_params = hand if hand is not None else preset.hand
+        self.mech = Mechanics(preset.mechanics, self.hand_params.inertia)
+        self.brake = Brake(preset.brake, self.dt)
+        self.motor = DCMotor(preset.motor)
+        self.sensors = Sensors(preset.sensors, self.dt)
+        self.reset(0.0, np.random.default_rng(0))
+
+    def reset(self, theta: float, rng: np.random.Generator, hand: HandParams | None = None) -> None:
+        if hand is not None and hand.inertia != self.hand_params.inertia:
+            self.mech.hand.moment = hand.inertia
+        if hand is not None:
+            self.hand_params = hand
+        hp = self.hand_params
+        self.k_grip, self.b_grip = hp.grip_stiffness, hp.grip_damping
+        self.mech.reset(theta)
+        self.brake.reset()
+        self.brake.set_angle(theta)
+        self.motor.reset()
+        self.sensors.reset(theta, rng)
+        self.t = 0.0
+        self.pending = (0.0, 0.0)  # commands waiting one sample (computational delay)
+        # last-substep torques on the rotor [N·m]
+        self.tau_brake = 0.0
+        self.tau_motor = 0.0
+        self.tau_grip = 0.0
+        # energy bookkeeping [J] (work done on the rotor by each torque)
+        self.work_brake = 0.0
+        self.work_motor = 0.0
+        self.work_grip = 0.0
+        self.work_external = 0.0
+        self.work_damping = 0.0
+        self.motor_electrical = 0.0  # integral of v*i (amplifier output) [J]
+        self.motor_copper = 0.0      # integral of R i^2 [J]
+        self.brake_copper = 0.0      # integral of R_coil i^2 (first-order coil: i^2 * R) [J]
+        self.brake_peak_friction = 0.0
+
+    @property
+    def theta(self) -> float:
+        return self.mech.rotor.angle
+
+    @property
+    def omega(self) -> float:
+        return self.mech.rotor.angular_velocity
+
+    def kinetic_energy(self) -> float:
+        r, h = self.mech.rotor, self.mech.hand
+        return 0.5 * (r.moment * r.angular_velocity ** 2 + h.moment * h.angular_velocity ** 2)
+
+    def grip_energy(self) -> float:
+        d = self.mech.hand.angle - self.mech.rotor.angle
+        return 0.5 * self.k_grip * d * d
+
+    def tick(self, brake_cmd: float, motor_cmd: float, hand_force: float = 0.0,
+             hand_ref: float = 0.0, hand_ref_vel: float = 0.0, hand_k: float = 0.0,
+             hand_b: float = 0.0, external: float = 0.0) -> None:
+        """One control tick: latch the commands (ZOH, optional one-sample delay), integrate
+        ``substeps`` physics steps with the hand intent ``hand_force + hand_k (hand_ref -
+        theta_h) + hand_b (hand_ref_vel - omega_h)`` [N·m] and an external rotor torque, then
+        sample the sensors."""
+        if self.preset.computational_delay:
+            (brake_cmd, motor_cmd), self.pending = self.pending, (brake_cmd, motor_cmd)
+        brake, motor, mech = self.brake, self.motor, self.mech
+        brake.command(brake_cmd)
+        motor.command(motor_cmd)
+        rotor, handb, space = mech.rotor, mech.hand, mech.space
+        J = rotor.moment
+        h = self.h
+        b = mech.damping
+        kg, bg = self.k_grip, self.b_grip
+        R = motor.p.resistance
+        rc = brake.p.coil_resistance
+        wb = wm = wg = we = wd = 0.0
+        e_el = e_cu = e_bc = 0.0
+        tau_b = tau_m = tau_g = 0.0
+        for _ in range(self.substeps):
+            th = rotor.angle
+            w = rotor.angular_velocity
+            thh = handb.angle
+            wh = handb.angular_velocity
+            tau_g = kg * (thh - th) + bg * (wh - w)
+            tau_m = motor.torque(h, w, th)
+            brake.update_electrical(h)
+            tau_d = -b * w
+            tau_other = tau_m + tau_g + external + tau_d
+            tau_b = brake.rotor_torque(th, w, tau_other, J, h)
+            rotor.torque = tau_other + tau_b
+            handb.torque = (hand_force + hand_k * (hand_ref - thh) + hand_b * (hand_ref_vel - wh)
+                            - tau_g)
+            space.step(h)
+            dth = rotor.angular_velocity * h
+            wb += tau_b * dth
+            wm += tau_m * dth
+            wg += tau_g * dth
+            we += external * dth
+            wd += tau_d * dth
+            i = motor.current
+            e_el += motor.voltage * i * h
+            e_cu += R * i * i * h
+            ic = brake.current
+            e_bc += rc * ic * ic * h
+        self.tau_brake, self.tau_motor, self.tau_grip = tau_b, tau_m, tau_g
+        self.work_brake += wb
+        self.work_motor += wm
+        self.work_grip += wg
+        self.work_external += we
+        self.work_damping += wd
+        self.motor_electrical += e_el
+        self.motor_copper += e_cu
+        self.brake_copper += e_bc
+        f = brake.friction if brake.friction > 0 else -brake.friction
+        if f > self.brake_peak_friction:
+            self.brake_peak_friction = f
+        self.t += self.dt
+        self.sensors.measure(rotor.angle, tau_b, tau_g)

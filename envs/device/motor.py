@@ -1,0 +1,107 @@
+"""DC motor with armature dynamics and its amplifier (DESIGN §3).
+
+Armature: ``L di/dt + R i + Ce omega_m = v``, torque ``Cm i`` at the motor shaft, ``ratio`` times
+that at the output (seed 003 eq. 6-8 give one set of numbers). Two amplifier modes:
+
+- ``current``: the usual haptic mode. The command is an output torque; a PI current loop
+  (the same closed loop as seed 000 eq. 2) drives the armature, against the back-EMF.
+- ``voltage``: the command is the armature voltage (seed 003's dual loop closes position and
+  current loops around it).
+
+Current and voltage saturate; the amplifier is :mod:`.amplifier` (implicit, stable for any dt).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..validation import param
+from .amplifier import pi_current_step, voltage_step
+
+
+@dataclass(frozen=True)
+class MotorParams:
+    """DC motor and amplifier parameters (SI; torques at the motor shaft unless stated)."""
+
+    torque_constant: float = param(0.034, "N·m/A", 0.0, 100.0, "Cm", lo_open=True)
+    back_emf_constant: float = param(0.034, "V·s/rad", 0.0, 100.0, "Ce")
+    resistance: float = param(2.0, "Ω", 0.0, 1e4, "armature resistance", lo_open=True)
+    inductance: float = param(2e-4, "H", 0.0, 10.0, "armature inductance", lo_open=True)
+    ratio: float = param(1.0, "", 0.0, 1000.0, "transmission ratio motor:output", lo_open=True)
+    efficiency: float = param(1.0, "", 0.0, 1.0, "transmission efficiency", lo_open=True)
+    max_current: float = param(4.4, "A", 0.0, 1000.0, "amplifier current limit", lo_open=True)
+    max_voltage: float = param(24.0, "V", 0.0, 1e4, "supply voltage", lo_open=True)
+    drive: str = param("current", choices=("current", "voltage"))
+    current_kp: float = param(20.0, "V/A", 0.0, 1e6, "current-loop proportional gain")
+    current_ki: float = param(2e5, "V/(A·s)", 0.0, 1e9, "current-loop integral gain")
+    cogging_torque: float = param(0.0, "N·m", 0.0, 10.0, "cogging amplitude at the output")
+    cogging_periods: int = param(0, "1/rev", 0, 1000, "cogging periods per output revolution")
+    effects: tuple[str, ...] = param((), src="named effects switched on (envs.effects)")
+
+    def check(self, where: str) -> None:
+        from ..effects import check_effects
+        check_effects(self.effects, f"{where}: effects")
+
+    @property
+    def max_output_torque(self) -> float:
+        """Peak output torque [N·m] at the current limit."""
+        return self.torque_constant * self.max_current * self.ratio * self.efficiency
+
+
+class DCMotor:
+    """Armature + amplifier state. ``command`` once per tick, ``torque(dt, omega_out)`` per substep."""
+
+    def __init__(self, p: MotorParams):
+        self.p = p
+        self.gain = p.torque_constant * p.ratio * p.efficiency  # output N·m per ampere
+        self.has_cogging = "cogging" in p.effects and p.cogging_torque > 0 and p.cogging_periods > 0
+        self.reset()
+
+    def reset(self) -> None:
+        self.command_value = 0.0  # output torque [N·m] (current drive) or voltage [V]
+        self.current = 0.0
+        self.voltage = 0.0
+        self.integrator = 0.0
+
+    def command(self, value: float) -> None:
+        """Output-torque command [N·m] (``current`` drive) or armature voltage [V] (``voltage``)."""
+        self.command_value = value
+
+    def torque(self, dt: float, omega_out: float, theta_out: float = 0.0) -> float:
+        """Advance the armature over dt and return the torque on the output shaft [N·m]."""
+        p = self.p
+        L, R = p.inductance, p.resistance
+        emf = p.back_emf_constant * omega_out * p.ratio
+        vmax = p.max_voltage
+        imax = p.max_current
+        if p.drive == "current":
+            i_ref = self.command_value / self.gain
+            if i_ref > imax:
+                i_ref = imax
+            elif i_ref < -imax:
+                i_ref = -imax
+            i_new, self.integrator, v = pi_current_step(
+                self.current, self.integrator, i_ref, emf, dt, L, R, p.current_kp, p.current_ki,
+                vmax)
+        else:
+            v = self.command_value
+            if v > vmax:
+                v = vmax
+            elif v < -vmax:
+                v = -vmax
+            i_new = voltage_step(self.current, v, emf, dt, L, R)
+        if i_new > imax:  # amplifier current limit
+            i_new = imax
+        elif i_new < -imax:
+            i_new = -imax
+        self.current = i_new
+        self.voltage = v
+        tau = self.gain * i_new
+        if self.has_cogging:
+            tau += p.cogging_torque * math.sin(p.cogging_periods * theta_out)
+        return tau
+
+    def electrical_power(self) -> float:
+        """Instantaneous amplifier output power v*i [W] (positive: drawn from the supply)."""
+        return self.voltage * self.current

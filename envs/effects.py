@@ -1,0 +1,64 @@
+"""Named physical effects (DESIGN §5): switchable, parameterized model components.
+
+The simulator is built from these components and the calibration workflow switches them on one
+at a time, so the names are stable API. Each effect lives in exactly one physical part
+(``brake``, ``motor``, ``mechanics`` or ``sensor``) and owns named parameters of that part's
+parameter object; a part with the effect switched off behaves as if the effect did not exist
+(for example, without ``dahl_hysteresis`` the brake is an ideal Coulomb/Karnopp friction element).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Effect:
+    name: str
+    part: str
+    parameters: tuple[str, ...]
+    description: str
+
+
+EFFECTS: dict[str, Effect] = {e.name: e for e in (
+    Effect("coulomb_drag", "brake", ("drag_torque",),
+           "off-state (latent) Coulomb drag of the brake and bearings, present at zero current"),
+    Effect("viscous_damping", "mechanics", ("viscous_damping",),
+           "viscous friction b*omega of the rotor and transmission"),
+    Effect("dahl_hysteresis", "brake", ("dahl_stiffness", "dahl_alpha"),
+           "mechanical hysteresis at velocity reversals: modified Dahl model (seed 000 eq. 1)"),
+    Effect("electrical_lag", "brake", ("coil_time_constant",),
+           "coil current dynamics of the brake amplifier (seed 000 eq. 2; seed 001 eq. 5 beta)"),
+    Effect("magnetic_hysteresis", "brake", ("magnetic_hysteresis_width",),
+           "rising/falling quasi-static current-torque branches (seed 000 Fig. 12)"),
+    Effect("backlash", "brake", ("backlash",),
+           "dead band between the output shaft and the brake rotor"),
+    Effect("transport_delay", "brake", ("transport_delay",),
+           "pure delay between the brake command and the coil"),
+    Effect("sensor_offset", "sensor", ("torque_sensor_offset",),
+           "constant offset (pretension) of the brake-torque sensor / drum load cell"),
+    Effect("sensor_lowpass", "sensor", ("torque_sensor_bandwidth",),
+           "first-order bandwidth of the brake-torque sensor (seed 001: 140 Hz)"),
+    Effect("cogging", "motor", ("cogging_torque",),
+           "motor cogging torque ripple, amplitude at the output"),
+    Effect("torque_saturation", "brake", ("rated_torque",),
+           "brake torque capacity clipped at its rated torque"),
+)}
+
+EFFECT_NAMES: tuple[str, ...] = tuple(EFFECTS)
+
+
+def check_effects(names, where: str) -> frozenset[str]:
+    """Validate a list of effect names; raise ConfigError naming the first unknown one."""
+    from .validation import ConfigError
+
+    if isinstance(names, str):
+        names = [n for n in names.split(",") if n.strip()]
+    out = []
+    for n in names:
+        n = str(n).strip()
+        if n not in EFFECTS:
+            raise ConfigError(f"{where}: unknown effect {n!r}; known effects: "
+                              + ", ".join(EFFECT_NAMES))
+        out.append(n)
+    return frozenset(out)
