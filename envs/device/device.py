@@ -8,6 +8,7 @@ computational delay; ``substeps`` physics steps per control tick (DESIGN §3).
 from __future__ import annotations
 
 import numpy as np
+from pymunk._chipmunk_cffi import lib as _cp
 
 from ..presets import DevicePreset
 from ..users import HandParams
@@ -15,6 +16,13 @@ from .brake import Brake
 from .mechanics import Mechanics
 from .motor import DCMotor
 from .sensors import Sensors
+
+# pymunk's C entry points (what Body.angle / Body.angular_velocity / Body.torque and
+# Space.step call); used directly in the hot loop to skip the Python property wrappers.
+_GET_ANGLE = _cp.cpBodyGetAngle
+_GET_W = _cp.cpBodyGetAngularVelocity
+_SET_TORQUE = _cp.cpBodySetTorque
+_STEP = _cp.cpSpaceStep
 
 
 class HybridDevice:
@@ -31,6 +39,19 @@ class HybridDevice:
         self.brake = Brake(preset.brake, self.dt)
         self.motor = DCMotor(preset.motor)
         self.sensors = Sensors(preset.sensors, self.dt)
+        # hot-loop constants (tick)
+        self._rb, self._hb = self.mech.rotor._body, self.mech.hand._body
+        self._sp = self.mech.space._space
+        self._J = self.mech.rotor.moment
+        self._damping = self.mech.damping
+        self._R = self.motor.p.resistance
+        self._rc = self.brake.p.coil_resistance
+        self._substep_range = range(self.substeps)
+        bp = preset.brake
+        self._linear_brake = (tuple(bp.qs_poly) == (1.0, 0.0, 0.0)
+                              and self.brake._queue is None)
+        self._rated_torque = bp.rated_torque
+        self._rated_current = bp.rated_current
         self.reset(0.0, np.random.default_rng(0))
 
     def reset(self, theta: float, rng: np.random.Generator, hand: HandParams | None = None) -> None:
@@ -82,6 +103,86 @@ class HybridDevice:
              hand_ref: float = 0.0, hand_ref_vel: float = 0.0, hand_k: float = 0.0,
              hand_b: float = 0.0, external: float = 0.0) -> None:
         """One control tick: latch the commands (ZOH, optional one-sample delay), integrate
+        ``substeps`` physics steps with the hand intent ``hand_force + hand_k (hand_ref -
+        theta_h) + hand_b (hand_ref_vel - omega_h)`` [N·m] and an external rotor torque, then
+        sample the sensors.
+
+        Optimised equivalent of :meth:`tick_reference` (bit-identical states, checked by
+        tests/test_envs.py): the pymunk bodies are read and written through pymunk's C
+        functions directly (the same calls the ``Body`` properties and ``Space.step`` make, minus
+        their Python wrappers), attribute lookups are hoisted out of the substep loop, and the
+        brake's command inversion is skipped for a linear current-torque curve, where Newton's
+        iteration in :meth:`Brake.current_for_torque` returns its start value exactly."""
+        if self.preset.computational_delay:
+            (brake_cmd, motor_cmd), self.pending = self.pending, (brake_cmd, motor_cmd)
+        brake, motor = self.brake, self.motor
+        if self._linear_brake:
+            y = brake_cmd / self._rated_torque
+            y = 0.0 if y < 0.0 else (1.0 if y > 1.0 else y)
+            brake.current_cmd = y * self._rated_current if y != 0.0 else 0.0
+        else:
+            brake.command(brake_cmd)
+        motor.command_value = motor_cmd
+        rb, hb, sp = self._rb, self._hb, self._sp
+        get_a, get_w, set_t, step = _GET_ANGLE, _GET_W, _SET_TORQUE, _STEP
+        J = self._J
+        h = self.h
+        b = self._damping
+        kg, bg = self.k_grip, self.b_grip
+        R = self._R
+        rc = self._rc
+        m_torque = motor.torque
+        b_elec = brake.update_electrical
+        b_rotor = brake.rotor_torque
+        wb = wm = wg = we = wd = 0.0
+        e_el = e_cu = e_bc = 0.0
+        tau_b = tau_m = tau_g = 0.0
+        for _ in self._substep_range:
+            th = get_a(rb)
+            w = get_w(rb)
+            thh = get_a(hb)
+            wh = get_w(hb)
+            tau_g = kg * (thh - th) + bg * (wh - w)
+            tau_m = m_torque(h, w, th)
+            b_elec(h)
+            tau_d = -b * w
+            tau_other = tau_m + tau_g + external + tau_d
+            tau_b = b_rotor(th, w, tau_other, J, h)
+            set_t(rb, tau_other + tau_b)
+            set_t(hb, hand_force + hand_k * (hand_ref - thh) + hand_b * (hand_ref_vel - wh)
+                  - tau_g)
+            step(sp, h)
+            dth = get_w(rb) * h
+            wb += tau_b * dth
+            wm += tau_m * dth
+            wg += tau_g * dth
+            we += external * dth
+            wd += tau_d * dth
+            i = motor.current
+            e_el += motor.voltage * i * h
+            e_cu += R * i * i * h
+            ic = brake.current
+            e_bc += rc * ic * ic * h
+        self.tau_brake, self.tau_motor, self.tau_grip = tau_b, tau_m, tau_g
+        self.work_brake += wb
+        self.work_motor += wm
+        self.work_grip += wg
+        self.work_external += we
+        self.work_damping += wd
+        self.motor_electrical += e_el
+        self.motor_copper += e_cu
+        self.brake_copper += e_bc
+        f = brake.friction if brake.friction > 0 else -brake.friction
+        if f > self.brake_peak_friction:
+            self.brake_peak_friction = f
+        self.t += self.dt
+        self.sensors.measure(get_a(rb), tau_b, tau_g)
+
+    def tick_reference(self, brake_cmd: float, motor_cmd: float, hand_force: float = 0.0,
+             hand_ref: float = 0.0, hand_ref_vel: float = 0.0, hand_k: float = 0.0,
+             hand_b: float = 0.0, external: float = 0.0) -> None:
+        """Readable specification of :meth:`tick` (same physics, plain pymunk properties; the
+        tests check that both give bit-identical states). One control tick: latch the commands (ZOH, optional one-sample delay), integrate
         ``substeps`` physics steps with the hand intent ``hand_force + hand_k (hand_ref -
         theta_h) + hand_b (hand_ref_vel - omega_h)`` [N·m] and an external rotor torque, then
         sample the sensors."""
