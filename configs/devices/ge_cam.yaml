@@ -12,25 +12,25 @@ moment_arm: 0.028           # seed 003 eq. 5: L = 0.028 m, cam profile to cam ce
 mechanics:
   inertia: 4.0e-4           # seed 003 §2.3: J_m^(out) = J / K^2 = 4.0e-4 kg·m²
   viscous_damping: 1.0e-3   # ASSUMPTION: B of eq. 7 is not printed (fitted with the cam env)
-  max_angle: 6.3
-  max_speed: 100.0
+  max_angle: 6.3            # valid range of the simulation (blow-up detection)
+  max_speed: 100.0          # valid range of the simulation (blow-up detection)
   effects: [viscous_damping]
 brake:                      # ASSUMPTION: no brake in seed 003; a small particle brake for the hybrid variant
-  rated_torque: 0.15
-  rated_current: 0.2
-  qs_poly: [1.0, 0.0, 0.0]
-  magnetic_hysteresis_width: 0.0
+  rated_torque: 0.15        # ASSUMPTION: hybrid variant only
+  rated_current: 0.2        # ASSUMPTION: hybrid variant only
+  qs_poly: [1.0, 0.0, 0.0]  # ASSUMPTION: hybrid variant only
+  magnetic_hysteresis_width: 0.0  # ASSUMPTION: hybrid variant only
   coil_model: first_order
-  coil_time_constant: 0.05
-  drag_torque: 0.002
+  coil_time_constant: 0.05  # ASSUMPTION: hybrid variant only
+  drag_torque: 0.002        # ASSUMPTION: hybrid variant only
   effects: [electrical_lag, coulomb_drag, torque_saturation]
 motor:
   # seed 003 eq. 6-7 print Ce = 1.2 V·s/rad and Cm = 0.2 N·cm/A = 0.002 N·m/A; an ideal DC
   # motor has Ce = Cm in SI, and the two differ by 600x. We use Ce = Cm = 0.023 (SI), the value
   # implied by SG90 stall torque (~0.18 N·m at 4.8 V through N = 20, eta = 0.8) and no-load speed
   # (~0.1 s/60 deg): ASSUMPTION, see README.
-  torque_constant: 0.023
-  back_emf_constant: 0.023
+  torque_constant: 0.023    # ASSUMPTION: see the note above
+  back_emf_constant: 0.023  # ASSUMPTION: see the note above
   resistance: 10.0          # seed 003 eq. 6: R = 10 Ohm
   inductance: 3.0e-4        # seed 003 eq. 6: L = 3e-4 H
   ratio: 20.0               # seed 003 eq. 7: K = 0.05 (output/motor), eq. 5: N = 20
@@ -43,16 +43,16 @@ motor:
   effects: []
 sensors:
   counts_per_rev: 4096      # ASSUMPTION: servo potentiometer digitised at 12 bit
-  velocity_cutoff: 50.0
+  velocity_cutoff: 50.0     # ASSUMPTION: with the parameter above
   torque_sensor: none
   user_torque_sensor: false
   effects: []
 hand:                       # the forearm is a contact in the cam env; here a light strap coupling
-  inertia: 1.0e-4
-  grip_stiffness: 0.0
-  grip_damping: 0.0
-  arm_damping: 0.0
-  arm_stiffness: 0.0
+  inertia: 1.0e-4           # ASSUMPTION: hand group above
+  grip_stiffness: 0.0       # ASSUMPTION: hand group above
+  grip_damping: 0.0         # ASSUMPTION: hand group above
+  arm_damping: 0.0          # ASSUMPTION: hand group above
+  arm_stiffness: 0.0        # ASSUMPTION: hand group above
 servo:                      # seed 003 §2.3
   position_pid: {kp: 9.7, ki: 38.7, kd: 0.05}
   current_pi: {kp: 2.6, ki: 0.8}

@@ -11,8 +11,8 @@ moment_arm: 0.03            # ASSUMPTION: handle "at the centre of the shaft" (�
 mechanics:
   inertia: 4.0e-5           # ASSUMPTION: motor + brake rotors + couplers + handle (not reported)
   viscous_damping: 2.0e-4   # ASSUMPTION: bearings and couplers (not reported)
-  max_angle: 6.0
-  max_speed: 200.0
+  max_angle: 6.0            # valid range of the simulation (blow-up detection)
+  max_speed: 200.0          # valid range of the simulation (blow-up detection)
   effects: [viscous_damping]
 brake:
   rated_torque: 0.110       # seed 001 §III: 24 V Placid particle brake, 110 mN·m
@@ -35,7 +35,7 @@ motor:
   max_voltage: 24.0         # seed 001 §III: 24 V motor
   drive: current            # seed 001 §III: digital PID current control
   current_kp: 10.0          # ASSUMPTION: current loop of a few kHz bandwidth
-  current_ki: 1.0e5
+  current_ki: 1.0e5         # ASSUMPTION: with the parameter above
   effects: []
 sensors:
   counts_per_rev: 8192      # seed 001 §III: AMT102 2048 ppr, quadrature x4
@@ -47,9 +47,9 @@ sensors:
   user_torque_sensor: false
   effects: [sensor_lowpass, sensor_offset]
 hand:                       # ASSUMPTION: fingers on a 30 mm knob (DESIGN §3 literature, scaled by r^2)
-  inertia: 2.7e-4           # 0.3 kg equivalent at 30 mm
-  grip_stiffness: 2.0
-  grip_damping: 0.01
+  inertia: 2.7e-4           # ASSUMPTION: 0.3 kg equivalent at 30 mm
+  grip_stiffness: 2.0       # ASSUMPTION: hand group above
+  grip_damping: 0.01        # ASSUMPTION: hand group above
   arm_damping: 0.006        # 6 N·s/m at 30 mm (DESIGN §3: 5.5-6.5 N·s/m)
   arm_stiffness: 0.1        # 110 N/m at 30 mm (DESIGN §3: 30-135 N/m)
 published:                  # seed 001 §III

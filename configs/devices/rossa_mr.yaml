@@ -12,20 +12,20 @@ moment_arm: 0.05            # ASSUMPTION: handle radius
 mechanics:
   inertia: 1.5e-4           # ASSUMPTION: RE40 rotor (~1.4e-5) + MR brake rotor + handle
   viscous_damping: 5.0e-4   # ASSUMPTION: seed 002 §2 names viscous friction b (value not printed)
-  max_angle: 6.0
-  max_speed: 200.0
+  max_angle: 6.0            # valid range of the simulation (blow-up detection)
+  max_speed: 200.0          # valid range of the simulation (blow-up detection)
   effects: [viscous_damping]
 brake:
   rated_torque: 0.400       # seed 002 §2: Lord RD2087, 400 mN·m
   rated_current: 1.0        # ASSUMPTION: RD2087-class 12 V coil
   qs_poly: [0.4, 1.0, -0.4] # ASSUMPTION: MR saturation shape
   magnetic_hysteresis_width: 0.03          # ASSUMPTION: MR fluid remanence is small
-  magnetic_hysteresis_current_width: 0.1
+  magnetic_hysteresis_current_width: 0.1  # ASSUMPTION: with the parameter above
   coil_model: pi_loop       # seed 002 §2: analog PI force loops (as seed 000 eq. 2)
   coil_resistance: 5.0      # ASSUMPTION
   coil_inductance: 0.1      # ASSUMPTION
   amp_kp: 50.0              # ASSUMPTION
-  amp_ki: 5.0e3
+  amp_ki: 5.0e3             # ASSUMPTION: with the parameter above
   amp_max_voltage: 12.0     # ASSUMPTION
   drag_torque: 0.01         # ASSUMPTION: MR off-state drag
   dahl_stiffness: 50.0      # not used by the preset (Karnopp, seed 002 eq. 3 logic)
@@ -37,10 +37,10 @@ motor:
   inductance: 8.0e-5        # ASSUMPTION
   ratio: 1.0                # seed 002 §2: linked in parallel (flexible coupling)
   max_current: 3.58         # ASSUMPTION: 2 x 54 mN·m nominal (seed 002 §2) for transients
-  max_voltage: 24.0
+  max_voltage: 24.0         # ASSUMPTION: with the parameter above
   drive: current            # seed 002 §2: analog PI force loop
-  current_kp: 3.0
-  current_ki: 3.0e4
+  current_kp: 3.0           # ASSUMPTION: with the parameter above
+  current_ki: 3.0e4         # ASSUMPTION: with the parameter above
   effects: []
 sensors:
   counts_per_rev: 16384     # seed 002 §2: 4096 ppr, quadrature x4
@@ -50,11 +50,11 @@ sensors:
   user_torque_noise: 0.001  # ASSUMPTION
   effects: []
 hand:                       # ASSUMPTION: hand on a 50 mm handle
-  inertia: 1.0e-3
-  grip_stiffness: 4.0
-  grip_damping: 0.02
-  arm_damping: 0.015        # 6 N·s/m at 50 mm
-  arm_stiffness: 0.2        # 80 N/m at 50 mm
+  inertia: 1.0e-3           # ASSUMPTION: hand group above
+  grip_stiffness: 4.0       # ASSUMPTION: hand group above
+  grip_damping: 0.02        # ASSUMPTION: hand group above
+  arm_damping: 0.015        # ASSUMPTION: 6 N·s/m at 50 mm
+  arm_stiffness: 0.2        # ASSUMPTION: 80 N/m at 50 mm
 published:                  # seed 002 §3-§5
   brake_rated_N_m: 0.4
   motor_nominal_N_m: 0.054

@@ -1,0 +1,158 @@
+"""Brake physics: Dahl loops, coil response, Karnopp stick-slip, and the energy bookkeeping."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import scipy.signal as sg
+from physics_helpers import bare_device
+
+from hapticgym.envs.device.brake import Brake, BrakeParams
+from hapticgym.envs.presets import load_preset
+
+
+def _rig_brake(effects, **kw) -> Brake:
+    p = dataclasses.replace(load_preset("dills_particle").brake, effects=tuple(effects), **kw)
+    return Brake(p, 1e-3)
+
+
+def _settle_current(brake: Brake, torque: float, dt: float = 1e-4, seconds: float = 0.5) -> None:
+    brake.command(torque)
+    for _ in range(int(seconds / dt)):
+        brake.update_electrical(dt)
+
+
+def _loop(brake: Brake, amplitude: float, cycles: int = 3, n: int = 4000):
+    """Prescribed theta = A sin(2 pi t) at constant current; returns theta, friction of the last
+    cycle."""
+    dt = 1.0 / n
+    th = amplitude * np.sin(2 * np.pi * np.arange(cycles * n + 1) * dt)
+    tau = np.array([brake.prescribed_torque(x, dt) for x in th])
+    return th[-n - 1:], tau[-n - 1:]
+
+
+def test_dahl_loop_shape_and_coulomb_limit():
+    brake = _rig_brake(["dahl_hysteresis", "torque_saturation"])
+    tau_c_cmd = 0.6
+    _settle_current(brake, tau_c_cmd)
+    tau_c = brake.capacity
+    assert tau_c == pytest.approx(tau_c_cmd, rel=1e-6)  # no lag / hysteresis: exact inversion
+    sigma = brake.p.dahl_stiffness
+    # large amplitude: loop approaches Coulomb friction, dissipated energy -> 4 tau_c A
+    A = 50 * tau_c / sigma
+    th, tau = _loop(brake, A)
+    work = np.sum(0.5 * (tau[1:] + tau[:-1]) * np.diff(th))
+    assert work == pytest.approx(4 * tau_c * A, rel=0.05)
+    assert np.max(np.abs(tau)) <= tau_c * (1 + 1e-9)
+    assert np.max(tau) > 0.99 * tau_c
+    # finite slope sigma right after reversal (top of the loop: theta decreasing from +A)
+    i = int(np.argmax(th))
+    d_tau = tau[i + 5] - tau[i]
+    d_th = th[i + 5] - th[i]
+    slope = d_tau / d_th
+    # at reversal u = -1 so dtau/dtheta = sigma (1 + 1)^alpha = 2 sigma for alpha = 1
+    assert slope == pytest.approx(sigma * 2 ** brake.p.dahl_alpha, rel=0.1)
+    # small amplitude: nearly elastic, a thin loop (dissipation << Coulomb)
+    brake2 = _rig_brake(["dahl_hysteresis", "torque_saturation"])
+    _settle_current(brake2, tau_c_cmd)
+    a_small = 0.05 * tau_c / sigma
+    th, tau = _loop(brake2, a_small)
+    work_small = np.sum(0.5 * (tau[1:] + tau[:-1]) * np.diff(th))
+    assert 0 < work_small < 0.1 * 4 * tau_c * a_small
+    fit = np.polyfit(th, tau, 1)[0]
+    assert fit == pytest.approx(sigma, rel=0.15)  # spring-like, slope ~ sigma
+
+
+@pytest.mark.parametrize("model", ["first_order", "pi_loop"])
+def test_current_step_follows_electrical_model(model):
+    base = load_preset("dills_particle").brake
+    p = dataclasses.replace(base, effects=("electrical_lag",), coil_model=model,
+                            qs_poly=(1.0, 0.0, 0.0), coil_time_constant=0.02,
+                            amp_max_voltage=1e6)
+    brake = Brake(p, 1e-3)
+    dt = 1e-5
+    n = 5000
+    target = 0.5 * p.rated_torque
+    brake.command(target)
+    tau = np.empty(n)
+    for k in range(n):
+        brake.update_electrical(dt)
+        tau[k] = brake.tau_c
+    t = (np.arange(n) + 1) * dt
+    if model == "first_order":
+        expected = target * (1 - np.exp(-t / p.coil_time_constant))
+    else:  # seed 000 eq. 2
+        num = [p.amp_kp, p.amp_ki]
+        den = [p.coil_inductance, p.coil_resistance + p.amp_kp, p.amp_ki]
+        _, y = sg.step((num, den), T=t)
+        expected = target * y
+    assert np.max(np.abs(tau - expected)) < 0.01 * target
+
+
+def test_karnopp_hold_slip_and_no_self_acceleration():
+    dev = bare_device(1000.0, 0.0, inertia=1e-4, substeps=4)
+    brake_torque = 0.08
+    for frac, should_slip in ((0.8, False), (1.2, True)):
+        dev.reset(0.0, np.random.default_rng(0))
+        dev.brake.command(brake_torque)
+        for _ in range(2000):  # coil settles (first-order lag 0.2 s)
+            dev.tick(brake_torque, 0.0)
+        cap = dev.brake.capacity
+        assert cap == pytest.approx(brake_torque, rel=1e-3)
+        th0 = dev.theta
+        for _ in range(500):
+            dev.tick(brake_torque, 0.0, external=frac * cap)
+        moved = dev.theta - th0
+        if should_slip:
+            # slips with the net torque (1.2 - 1) cap over 0.5 s: theta = a t^2 / 2
+            a = (frac - 1.0) * cap / dev.mech.rotor.moment
+            assert moved == pytest.approx(0.5 * a * 0.5 ** 2, rel=0.02)
+        else:
+            assert abs(moved) < 1e-12
+    # a spinning rotor with only the brake on it decelerates, stops and stays stopped
+    dev.reset(0.0, np.random.default_rng(0))
+    for _ in range(2000):
+        dev.tick(brake_torque, 0.0)
+    dev.mech.rotor.angular_velocity = 5.0
+    speeds = []
+    for _ in range(300):
+        dev.tick(brake_torque, 0.0)
+        speeds.append(dev.omega)
+    speeds = np.array(speeds)
+    assert np.all(np.diff(speeds) <= 1e-12)  # never accelerated by the brake
+    assert np.all(speeds >= -1e-12) and abs(speeds[-1]) < 1e-12  # stopped, never reversed
+    assert dev.work_brake < 0.0
+
+
+@pytest.mark.parametrize("dahl", [False, True])
+def test_energy_bookkeeping_closes(dahl):
+    """Work in (external + motor) = kinetic + grip strain + dissipated (brake, damping) and the
+    brake never returns more than its bounded Dahl strain energy."""
+    effects = ["viscous_damping", "electrical_lag", "coulomb_drag"] + (["dahl_hysteresis"] if dahl else [])
+    p = load_preset("dills_particle").with_effects(effects)
+    from hapticgym.envs.device.device import HybridDevice
+    from hapticgym.envs.users import HandParams
+
+    hand = HandParams(inertia=8e-4, grip_stiffness=8.0, grip_damping=0.0, arm_damping=0.0,
+                      arm_stiffness=0.0)
+    dev = HybridDevice(p, hand)
+    dev.reset(0.0, np.random.default_rng(1))
+    rng = np.random.default_rng(2)
+    for k in range(20000):
+        t = k * dev.dt
+        ext = 0.4 * math.sin(2 * math.pi * 3.0 * t) + 0.1 * rng.standard_normal()
+        brake_cmd = 0.5 * (1 + math.sin(2 * math.pi * 0.7 * t))
+        dev.tick(brake_cmd, 0.05 * math.sin(2 * math.pi * 11 * t), external=ext)
+        if dev.work_brake > dev.brake.strain_energy_bound() + 1e-6:
+            raise AssertionError(f"brake returned {dev.work_brake} J > bound")
+    # energy of the rotor + hand subsystem: inputs on the rotor = external, motor, brake,
+    # damping; the grip spring is internal (its work on the rotor equals minus its work on the
+    # hand); the hand is driven by nothing here.
+    stored = dev.kinetic_energy() + dev.grip_energy()
+    inputs = dev.work_external + dev.work_motor + dev.work_brake + dev.work_damping
+    scale = dev.work_external if dev.work_external > 0 else abs(inputs)
+    assert abs(inputs - stored) < 0.02 * max(abs(dev.work_brake), scale, 1e-9) + 1e-6
+    assert dev.work_damping <= 0.0
