@@ -15,6 +15,7 @@ import sys
 # subcommand name -> module (relative to hapticgym.agents)
 COMMANDS: dict[str, str] = {
     "demo": ".cmd_demo",
+    "train": ".cmd_train",
 }
 
 

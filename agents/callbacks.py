@@ -1,0 +1,251 @@
+"""SB3 callbacks of ``hapticgym train``: checkpoints, domain evaluation, Z-width probe.
+
+* :class:`CheckpointCallback` — every ``train.checkpoint_freq`` steps, at a rollout boundary,
+  writes ``checkpoints/ckpt_<steps>.zip`` (+ replay buffer for off-policy) and ``state.json``
+  atomically; keeps the last ``train.keep_checkpoints``.
+* :class:`DomainEvalCallback` — every ``eval.freq`` steps runs ``eval.episodes`` seeded episodes
+  of the trained policy on a separate, unwrapped evaluation env (through
+  :class:`~hapticgym.agents.wrappers.AgentPolicy`, the same path as ``hapticgym evaluate``),
+  logs the domain metrics as TensorBoard scalars ``domain/<metric>`` and saves
+  ``best_model.zip`` when the domain score improves.
+* :class:`ZWidthCallback` — every ``eval.zwidth_freq`` steps probes stability on a small
+  K x B grid with :mod:`hapticgym.envs.zwidth` and logs ``zwidth/max_stable_k``.
+* :class:`TrainInfoCallback` — per-episode sums of the env's reward terms on the training env
+  as ``train_terms/<term>``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from .config import ON_POLICY
+
+
+# --------------------------------------------------------------------------- evaluation core
+def domain_score(row: dict) -> float:
+    """Higher is better. The env's own episode return (minus the DESIGN §4 weighted sum of
+    rendering error, stiction, chatter and energy terms) is the domain score: one definition,
+    the same weights the env is configured with."""
+    return float(row["return"])
+
+
+def run_episodes(policy, env, episodes: int, seed: int) -> list[dict]:
+    """Seeded episodes of ``policy`` (``reset``/``predict``) on the bare ``env``; one row each
+    with the return, length and the domain metrics (``episode_metrics``)."""
+    rows = []
+    for k in range(episodes):
+        obs, info = env.reset(seed=seed + k)
+        policy.reset()
+        ret, n, done = 0.0, 0, False
+        infos = []
+        while not done:
+            a, _ = policy.predict(obs, deterministic=True)
+            obs, r, term, trunc, info = env.step(a)
+            ret += float(r)
+            n += 1
+            infos.append(info)
+            done = term or trunc
+        row = {"seed": seed + k, "return": ret, "length": n,
+               "terminated": bool(term)}
+        row.update(episode_metrics(env, infos))
+        rows.append(row)
+    return rows
+
+
+def episode_metrics(env, infos: list[dict]) -> dict[str, float]:
+    """Domain metrics of one finished episode.
+
+    Uses the env's own episode summary when it reports one (``info["episode_metrics"]`` or
+    ``info["episode_terms"]`` on the last step, computed by :mod:`hapticgym.envs.metrics`);
+    otherwise sums the per-step reward terms ``info["terms"]``."""
+    last = infos[-1] if infos else {}
+    for key in ("episode_metrics", "metrics"):
+        m = last.get(key)
+        if isinstance(m, dict):
+            return {k: float(v) for k, v in m.items() if _is_number(v)}
+    out: dict[str, float] = {}
+    terms_key = "terms" if "terms" in last else ("reward_terms" if "reward_terms" in last else None)
+    if terms_key:
+        for info in infos:
+            for k, v in info.get(terms_key, {}).items():
+                if _is_number(v):
+                    out[f"sum_{k}"] = out.get(f"sum_{k}", 0.0) + float(v)
+    return out
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) \
+        and math.isfinite(float(v))
+
+
+def mean_rows(rows: list[dict]) -> dict[str, float]:
+    keys = [k for k in rows[0] if k != "seed" and _is_number(rows[0][k])]
+    return {k: float(np.mean([r[k] for r in rows if _is_number(r.get(k))])) for k in keys}
+
+
+# ------------------------------------------------------------------------------- callbacks
+class _Periodic(BaseCallback):
+    """Fires at rollout ends once ``num_timesteps`` passes the next multiple of ``freq``."""
+
+    def __init__(self, freq: int):
+        super().__init__(verbose=0)
+        self.freq = int(freq)
+        self.next_at = None
+
+    def _init_callback(self) -> None:
+        self.next_at = (self.num_timesteps // self.freq + 1) * self.freq
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        if self.num_timesteps >= self.next_at:
+            self.fire()
+            self.next_at = (self.num_timesteps // self.freq + 1) * self.freq
+
+    def fire(self) -> None:
+        raise NotImplementedError
+
+
+class CheckpointCallback(_Periodic):
+    """Atomic checkpoints at rollout boundaries + ``state.json``.
+
+    For on-policy algorithms the rollout just collected is not yet trained on: the checkpoint
+    holds the parameters before it, and a resume collects it again, so the step count of the
+    resumed run equals the uninterrupted one."""
+
+    def __init__(self, run_dir: Path, cfg, state: dict):
+        super().__init__(cfg.train.checkpoint_freq)
+        self.run_dir = Path(run_dir)
+        self.cfg = cfg
+        self.state = state
+        self.keep = cfg.train.keep_checkpoints
+
+    def fire(self) -> None:
+        from .train import atomic_save_model, atomic_save_replay, atomic_write_json
+
+        d = self.run_dir / "checkpoints"
+        d.mkdir(parents=True, exist_ok=True)
+        n = int(self.num_timesteps)
+        name = f"ckpt_{n:010d}.zip"
+        if self.cfg.algo not in ON_POLICY:
+            atomic_save_replay(self.model, d / f"ckpt_{n:010d}_replay.pkl")
+        atomic_save_model(self.model, d / name)
+        self.state.update({"num_timesteps": n, "checkpoint": f"checkpoints/{name}"})
+        atomic_write_json(self.run_dir / "state.json", self.state)
+        old = sorted(d.glob("ckpt_*[0-9].zip"))[:-self.keep]
+        for p in old:
+            p.unlink(missing_ok=True)
+            p.with_name(p.stem + "_replay.pkl").unlink(missing_ok=True)
+
+
+class DomainEvalCallback(_Periodic):
+    """Domain metrics on the separate evaluation env; ``best_model.zip`` by :func:`domain_score`."""
+
+    def __init__(self, run_dir: Path, cfg, state: dict):
+        super().__init__(cfg.eval.freq)
+        self.run_dir = Path(run_dir)
+        self.cfg = cfg
+        self.state = state
+        self.env = None
+
+    def _evaluate(self, model) -> dict[str, float]:
+        from .train import env_contract, eval_env_kwargs, make_bare_env
+        from .wrappers import AgentPolicy
+
+        if self.env is None:
+            self.env = make_bare_env(self.cfg.env.id, eval_env_kwargs(self.cfg))
+        fields, preset = env_contract(self.env)
+        policy = AgentPolicy(model, self.cfg.wrappers, fields, preset)
+        rows = run_episodes(policy, self.env, self.cfg.eval.episodes, self.cfg.eval.seed)
+        return mean_rows(rows)
+
+    def fire(self, model=None) -> None:
+        from .train import atomic_save_model, atomic_write_json
+
+        model = model or self.model
+        m = self._evaluate(model)
+        score = domain_score(m)
+        n = int(model.num_timesteps)
+        logger = model.logger
+        for k, v in m.items():
+            logger.record(f"domain/{k}", v)
+        logger.record("domain/score", score)
+        logger.dump(n)
+        self._append_csv({"timesteps": n, "score": score, **m})
+        best = self.state.get("best_score")
+        if best is None or score > best:
+            atomic_save_model(model, self.run_dir / "best_model.zip")
+            self.state.update({"best_score": score, "best_timesteps": n})
+            atomic_write_json(self.run_dir / "state.json", self.state)
+
+    def final(self, model) -> None:
+        """Evaluate the final model too unless it was just evaluated at this step."""
+        if self.state.get("last_eval_timesteps") != int(model.num_timesteps):
+            self.fire(model)
+
+    def _append_csv(self, row: dict) -> None:
+        from .train import atomic_write_text
+
+        self.state["last_eval_timesteps"] = row["timesteps"]
+        path = self.run_dir / "evaluations.csv"
+        rows = []
+        if path.exists():
+            with open(path, newline="") as f:
+                rows = list(csv.DictReader(f))
+        rows.append({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+        keys: list[str] = []
+        for r in rows:
+            keys += [k for k in r if k not in keys]
+        buf = io.StringIO()
+        w = csv.DictWriter(buf, fieldnames=keys)
+        w.writeheader()
+        w.writerows(rows)
+        atomic_write_text(path, buf.getvalue())
+
+
+class ZWidthCallback(_Periodic):
+    """Periodic Z-width probe of the current policy on a small K x B grid."""
+
+    def __init__(self, run_dir: Path, cfg, state: dict):
+        super().__init__(cfg.eval.zwidth_freq)
+        self.run_dir = Path(run_dir)
+        self.cfg = cfg
+
+    def fire(self) -> None:
+        from .train import zwidth_probe
+
+        res = zwidth_probe(self.model, self.cfg)
+        for k, v in res.items():
+            self.model.logger.record(f"zwidth/{k}", v)
+        self.model.logger.dump(int(self.num_timesteps))
+
+
+class TrainInfoCallback(BaseCallback):
+    """Per-episode sums of the training env's reward terms (``train_terms/<term>``)."""
+
+    def __init__(self):
+        super().__init__(verbose=0)
+        self.sums: dict[int, dict[str, float]] = {}
+
+    def _on_step(self) -> bool:
+        infos = self.locals.get("infos", [])
+        dones = self.locals.get("dones", np.zeros(len(infos), bool))
+        for i, info in enumerate(infos):
+            terms = info.get("terms") or info.get("reward_terms")
+            if isinstance(terms, dict):
+                s = self.sums.setdefault(i, {})
+                for k, v in terms.items():
+                    if _is_number(v):
+                        s[k] = s.get(k, 0.0) + float(v)
+            if dones[i] and i in self.sums:
+                for k, v in self.sums.pop(i).items():
+                    self.logger.record_mean(f"train_terms/{k}", v)
+        return True
+

@@ -1,0 +1,76 @@
+"""``hapticgym train``: train an SB3 agent from a YAML config into a self-describing run dir.
+
+    hapticgym train --config configs/agents/ppo_wall_fast.yaml [--total-timesteps N]
+                    [--seed S] [--run-dir DIR] [--resume] [--no-progress]
+
+The run directory (default ``runs/<config name>_s<seed>``) holds the resolved config, TensorBoard
+logs (``tensorboard --logdir RUN_DIR/tb``), checkpoints, ``best_model.zip`` (best domain score on
+the evaluation env) and ``final_model.zip``; score it with
+``hapticgym evaluate --policy RUN_DIR/best_model.zip`` or
+``hapticgym leaderboard --include-agents RUN_DIR``. ``--resume`` continues an interrupted run
+from its last checkpoint (the config is read back from ``RUN_DIR/config.yaml``).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("train", help="train an RL partitioner (SB3) from a YAML config",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--config", help="agent config YAML (configs/agents/*.yaml); with --resume "
+                   "optional (the run's config.yaml is used)")
+    p.add_argument("--total-timesteps", type=int, default=None, help="override train.total_timesteps")
+    p.add_argument("--seed", type=int, default=None, help="override train.seed")
+    p.add_argument("--run-dir", default=None, help="run directory (default runs/<name>_s<seed>)")
+    p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def run(args) -> int:
+    from .cli import UsageError
+    from .config import load_config
+    from .train import load_run_config, read_state, train
+
+    if args.total_timesteps is not None and args.total_timesteps < 1:
+        raise UsageError(f"--total-timesteps: must be >= 1, got {args.total_timesteps}")
+    if args.seed is not None and not 0 <= args.seed < 2**31:
+        raise UsageError(f"--seed: must be in [0, 2^31), got {args.seed}")
+    overrides = {}
+    if args.total_timesteps is not None:
+        overrides["train.total_timesteps"] = args.total_timesteps
+    if args.seed is not None:
+        overrides["train.seed"] = args.seed
+    if args.resume:
+        if not args.run_dir:
+            raise UsageError("--resume: needs --run-dir of the interrupted run")
+        run_dir = Path(args.run_dir)
+        cfg = load_run_config(run_dir)
+        if not read_state(run_dir).get("checkpoint") and not read_state(run_dir).get("finished"):
+            if args.config is None:
+                raise UsageError(f"--resume: {run_dir} has no checkpoint yet; give --config "
+                                 "to start it again")
+            cfg = load_config(args.config)
+        if overrides:
+            import dataclasses
+            cfg = dataclasses.replace(cfg, train=dataclasses.replace(
+                cfg.train, **{k.split(".")[1]: v for k, v in overrides.items()}))
+    else:
+        if not args.config:
+            raise UsageError("--config: required (or --resume --run-dir DIR)")
+        cfg = load_config(args.config, overrides)
+        run_dir = Path(args.run_dir or f"runs/{Path(args.config).stem}_s{cfg.train.seed}")
+        if (run_dir / "state.json").exists():
+            raise UsageError(f"--run-dir: {run_dir} already holds a run; use --resume or "
+                             "another --run-dir")
+    state = train(cfg, run_dir, resume=args.resume,
+                  progress_bar=False if args.no_progress else None)
+    print(f"hapticgym train: {cfg.algo} on {cfg.env.id}: {state['num_timesteps']} steps; "
+          f"best domain score {state.get('best_score', float('nan')):.4g} at "
+          f"{state.get('best_timesteps', 0)} steps")
+    print(f"run directory: {run_dir}  (tensorboard --logdir {run_dir / 'tb'})")
+    print(f"evaluate: hapticgym evaluate --policy {run_dir / 'best_model.zip'}")
+    return 0

@@ -1,0 +1,295 @@
+"""Observation/action design choices for learning, as Gymnasium wrappers (not env forks).
+
+Applied by :func:`wrap_env` in this fixed order (innermost first), each optional:
+
+| wrapper              | config key                | what it does |
+|----------------------|---------------------------|--------------|
+| `PartitionAction`    | `wrappers.action.mode`    | `brake_fraction`: a0 in [-1, 1] -> f = (a0+1)/2; brake request f·abs(tau_d), motor (1-f)·tau_d (+ a1·residual_scale·max motor torque if `motor: residual`; or tau_d - measured brake torque if `measured_brake`). The device physics still decides what the brake does: a stuck brake at release is stiction the agent must learn to avoid. |
+| `ActionRepeat`       | `wrappers.action_repeat`  | hold each agent action for k control ticks, rewards summed (shorter horizon) |
+| `CurriculumWrapper`  | `wrappers.curriculum`     | widen the env's `stiffness_range` reset option linearly from `start_fraction` of its log-range to all of it over `steps` env steps |
+| `ScaleObservation`   | `wrappers.scale_obs`      | divide each SI field by its device scale (torques by the larger actuator rating, currents by their limits, omega by 10 rad/s); clip to ±10 |
+| `HistoryObservation` | `wrappers.history`        | concatenate the last n (scaled) observations, oldest first (the force drop before a release is visible in a history, seed 001's δF) |
+
+The same transforms drive :class:`AgentPolicy`, which turns a trained SB3 model back into a
+policy on the *bare* env (``reset()``/``predict(obs)`` returning the env's action), so the
+evaluation commands score agents and baselines through one code path.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from hapticgym.envs.validation import ConfigError
+
+OMEGA_SCALE = 10.0  # rad/s, ASSUMPTION: handle speeds in the press/release protocol are O(1-10)
+CLIP = 10.0
+
+
+def _unwrapped_contract(env: gym.Env, what: str):
+    u = env.unwrapped
+    preset = getattr(u, "preset", None)
+    fields = getattr(u, "obs_fields", None)
+    if preset is None or fields is None:
+        raise ConfigError(f"wrappers: {what}: needs a hapticgym env (with preset and obs_fields), "
+                          f"got {type(u).__name__}")
+    return preset, tuple(fields)
+
+
+# --------------------------------------------------------------------------------- transforms
+class Partition:
+    """Agent action -> env action for the brake-fraction parameterization."""
+
+    def __init__(self, fields: tuple[str, ...], preset, params):
+        from hapticgym.envs.spaces import commands_to_action
+
+        if preset.motor.drive != "current":
+            raise ConfigError("wrappers: action: brake_fraction needs a current-driven motor "
+                              f"(preset {preset.name} drives it by voltage)")
+        if "tau_d" not in fields:
+            raise ConfigError("wrappers: action: brake_fraction needs tau_d in the observation")
+        if params.measured_brake and "brake_torque" not in fields:
+            raise ConfigError("wrappers: action: measured_brake needs the brake_torque sensor "
+                              f"(preset {preset.name}, fields {', '.join(fields)})")
+        self.i_tau = fields.index("tau_d")
+        self.i_brake = fields.index("brake_torque") if params.measured_brake else -1
+        self.p = params
+        self.preset = preset
+        self.to_action = commands_to_action
+        self.tm = preset.motor.max_output_torque
+
+    def __call__(self, a: np.ndarray, raw_obs: np.ndarray) -> np.ndarray:
+        a = np.clip(np.asarray(a, dtype=np.float64).reshape(-1), -1.0, 1.0)
+        tau_d = float(raw_obs[self.i_tau])
+        f = 0.5 * (a[0] + 1.0)
+        brake = f * abs(tau_d)
+        if self.i_brake >= 0:
+            motor = tau_d - float(raw_obs[self.i_brake])
+        else:
+            motor = (1.0 - f) * tau_d
+        if self.p.motor == "residual":
+            motor += float(a[1]) * self.p.residual_scale * self.tm
+        ab, am = self.to_action(brake, motor, self.preset)
+        return np.array([ab, am], dtype=np.float32)
+
+
+def obs_scales(fields: tuple[str, ...], preset) -> np.ndarray:
+    """Device scale of each observation field (SI units of the field)."""
+    t = max(preset.brake.rated_torque, preset.motor.max_output_torque)
+    table = {"theta": 1.0, "omega": OMEGA_SCALE, "tau_d": t, "brake_torque": t, "user_torque": t,
+             "brake_current": preset.brake.rated_current, "motor_current": preset.motor.max_current,
+             "last_brake": 1.0, "last_motor": 1.0}
+    return np.array([table.get(f, 1.0) for f in fields], dtype=np.float64)
+
+
+class History:
+    def __init__(self, n: int):
+        self.n = n
+        self.buf: deque = deque(maxlen=n)
+
+    def reset(self, obs: np.ndarray) -> np.ndarray:
+        self.buf.clear()
+        for _ in range(self.n):
+            self.buf.append(obs)
+        return self.get()
+
+    def push(self, obs: np.ndarray) -> np.ndarray:
+        self.buf.append(obs)
+        return self.get()
+
+    def get(self) -> np.ndarray:
+        return np.concatenate(list(self.buf)).astype(np.float32)
+
+
+# ----------------------------------------------------------------------------------- wrappers
+class PartitionAction(gym.Wrapper):
+    """Brake-fraction action parameterization (see module table). Action: Box[-1, 1]^2."""
+
+    def __init__(self, env: gym.Env, params):
+        super().__init__(env)
+        preset, fields = _unwrapped_contract(env, "action")
+        self.partition = Partition(fields, preset, params)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self._obs = None
+
+    def reset(self, **kw):
+        obs, info = self.env.reset(**kw)
+        self._obs = obs
+        return obs, info
+
+    def step(self, action):
+        obs, r, term, trunc, info = self.env.step(self.partition(action, self._obs))
+        self._obs = obs
+        return obs, r, term, trunc, info
+
+
+class ActionRepeat(gym.Wrapper):
+    """Hold each action for ``k`` ticks; the reward is the sum, info the last tick's."""
+
+    def __init__(self, env: gym.Env, k: int):
+        super().__init__(env)
+        self.k = int(k)
+
+    def step(self, action):
+        total = 0.0
+        for _ in range(self.k):
+            obs, r, term, trunc, info = self.env.step(action)
+            total += float(r)
+            if term or trunc:
+                break
+        return obs, total, term, trunc, info
+
+
+class ScaleObservation(gym.ObservationWrapper):
+    """Divide each field by its device scale and clip to ±10 (fixed, not running statistics)."""
+
+    def __init__(self, env: gym.Env):
+        super().__init__(env)
+        preset, fields = _unwrapped_contract(env, "scale_obs")
+        self.scale = obs_scales(fields, preset)
+        n = len(fields)
+        self.observation_space = gym.spaces.Box(-CLIP, CLIP, (n,), np.float32)
+
+    def observation(self, obs):
+        return scale(obs, self.scale)
+
+
+def scale(obs: np.ndarray, s: np.ndarray) -> np.ndarray:
+    return np.clip(np.asarray(obs, dtype=np.float64) / s, -CLIP, CLIP).astype(np.float32)
+
+
+class HistoryObservation(gym.Wrapper):
+    """Concatenate the last ``n`` observations (oldest first); filled with the first at reset."""
+
+    def __init__(self, env: gym.Env, n: int):
+        super().__init__(env)
+        self.hist = History(n)
+        sp = env.observation_space
+        self.observation_space = gym.spaces.Box(np.tile(sp.low, n), np.tile(sp.high, n),
+                                                (sp.shape[0] * n,), np.float32)
+
+    def reset(self, **kw):
+        obs, info = self.env.reset(**kw)
+        return self.hist.reset(np.asarray(obs, dtype=np.float32)), info
+
+    def step(self, action):
+        obs, r, term, trunc, info = self.env.step(action)
+        return self.hist.push(np.asarray(obs, dtype=np.float32)), r, term, trunc, info
+
+
+class CurriculumWrapper(gym.Wrapper):
+    """Widen the stiffness range passed as ``reset(options={"stiffness_range": [lo, hi]})``.
+
+    At env step s the range is the geometric sub-range of the full [lo, hi] around its
+    geometric centre covering ``start + (1 - start) * min(1, s / steps)`` of its log-width.
+    Steps are counted by this wrapper (per env instance)."""
+
+    def __init__(self, env: gym.Env, params, full_range: tuple[float, float]):
+        super().__init__(env)
+        self.p = params
+        self.lo, self.hi = float(full_range[0]), float(full_range[1])
+        self.steps = 0
+
+    def current_range(self) -> tuple[float, float]:
+        frac = self.p.start_fraction + (1 - self.p.start_fraction) * min(
+            1.0, self.steps / max(self.p.steps, 1))
+        c = 0.5 * (math.log(self.lo) + math.log(self.hi))
+        h = 0.5 * frac * (math.log(self.hi) - math.log(self.lo))
+        return math.exp(c - h), math.exp(c + h)
+
+    def reset(self, *, seed=None, options=None):
+        options = dict(options or {})
+        options.setdefault("stiffness_range", list(self.current_range()))
+        return self.env.reset(seed=seed, options=options)
+
+    def step(self, action):
+        self.steps += 1
+        return self.env.step(action)
+
+
+def wrap_env(env: gym.Env, wp) -> gym.Env:
+    """Apply the configured wrappers (``WrapperParams``) in the documented order."""
+    if wp.action.mode == "brake_fraction":
+        env = PartitionAction(env, wp.action)
+    elif wp.action.measured_brake or wp.action.motor != "complement":
+        raise ConfigError("wrappers: action: motor/measured_brake apply to mode brake_fraction")
+    if wp.curriculum.steps > 0:
+        rng = _stiffness_range(env)
+        env = CurriculumWrapper(env, wp.curriculum, rng)
+    if wp.action_repeat > 1:
+        env = ActionRepeat(env, wp.action_repeat)
+    if wp.scale_obs:
+        env = ScaleObservation(env)
+    if wp.history > 1:
+        env = HistoryObservation(env, wp.history)
+    return env
+
+
+def _stiffness_range(env: gym.Env) -> tuple[float, float]:
+    u = env.unwrapped
+    it = getattr(u, "interaction", None)
+    vp = getattr(it, "virtual_params", None)
+    if vp is None or vp.kind != "unknown_stiffness":
+        raise ConfigError("wrappers: curriculum: needs an env with a stiffness range "
+                          "(virtual kind unknown_stiffness, e.g. HybridUnknownStiffness-v0)")
+    return tuple(vp.stiffness_range)
+
+
+# ---------------------------------------------------------------------------- agent as policy
+class AgentPolicy:
+    """A trained SB3 model + its wrappers as a policy on the bare env.
+
+    ``predict(obs)`` takes the env's raw observation and returns the env's action, mirroring
+    :func:`wrap_env` exactly (same transforms; decisions every ``action_repeat`` ticks), so
+    evaluation code treats agents like the baselines. Call ``reset()`` at each episode start
+    (or pass ``episode_start=True``)."""
+
+    def __init__(self, model, wp, fields: tuple[str, ...], preset, name: str = "agent"):
+        self.model = model
+        self.name = name
+        self.wp = wp
+        self.partition = Partition(fields, preset, wp.action) \
+            if wp.action.mode == "brake_fraction" else None
+        self.scale = obs_scales(fields, preset) if wp.scale_obs else None
+        self.hist = History(wp.history) if wp.history > 1 else None
+        self.recurrent = hasattr(model, "policy") and "Recurrent" in type(model.policy).__name__
+        self.reset()
+
+    def reset(self) -> None:
+        self._started = False
+        self._tick = 0
+        self._agent_action = None
+        self._state = None
+
+    def _agent_obs(self, obs: np.ndarray, first: bool) -> np.ndarray:
+        o = np.asarray(obs, dtype=np.float32)
+        if self.scale is not None:
+            o = scale(o, self.scale)
+        if self.hist is not None:
+            o = self.hist.reset(o) if first else self.hist.push(o)
+        return o
+
+    def predict(self, observation, state: Any = None, episode_start=None,
+                deterministic: bool = True):
+        obs = np.asarray(observation)
+        if episode_start is not None and bool(np.any(episode_start)):
+            self.reset()
+        first = not self._started
+        if first or self._tick % self.wp.action_repeat == 0:
+            o = self._agent_obs(obs, first)
+            if self.recurrent:
+                a, self._state = self.model.predict(o, state=self._state,
+                                                    episode_start=np.array([first]),
+                                                    deterministic=deterministic)
+            else:
+                a, _ = self.model.predict(o, deterministic=deterministic)
+            self._agent_action = np.asarray(a, dtype=np.float32).reshape(-1)
+            self._started = True
+        self._tick += 1
+        a = self._agent_action
+        if self.partition is not None:
+            a = self.partition(a, obs)
+        return np.asarray(a, dtype=np.float32), state
