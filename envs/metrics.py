@@ -35,3 +35,45 @@ def brake_engaged(capacity: float, rated_torque: float, drag: float = 0.0) -> bo
 def chatter_term(engaged: bool, was_engaged: bool) -> float:
     """1 for an engage/disengage transition of the brake this tick, else 0."""
     return 1.0 if engaged != was_engaged else 0.0
+
+
+# ------------------------------------------------------------------ energy and reward scaling
+REWARD_TERMS = ("rendering", "stiction", "chatter", "energy")
+
+# ASSUMPTION: one engage/disengage transition of the brake costs as much as 0.1 s of rendering
+# error equal to the rated brake torque (so ~10 transitions in one press are "O(1)-bad").
+CHATTER_COST = 0.1
+
+
+def energy_term(motor_copper: float, brake_copper: float) -> float:
+    """Electrical energy dissipated over a tick [J]: motor armature plus brake coil I²R losses."""
+    return motor_copper + brake_copper
+
+
+def reference_power(preset) -> float:
+    """Both actuators at full current [W]: R_m I_max² + R_coil I_rated² (energy normaliser)."""
+    m, b = preset.motor, preset.brake
+    return m.resistance * m.max_current ** 2 + b.coil_resistance * b.rated_current ** 2
+
+
+def reward_scales(preset) -> dict[str, float]:
+    """Factors that turn the per-tick terms into O(1)-per-episode reward terms.
+
+    rendering (tau_r - tau_d)² and stiction |tau_b| are normalised by the rated brake torque and
+    integrated over the tick (x dt), so an error equal to the rated torque held for 1 s costs 1;
+    chatter counts transitions at :data:`CHATTER_COST` each; energy [J] is divided by
+    :func:`reference_power` x 1 s.
+    """
+    tn = preset.brake.rated_torque
+    dt = preset.dt
+    return {"rendering": dt / (tn * tn), "stiction": dt / tn, "chatter": CHATTER_COST,
+            "energy": 1.0 / reference_power(preset)}
+
+
+def episode_sums(steps) -> dict[str, float]:
+    """Sum each reward term over an iterable of per-step mappings (e.g. the env's infos)."""
+    out = dict.fromkeys(REWARD_TERMS, 0.0)
+    for s in steps:
+        for k in REWARD_TERMS:
+            out[k] += s[k]
+    return out

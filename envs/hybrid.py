@@ -1,0 +1,506 @@
+"""Gymnasium environment for the rotary hybrid (brake + motor) haptic device (DESIGN §1-§4).
+
+One step is one control tick of the device preset; one episode is one scripted interaction
+(approach, press, hold, release) of a randomized user with a virtual wall, spring, button or
+wall of unknown stiffness. The agent is the torque partitioner: each tick it splits the desired
+torque between the brake and the motor.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any, Mapping
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from .device.device import _GET_ANGLE, _GET_W
+from .interaction import Interaction, make_interaction
+from .metrics import (REWARD_TERMS, brake_engaged, chatter_term, energy_term, rendering_term,
+                      reward_scales, stiction_term)
+from .presets import DevicePreset, load_preset
+from .spaces import ALL_OBS_FIELDS, action_to_commands, observation_fields
+from .users import UserParams
+from .validation import ConfigError, build
+from .virtual import VirtualEnvironment, VirtualParams
+
+# ASSUMPTION: the default UserParams torques (press 0.05-0.09 N·m, ...) are sized for the
+# rossa_loadcell device (110 mN·m brake, seed 001 §III); on other presets the scripted user
+# presses with the same share of the brake's rated torque.
+USER_TORQUE_REFERENCE = 0.110  # N·m
+_USER_TORQUE_KEYS = ("approach_torque", "press_torque", "pull_torque")
+_STIFFNESS_KINDS = ("wall", "spring")
+_CONTACT_PHASES = frozenset(("press", "hold", "release"))
+_SENSORS = ("device", "light")
+_KWARGS = ("preset", "virtual", "user", "sensors", "sensor_noise", "control_rate", "substeps",
+           "reward_weights", "stiffness_range", "record_trace", "render_mode")
+_OPTIONS = ("stiffness", "user")
+
+
+def default_stiffness_range(preset: DevicePreset) -> tuple[float, float]:
+    """Per-episode wall/spring stiffness range [N·m/rad] for a preset.
+
+    The preset's published walls when it has them (rossa_loadcell: 0.4 and 0.8 N·m/rad, seed 001
+    §III); the button's K1 to the hybrid transition stiffness (seed 000: 2 to 20 N/mm, Fig. 10 and
+    §I.C) at the moment arm for dills_particle; otherwise (ASSUMPTION) the seed 001 walls scaled
+    by the brake's rated torque relative to 110 mN·m.
+    """
+    pub = preset.published or {}
+    walls = pub.get("walls_N_m_per_rad")
+    if walls:
+        return float(min(walls)), float(max(walls))
+    trans = pub.get("hybrid_transition_N_per_mm")
+    if trans:
+        r2 = preset.moment_arm ** 2
+        return 2.0e3 * r2, float(min(trans)) * 1e3 * r2
+    s = preset.brake.rated_torque / USER_TORQUE_REFERENCE
+    return 0.4 * s, 0.8 * s
+
+
+def _check_range(value: Any, where: str) -> tuple[float, float]:
+    if (isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value)):
+        raise ConfigError(f"{where}: expected [lo, hi] in N·m/rad with 0 < lo <= hi, got {value!r}")
+    lo, hi = float(value[0]), float(value[1])
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
+        raise ConfigError(f"{where}: expected [lo, hi] in N·m/rad with 0 < lo <= hi, got {value!r}")
+    return lo, hi
+
+
+class HybridEnv(gym.Env):
+    """
+    ## Description
+
+    A 1-DOF rotary haptic device with a particle/MR **brake** and a DC **motor** in parallel on one
+    shaft (DESIGN §3), sampled by a controller at the preset's control rate (1-5 kHz) with
+    zero-order hold. A scripted user's hand (a damped spring on the handle) approaches a virtual
+    object, presses, holds and releases it (the force falls *before* the motion reverses, seed
+    001). Each tick the virtual object gives a desired torque `tau_d`; the agent decides how much
+    of it the brake and the motor render. The brake can only resist: it makes stiff, stable,
+    cheap walls but sticks when the user wants out (stiction) and lags its command (coil
+    dynamics); the motor renders any sign but costs energy and is limited in stiffness by
+    sampled-data stability. pymunk integrates the rotor and the hand.
+
+    ## Action Space
+
+    `Box(-1, 1, (2,), float32)`, mapped by `hapticgym.envs.spaces.action_to_commands`:
+
+    | Num | Action | Min | Max | Maps to |
+    |-----|--------|-----|-----|---------|
+    | 0   | brake  | -1  | 1   | brake torque request `(a + 1)/2 * rated_torque` [N·m], always >= 0 |
+    | 1   | motor  | -1  | 1   | motor output torque `a * max_output_torque` [N·m] (current drive) or voltage `a * max_voltage` [V] |
+
+    The device physics decides what the brake actually does (coil lag, Karnopp stick, Dahl
+    hysteresis). Out-of-range actions are clipped and flagged (`info["action_clipped"]`);
+    NaN/inf actions raise `ValueError`.
+
+    ## Observation Space
+
+    `Box(float32)` of the fields `env.unwrapped.obs_fields` (SI units), those the preset's device
+    measures (`hapticgym.envs.spaces.observation_fields`; `sensors="light"` keeps only encoder,
+    currents and the last action). Values are clipped to the bounds below (a value at a bound
+    means the simulation is leaving its valid range and the episode terminates).
+
+    | Field         | Unit  | Bound (±)                                  | Present |
+    |---------------|-------|--------------------------------------------|---------|
+    | theta         | rad   | mechanics.max_angle                         | always (encoder, quantized) |
+    | omega         | rad/s | mechanics.max_speed                         | always (filtered backward difference) |
+    | tau_d         | N·m   | max desired torque in the valid range       | always (virtual object at measured theta, omega) |
+    | brake_torque  | N·m   | 2 x brake capacity + offset + 6 sigma noise | presets with a brake-torque sensor / drum load cell |
+    | user_torque   | N·m   | 10 x (rated brake + peak motor torque)      | presets with a handle torque transducer (rossa_mr) |
+    | brake_current | A     | 2 x max(rated current, supply / coil R)     | always |
+    | motor_current | A     | motor.max_current                           | always |
+    | last_brake    | -     | 1                                           | always (previous action) |
+    | last_motor    | -     | 1                                           | always (previous action) |
+
+    Privileged ground truth is only in `info`: `tau_user` (true user intent torque), `tau_grip`
+    (hand-handle torque), `tau_brake`, `tau_motor` (true actuator torques on the rotor, last
+    substep), `tau_d` (the desired torque the action answered), `brake_cmd`, `motor_cmd`,
+    `brake_capacity`, `theta`, `omega` (true state), `phase`, `contact`, `action_clipped`,
+    the four reward terms, `termination_reason` (None or a string) and, on the last step,
+    `episode_sums` (each term summed over the episode).
+
+    ## Rewards
+
+    `r = -(w_rendering * rendering + w_stiction * stiction + w_chatter * chatter + w_energy * energy)`
+    with the per-tick terms of `hapticgym.envs.metrics` scaled by `metrics.reward_scales`:
+
+    | Term      | Per tick                                                          | Scale |
+    |-----------|-------------------------------------------------------------------|-------|
+    | rendering | `(tau_b + tau_m - tau_d)^2` (free space included: transparency)    | `dt / rated_torque^2` |
+    | stiction  | brake torque opposing `tau_d` (`|tau_b|` when `tau_d = 0`)         | `dt / rated_torque` |
+    | chatter   | 1 for a brake engage/disengage transition                          | 0.1 (ASSUMPTION) |
+    | energy    | motor + brake-coil copper losses `R i^2 dt` [J]                     | `1 / (R_m I_max^2 + R_c I_rated^2)` |
+
+    So an error equal to the rated brake torque held for 1 s costs 1: episode sums are O(1).
+    Weights default to 1 (`reward_weights={"energy": 0.1, ...}`).
+
+    ## Starting State
+
+    The handle rests 0.02 rad outside the virtual object's surface (`virtual.position`), hand and
+    handle at rest, actuators off. Per episode, from the seeded `np_random`: the user (hand
+    impedance x U(0.8, 1.25), approach/press/pull torques, ramp/hold/release durations: the
+    ranges of `UserParams`, torques scaled to the preset's brake), the wall/spring stiffness
+    log-uniform in `stiffness_range` (default `default_stiffness_range(preset)`; a fixed
+    `virtual={"stiffness": K}` disables the draw) and, for `unknown_stiffness`, K log-uniform in
+    `virtual.stiffness_range`. `reset(options={"stiffness": K, "user": {...}})` fixes them for
+    one episode.
+
+    ## Episode End
+
+    * Truncation: the user's protocol ends (exit phase over; at most approach timeout + ramp +
+      hold + release + exit time, 1.3-3.5 s with the defaults).
+    * Termination: the true state leaves the valid range, `|theta| > mechanics.max_angle` or
+      `|omega| > mechanics.max_speed` or non-finite (instability blow-up);
+      `info["termination_reason"]` says which.
+
+    ## Arguments
+
+    | kwarg            | default | meaning |
+    |------------------|---------|---------|
+    | `preset`         | `"rossa_loadcell"` | device preset name, YAML path or `DevicePreset` |
+    | `virtual`        | `{"kind": "wall"}` | `VirtualParams` mapping (kind wall/spring/damper/button/unknown_stiffness/free, stiffness, damping, position, ...) |
+    | `user`           | `{}` | `UserParams` mapping (protocol and per-episode ranges) |
+    | `sensors`        | `"device"` | `"device"` (the preset's sensors) or `"light"` (encoder + currents) |
+    | `sensor_noise`   | `True` | `False` zeroes the torque-sensor noise |
+    | `control_rate`   | preset | controller rate override [Hz] |
+    | `substeps`       | preset | physics substeps per tick |
+    | `reward_weights` | all 1 | mapping term -> weight >= 0 |
+    | `stiffness_range`| preset | `[lo, hi]` N·m/rad for wall/spring |
+    | `record_trace`   | `False` | keep a per-tick trace; `env.unwrapped.save_trace("t.png")` |
+    | `render_mode`    | `None` | `"rgb_array"`: handle, wall and torque bars |
+
+    Invalid kwargs raise one `ConfigError` (a `ValueError`) naming the key and allowed range.
+
+    ```python
+    >>> import gymnasium as gym
+    >>> import hapticgym.envs
+    >>> env = gym.make("hapticgym/HybridWall-v0", preset="rossa_loadcell",
+    ...                reward_weights={"energy": 0.1}, sensor_noise=False)
+    >>> obs, info = env.reset(seed=0)
+    >>> env.unwrapped.obs_fields
+    ('theta', 'omega', 'tau_d', 'brake_torque', 'brake_current', 'motor_current', 'last_brake', 'last_motor')
+
+    ```
+
+    ## Version History
+
+    * v0: initial release.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(self, preset: str | DevicePreset = "rossa_loadcell",
+                 virtual: Mapping[str, Any] | None = None, user: Mapping[str, Any] | None = None,
+                 sensors: str = "device", sensor_noise: bool = True,
+                 control_rate: float | None = None, substeps: int | None = None,
+                 reward_weights: Mapping[str, float] | None = None,
+                 stiffness_range: tuple[float, float] | None = None, record_trace: bool = False,
+                 render_mode: str | None = None, **unknown: Any):
+        if unknown:
+            key = sorted(unknown)[0]
+            raise ConfigError(f"HybridEnv: unknown kwarg {key!r}; allowed: " + ", ".join(_KWARGS))
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ConfigError(f"HybridEnv: render_mode: must be None or 'rgb_array', "
+                              f"got {render_mode!r}")
+        if sensors not in _SENSORS:
+            raise ConfigError(f"HybridEnv: sensors: must be one of 'device', 'light', "
+                              f"got {sensors!r}")
+        for name, flag in (("sensor_noise", sensor_noise), ("record_trace", record_trace)):
+            if not isinstance(flag, bool):
+                raise ConfigError(f"HybridEnv: {name}: expected true or false, got {flag!r}")
+        self.render_mode = render_mode
+        self.preset = self._build_preset(preset, sensor_noise, control_rate, substeps)
+        if not isinstance(virtual, (Mapping, type(None))):
+            raise ConfigError(f"HybridEnv: virtual: expected a mapping, got {virtual!r}")
+        vmap = dict(virtual) if virtual is not None else {"kind": "wall"}
+        vparams = build(VirtualParams, vmap, "HybridEnv: virtual")
+        self.user_params = self._build_user(user, "HybridEnv: user")
+        self.interaction: Interaction = make_interaction(self.preset, vparams, self.user_params)
+        self.virtual_params = self.interaction.virtual_params
+        kind = self.virtual_params.kind
+        if stiffness_range is not None:
+            self.stiffness_range: tuple[float, float] | None = _check_range(
+                stiffness_range, "HybridEnv: stiffness_range")
+        elif kind in _STIFFNESS_KINDS and "stiffness" not in vmap:
+            self.stiffness_range = default_stiffness_range(self.preset)
+        else:
+            self.stiffness_range = None
+        if self.stiffness_range is not None and kind not in _STIFFNESS_KINDS:
+            raise ConfigError(f"HybridEnv: stiffness_range: only for virtual kind wall or spring, "
+                              f"got kind {kind!r} (unknown_stiffness: virtual.stiffness_range)")
+        self.reward_weights = self._build_weights(reward_weights)
+        self.reward_scales = reward_scales(self.preset)
+        self.sensors_mode = sensors
+        self.obs_fields: tuple[str, ...] = observation_fields(self.preset, sensors)
+        self._has_bt = "brake_torque" in self.obs_fields
+        self._has_ut = "user_torque" in self.obs_fields
+        lo, hi = self._obs_bounds()
+        self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self._obs_lo, self._obs_hi = lo, hi
+        self.record_trace = record_trace
+        self._trace = None
+        self._episode_stiffness = self.interaction.virtual.stiffness
+        self._needs_reset = True
+        self._last_info: dict[str, Any] = {}
+
+    # ------------------------------------------------------------------ configuration
+    @staticmethod
+    def _build_preset(preset, sensor_noise: bool, control_rate, substeps) -> DevicePreset:
+        if isinstance(preset, DevicePreset):
+            p = preset
+        elif isinstance(preset, str):
+            p = load_preset(preset)
+        else:
+            raise ConfigError(f"HybridEnv: preset: expected a preset name, YAML path or "
+                              f"DevicePreset, got {preset!r}")
+        over = {}
+        if control_rate is not None:
+            over["control_rate"] = control_rate
+        if substeps is not None:
+            over["substeps"] = substeps
+        if over:
+            checked = build(DevicePreset, over, "HybridEnv")  # ranges of DevicePreset
+            p = dataclasses.replace(p, **{k: getattr(checked, k) for k in over})
+        if not sensor_noise:
+            p = dataclasses.replace(p, sensors=dataclasses.replace(
+                p.sensors, torque_sensor_noise=0.0, user_torque_noise=0.0))
+        return p
+
+    def _build_user(self, user, where: str, base: UserParams | None = None) -> UserParams:
+        if user is not None and not isinstance(user, Mapping):
+            raise ConfigError(f"{where}: expected a mapping, got {user!r}")
+        umap = dict(user or {})
+        if base is not None:
+            merged = {f.name: getattr(base, f.name) for f in dataclasses.fields(base)}
+            merged.update(umap)
+            return build(UserParams, merged, where)
+        s = self.preset.brake.rated_torque / USER_TORQUE_REFERENCE
+        if s != 1.0:
+            for k in _USER_TORQUE_KEYS:
+                if k not in umap:
+                    umap[k] = tuple(v * s for v in getattr(UserParams, k))
+        return build(UserParams, umap, where)
+
+    @staticmethod
+    def _build_weights(weights) -> dict[str, float]:
+        out = dict.fromkeys(REWARD_TERMS, 1.0)
+        if weights is None:
+            return out
+        if not isinstance(weights, Mapping):
+            raise ConfigError(f"HybridEnv: reward_weights: expected a mapping term -> weight, "
+                              f"got {weights!r}")
+        for k, v in weights.items():
+            if k not in out:
+                raise ConfigError(f"HybridEnv: reward_weights: unknown term {k!r}; allowed: "
+                                  + ", ".join(REWARD_TERMS))
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not (
+                    math.isfinite(v) and v >= 0.0):
+                raise ConfigError(f"HybridEnv: reward_weights: {k}: must be a number in "
+                                  f"[0, inf), got {v!r}")
+            out[k] = float(v)
+        return out
+
+    def _tau_d_bound(self) -> float:
+        """Largest |tau_d| [N·m] the virtual object asks for with |theta| <= max_angle,
+        |omega| <= max_speed (the valid range), at the largest stiffness it can draw."""
+        p, m = self.virtual_params, self.preset.mechanics
+        depth = m.max_angle + abs(p.position) + 0.01
+        kmax = p.stiffness
+        if self.stiffness_range is not None:
+            kmax = max(kmax, self.stiffness_range[1])
+        if p.kind == "unknown_stiffness":
+            kmax = max(kmax, p.stiffness_range[1]) * (1.0 + p.hardening * depth * depth)
+        damp = abs(p.damping) * m.max_speed * 1.01
+        if p.kind in ("wall", "spring", "unknown_stiffness"):
+            bound = kmax * depth + damp
+        elif p.kind == "button":
+            venv = VirtualEnvironment(p)
+            bound = venv.button_force(depth * p.moment_arm) * p.moment_arm + damp
+        else:
+            bound = damp
+        return max(bound, self.preset.brake.rated_torque)
+
+    def _obs_bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        pr = self.preset
+        b, mo, s, m = pr.brake, pr.motor, pr.sensors, pr.mechanics
+        cap = b.rated_torque * (1.0 + b.magnetic_hysteresis_width) + b.drag_torque
+        bounds = {
+            "theta": m.max_angle,
+            "omega": m.max_speed,
+            "tau_d": self._tau_d_bound(),
+            "brake_torque": 2.0 * cap + abs(s.torque_sensor_offset) + 6.0 * s.torque_sensor_noise,
+            "user_torque": 10.0 * (b.rated_torque + mo.max_output_torque),
+            "brake_current": 2.0 * max(b.rated_current, b.amp_max_voltage / b.coil_resistance),
+            "motor_current": mo.max_current,
+            "last_brake": 1.0,
+            "last_motor": 1.0,
+        }
+        assert set(bounds) == set(ALL_OBS_FIELDS)
+        hi = np.array([bounds[f] for f in self.obs_fields], dtype=np.float32)
+        return -hi, hi
+
+    # ------------------------------------------------------------------ gymnasium API
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        rng = self.np_random
+        it = self.interaction
+        stiffness = None
+        user_params = self.user_params
+        if options:
+            if not isinstance(options, Mapping):
+                raise ConfigError(f"reset options: expected a mapping, got {options!r}")
+            bad = sorted(set(options) - set(_OPTIONS))
+            if bad:
+                raise ConfigError(f"reset options: unknown key {bad[0]!r}; allowed: "
+                                  + ", ".join(_OPTIONS))
+            if options.get("stiffness") is not None:
+                k = options["stiffness"]
+                if isinstance(k, bool) or not isinstance(k, (int, float)) or not (
+                        math.isfinite(k) and k >= 0):
+                    raise ConfigError(f"reset options: stiffness: must be a number in [0, inf) "
+                                      f"N·m/rad, got {k!r}")
+                stiffness = float(k)
+            if options.get("user"):
+                user_params = self._build_user(options["user"], "reset options: user",
+                                               base=self.user_params)
+        if stiffness is None and self.stiffness_range is not None:
+            lo, hi = self.stiffness_range
+            stiffness = lo if lo == hi else math.exp(rng.uniform(math.log(lo), math.log(hi)))
+        it.user_params = user_params
+        it.reset(rng)
+        if stiffness is not None:
+            it.virtual.stiffness = stiffness
+            it.tau_d = it.virtual.torque(it.device.sensors.theta, 0.0)
+        self._episode_stiffness = it.virtual.stiffness
+        dev = it.device
+        self._dev, self._user, self._virtual = dev, it.user, it.virtual
+        self._was_engaged = brake_engaged(dev.brake.capacity, self.preset.brake.rated_torque,
+                                          dev.brake.drag)
+        self._mc, self._bc = dev.motor_copper, dev.brake_copper
+        self._sums = [0.0, 0.0, 0.0, 0.0]
+        self._needs_reset = False
+        self._trace = None
+        if self.record_trace:
+            from .trace import TraceRecorder
+            self._trace = TraceRecorder()
+        info = {"stiffness": self._episode_stiffness, "phase": it.user.phase,
+                "max_duration": it.user.max_duration, "press_torque": it.user.press,
+                "tau_d": it.tau_d}
+        self._last_info = info
+        self._last_cmd = (0.0, 0.0)
+        return self._observation(-1.0, 0.0), dict(info)
+
+    def _observation(self, a_b: float, a_m: float) -> np.ndarray:
+        it = self.interaction
+        s = it.device.sensors
+        vals = [s.theta, s.velocity, it.tau_d]
+        if self._has_bt:
+            vals.append(s.brake_torque)
+        if self._has_ut:
+            vals.append(s.user_torque)
+        vals.extend((it.device.brake.current, it.device.motor.current, a_b, a_m))
+        obs = np.array(vals, dtype=np.float32)
+        _minimum(obs, self._obs_hi, out=obs)
+        _maximum(obs, self._obs_lo, out=obs)
+        return obs
+
+    def step(self, action):
+        if self._needs_reset:
+            raise RuntimeError("HybridEnv: call reset() before step() (and after an episode "
+                               "ends)")
+        if type(action) is np.ndarray and action.shape == (2,):
+            a_b, a_m = action.tolist()
+        else:
+            arr = np.asarray(action, dtype=np.float64)
+            if arr.shape != (2,):
+                raise ValueError(f"HybridEnv: action must have shape (2,) = (brake, motor), "
+                                 f"got shape {arr.shape}")
+            a_b, a_m = arr.tolist()
+        if not (a_b - a_b == 0.0 and a_m - a_m == 0.0):  # NaN or inf
+            raise ValueError(f"HybridEnv: action must be finite, got {action!r}")
+        clipped = False
+        if a_b > 1.0 or a_b < -1.0:
+            a_b = 1.0 if a_b > 1.0 else -1.0
+            clipped = True
+        if a_m > 1.0 or a_m < -1.0:
+            a_m = 1.0 if a_m > 1.0 else -1.0
+            clipped = True
+        preset = self.preset
+        brake_cmd, motor_cmd = action_to_commands(a_b, a_m, preset)
+        it = self.interaction
+        dev, user = self._dev, self._user
+        tau_d = it.tau_d  # the desired torque this action answers
+        it.tick(brake_cmd, motor_cmd)
+        tau_b, tau_m = dev.tau_brake, dev.tau_motor
+        brake = dev.brake
+        sc, w = self.reward_scales, self.reward_weights
+        rend = rendering_term(tau_b + tau_m, tau_d) * sc["rendering"]
+        stic = stiction_term(tau_b, tau_d) * sc["stiction"]
+        engaged = brake_engaged(brake.capacity, preset.brake.rated_torque, brake.drag)
+        chat = chatter_term(engaged, self._was_engaged) * sc["chatter"]
+        self._was_engaged = engaged
+        mc, bc = dev.motor_copper, dev.brake_copper
+        en = energy_term(mc - self._mc, bc - self._bc) * sc["energy"]
+        self._mc, self._bc = mc, bc
+        reward = -(w["rendering"] * rend + w["stiction"] * stic + w["chatter"] * chat
+                   + w["energy"] * en)
+        sums = self._sums
+        sums[0] += rend
+        sums[1] += stic
+        sums[2] += chat
+        sums[3] += en
+        rb = dev._rb
+        th, om = _GET_ANGLE(rb), _GET_W(rb)
+        mech = preset.mechanics
+        reason = None
+        if not (-mech.max_angle <= th <= mech.max_angle):
+            reason = "angle out of range" if th == th else "non-finite state"
+        elif not (-mech.max_speed <= om <= mech.max_speed):
+            reason = "speed out of range" if om == om else "non-finite state"
+        terminated = reason is not None
+        truncated = user.done and not terminated
+        phase = user.phase
+        info = {"tau_user": user.force, "tau_grip": dev.tau_grip, "tau_brake": tau_b,
+                "tau_motor": tau_m, "tau_d": tau_d, "brake_cmd": brake_cmd,
+                "motor_cmd": motor_cmd, "brake_capacity": brake.capacity, "theta": th,
+                "omega": om, "phase": phase,
+                "contact": tau_d != 0.0 or phase in _CONTACT_PHASES,
+                "rendering": rend, "stiction": stic, "chatter": chat, "energy": en,
+                "action_clipped": clipped, "termination_reason": reason}
+        if terminated or truncated:
+            info["episode_sums"] = dict(zip(REWARD_TERMS, sums))
+            self._needs_reset = True
+        if self._trace is not None:
+            self._trace.record(it, brake_cmd, motor_cmd, tau_d)
+        self._last_info = info
+        return self._observation(a_b, a_m), reward, terminated, truncated, info
+
+    # ------------------------------------------------------------------ rendering
+    def render(self):
+        if self.render_mode is None:
+            gym.logger.warn("HybridEnv.render() called without render_mode; use "
+                            "gym.make(..., render_mode='rgb_array')")
+            return None
+        from .render import draw_frame
+        return draw_frame(self)
+
+    def save_trace(self, path, title: str | None = None) -> None:
+        """Write the PNG trace plot of the current/last episode (needs ``record_trace=True``)."""
+        if self._trace is None:
+            raise ConfigError("HybridEnv.save_trace: make the env with record_trace=True and "
+                              "run an episode first")
+        from .render import save_trace_png
+        save_trace_png(self, path, title)
+
+    @property
+    def episode_stiffness(self) -> float:
+        """Stiffness [N·m/rad] of the virtual object in this episode."""
+        return self._episode_stiffness
+
+
+_minimum = np.minimum
+_maximum = np.maximum

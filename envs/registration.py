@@ -1,0 +1,46 @@
+"""Registration of the hapticgym environments with Gymnasium (lazy, idempotent).
+
+String entry points only: nothing heavy is imported until ``gym.make``. ``import hapticgym.envs``
+calls :func:`register_envs`; ``gym.make("hapticgym.envs:hapticgym/HybridWall-v0")`` works too.
+
+| id                                  | preset          | virtual object |
+|-------------------------------------|-----------------|----------------|
+| hapticgym/HybridWall-v0             | rossa_loadcell  | unilateral wall, K ~ log-U(0.4, 0.8) N·m/rad (seed 001 §III) |
+| hapticgym/HybridSpring-v0           | rossa_loadcell  | bilateral spring about the wall position, same K range |
+| hapticgym/HybridButton-v0           | dills_particle  | button of seed 000 Fig. 10 (the paper's own demonstration) |
+| hapticgym/HybridUnknownStiffness-v0 | rossa_loadcell  | wall of unknown K ~ log-U(0.2, 2.0) N·m/rad (seed 000 appendix B) |
+| hapticgym/HybridFreeSpace-v0        | rossa_loadcell  | free space, sinusoidal user motion (transparency) |
+"""
+
+from __future__ import annotations
+
+from gymnasium.envs.registration import register, registry
+
+HYBRID_ENTRY = "hapticgym.envs.hybrid:HybridEnv"
+
+ENVS: dict[str, dict] = {
+    "hapticgym/HybridWall-v0": {"entry_point": HYBRID_ENTRY,
+                                "kwargs": {"preset": "rossa_loadcell",
+                                           "virtual": {"kind": "wall"}}},
+    "hapticgym/HybridSpring-v0": {"entry_point": HYBRID_ENTRY,
+                                  "kwargs": {"preset": "rossa_loadcell",
+                                             "virtual": {"kind": "spring"}}},
+    "hapticgym/HybridButton-v0": {"entry_point": HYBRID_ENTRY,
+                                  "kwargs": {"preset": "dills_particle",
+                                             "virtual": {"kind": "button"}}},
+    "hapticgym/HybridUnknownStiffness-v0": {"entry_point": HYBRID_ENTRY,
+                                            "kwargs": {"preset": "rossa_loadcell",
+                                                       "virtual": {"kind": "unknown_stiffness"}}},
+    "hapticgym/HybridFreeSpace-v0": {"entry_point": HYBRID_ENTRY,
+                                     "kwargs": {"preset": "rossa_loadcell",
+                                                "virtual": {"kind": "free"},
+                                                "user": {"protocol": "free_space"}}},
+    # the wearable cam device (issue: CamForearm) registers here once envs/cam_forearm.py exists
+}
+
+
+def register_envs() -> None:
+    """Register every hapticgym env id (a no-op for ids already registered)."""
+    for env_id, spec in ENVS.items():
+        if env_id not in registry:
+            register(id=env_id, **spec)
