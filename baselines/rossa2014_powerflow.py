@@ -1,0 +1,90 @@
+"""Interaction power flow partitioning (Rossa, Lozada, Micaelli; seed 002).
+
+Power P = (-M_h*) theta_dot* (seed 002 eq. 2; here M_h* = tau_d, the desired torque, and
+theta_dot* the controller's velocity estimate). Three variants:
+
+| name | brake gets abs(tau_d) when | otherwise |
+|---|---|---|
+| ``power_flow`` (eq. 3) | P >= 0 (times abs(sgn(theta_dot)): zero at rest) | motor tau_d |
+| ``power_flow_measurement`` (eq. 5) | P >= 0 and the user torque opposes tau_d with at least abs(tau_d) | motor tau_d |
+| ``power_flow_detection`` (eq. 6) | P >= 0 and a user torque is detected (abs(M_z) > threshold) | motor tau_d |
+
+Reading of the printed equations (the seed's slips): eq. 3 writes the brake torque as
+``M_z sgn(theta_dot)`` and eq. 5 ``M_z* sgn(theta_dot)``; from the text ("the brake is activated
+to dissipate energy", Fig. 3) the brake renders the desired torque, so its request is
+abs(tau_d) (a brake request is a magnitude). In eq. 3 the factor sgn(theta_dot) makes the brake
+torque zero at exactly zero velocity; ``zero_velocity`` sets the velocity below which the
+estimate counts as zero (default 0: only an exactly zero estimate). In eq. 5-6 the torque
+condition is what decides at zero velocity (seed 002 §3: "define the behavior of the system when
+the velocity is zero"), so there the request is abs(tau_d). ``M_z >= M_h`` of eq. 5 is read with
+signs: the user pushes against tau_d, -sgn(tau_d) M_z >= abs(tau_d).
+
+The user torque M_z is the series transducer "between the handle and the brake" (seed 002 §2),
+the observation field ``user_torque`` (positive pushes towards +theta).
+"""
+
+from __future__ import annotations
+
+from .base import Partitioner, power, sgn
+
+
+class PowerFlow(Partitioner):
+    """Seed 002 eq. 3: brake when P >= 0, motor when P < 0."""
+
+    name = "power_flow"
+    paper = "seed 002 eq. 3"
+
+    def __init__(self, preset, obs_fields=None, zero_velocity: float = 0.0):
+        self.zero_velocity = float(zero_velocity)  # rad/s; default: exact zero only
+        super().__init__(preset, obs_fields)
+
+    def partition(self, o):
+        tau_d, w = o["tau_d"], o["omega"]
+        if power(tau_d, w) >= 0.0:
+            moving = abs(w) > self.zero_velocity
+            return (abs(tau_d) if moving else 0.0), 0.0
+        return 0.0, tau_d
+
+    def params(self):
+        return {"zero_velocity": self.zero_velocity}
+
+
+class PowerFlowMeasurement(Partitioner):
+    """Seed 002 eq. 5: keep the brake only while the measured user torque is at least the
+    desired torque (the user still pushes in); otherwise the motor renders tau_d."""
+
+    name = "power_flow_measurement"
+    paper = "seed 002 eq. 5"
+    requires = ("user_torque",)
+
+    def partition(self, o):
+        tau_d = o["tau_d"]
+        pushing = -sgn(tau_d) * o["user_torque"] >= abs(tau_d)
+        if power(tau_d, o["omega"]) >= 0.0 and pushing:
+            return abs(tau_d), 0.0
+        return 0.0, tau_d
+
+
+class PowerFlowDetection(Partitioner):
+    """Seed 002 eq. 6: keep the brake while any user torque is detected (M_z != 0), so the
+    transition waits until the user lets go (the "inherent delay" of seed 002 §4)."""
+
+    name = "power_flow_detection"
+    paper = "seed 002 eq. 6"
+    requires = ("user_torque",)
+
+    def __init__(self, preset, obs_fields=None, threshold: float = 0.005):
+        # ASSUMPTION: detection threshold 5 mN·m (1.25 % of the 400 mN·m brake, 5x the
+        # transducer noise of the rossa_mr preset); seed 002 only says "M_z != 0".
+        self.threshold = float(threshold)
+        super().__init__(preset, obs_fields)
+
+    def partition(self, o):
+        tau_d = o["tau_d"]
+        detected = abs(o["user_torque"]) > self.threshold
+        if power(tau_d, o["omega"]) >= 0.0 and detected:
+            return abs(tau_d), 0.0
+        return 0.0, tau_d
+
+    def params(self):
+        return {"threshold": self.threshold}

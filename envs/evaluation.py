@@ -1,0 +1,172 @@
+"""Evaluation protocol: run a policy on a hapticgym env for N seeded episodes, record the
+per-tick trace and compute the episode metrics of :mod:`hapticgym.envs.metrics`.
+
+A policy is anything with SB3's ``predict(obs, state=None, episode_start=None,
+deterministic=True) -> (action, state)`` (the baselines of :mod:`hapticgym.baselines` and SB3
+models alike); ``reset()`` is called at each episode start when the policy has one. Which
+metrics an episode gets depends on its user protocol: press-and-release episodes (wall, spring,
+button) get rendering, stiction, release and chatter metrics; free-space episodes get
+transparency; chirp episodes get the bandwidth against the ideal virtual spring.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any, Mapping
+
+import numpy as np
+
+from . import metrics as M
+from .trace import FIELDS, TraceRecorder
+
+# metric name -> (unit, better: "low" | "high" | "zero")
+METRICS: dict[str, tuple[str, str]] = {
+    "rendering_error": ("-", "low"),
+    "stiction_impulse": ("mN·m·s", "low"),
+    "stiction_peak": ("mN·m", "low"),
+    "release_delay": ("ms", "low"),
+    "stuck": ("share", "low"),
+    "chatter_rate": ("1/s", "low"),
+    "hf_share": ("%", "low"),
+    "motor_dissipation": ("share", "low"),
+    "energy": ("J", "low"),
+    "transparency": ("N", "low"),
+    "bandwidth": ("Hz", "high"),
+}
+# display scale from SI to the unit above
+SCALE = {"stiction_impulse": 1e3, "stiction_peak": 1e3, "release_delay": 1e3, "hf_share": 100.0}
+
+
+def make_env(env_id: str | None = None, **kwargs):
+    """A hapticgym env by registered id (``gym.make``) or from HybridEnv kwargs."""
+    import gymnasium as gym
+
+    from . import register_envs
+
+    register_envs()
+    if env_id is not None:
+        return gym.make(env_id, **kwargs)
+    from .hybrid import HybridEnv
+    return HybridEnv(**kwargs)
+
+
+@dataclass
+class Episode:
+    """One recorded episode: per-tick arrays (trace FIELDS + ``phase`` codes), the energy
+    bookkeeping and how it ended."""
+
+    data: dict[str, np.ndarray]
+    energy: dict[str, float]
+    protocol: str
+    stiffness: float
+    terminated: bool
+    reason: str | None
+    seed: int | None
+    info: dict[str, Any] = field(default_factory=dict)
+
+
+PHASE_CODE = {"approach": 0, "press": 1, "hold": 2, "release": 3, "exit": 4, "free": 5,
+              "drive": 6}
+
+
+def run_episode(env, policy, seed: int | None = None, options: Mapping | None = None,
+                max_steps: int | None = None) -> Episode:
+    """Run one episode of ``policy`` on ``env`` and record it."""
+    base = env.unwrapped
+    obs, info = env.reset(seed=seed, options=dict(options) if options else None)
+    if hasattr(policy, "reset"):
+        policy.reset()
+    it = base.interaction
+    rec = TraceRecorder()
+    phases: list[int] = []
+    state = None
+    start = True
+    terminated = truncated = False
+    n = 0
+    step_info: dict = {}
+    while not (terminated or truncated):
+        action, state = policy.predict(obs, state=state, episode_start=np.array([start]),
+                                       deterministic=True)
+        start = False
+        obs, _r, terminated, truncated, step_info = env.step(np.asarray(action).reshape(-1))
+        rec.record(it, step_info["brake_cmd"], step_info["motor_cmd"], step_info["tau_d"])
+        phases.append(PHASE_CODE.get(step_info["phase"], -1))
+        n += 1
+        if max_steps is not None and n >= max_steps:
+            break
+    data = rec.arrays() if rec.rows else {k: np.zeros(0) for k in FIELDS}
+    data["phase"] = np.asarray(phases, dtype=float)
+    return Episode(data=data, energy=M.energy(it.device), protocol=base.user_params.protocol,
+                   stiffness=float(getattr(base, "episode_stiffness", it.virtual.stiffness)),
+                   terminated=bool(terminated), reason=step_info.get("termination_reason"),
+                   seed=seed, info=dict(info))
+
+
+def episode_metrics(ep: Episode, preset, chirp_band: tuple[float, float] | None = None
+                    ) -> dict[str, float]:
+    """The metrics that apply to this episode's protocol (SI units, see :data:`METRICS`)."""
+    d = ep.data
+    dt = preset.dt
+    out: dict[str, float] = {"energy": ep.energy["energy_J"],
+                             "unstable": 1.0 if ep.terminated else 0.0}
+    if d["t"].size == 0:
+        return out
+    tau_b, tau_m, tau_d = d["tau_brake"], d["tau_motor"], d["tau_d"]
+    tau_r = tau_b + tau_m
+    if ep.protocol == "press_hold_release" or ep.protocol == "hold":
+        contact = tau_d != 0.0
+        out["rendering_error"] = M.rendering_error(tau_r, tau_d, contact)
+        out["stiction_impulse"], out["stiction_peak"] = M.stiction(tau_b, tau_d, dt, contact)
+        b = preset.brake
+        drag = b.drag_torque if "coulomb_drag" in b.effects else 0.0
+        out["chatter_rate"] = M.chatter_rate(d["brake_capacity"], b.rated_torque, drag, dt,
+                                             contact)
+        out["hf_share"] = M.high_frequency_share(tau_r, dt, contact)
+        out["motor_dissipation"] = M.motor_dissipation_share(tau_m, tau_b, d["omega"], dt)
+        if ep.protocol == "press_hold_release":
+            rel = d["phase"] >= PHASE_CODE["release"]
+            rd = M.release_delay(d["t"], d["theta"], tau_d, d["tau_user"], rel)
+            out["release_delay"] = rd
+            out["stuck"] = 1.0 if (math.isnan(rd) and rel.any() and contact.any()) else 0.0
+    elif ep.protocol == "free_space":
+        skip = int(round(0.1 / dt))  # ASSUMPTION: skip the first 0.1 s (start-up transient)
+        _, force = M.transparency(tau_r, preset.moment_arm, skip)
+        out["transparency"] = force
+    elif ep.protocol == "chirp":
+        f, H = M.impedance(d["theta"], -tau_r, dt)
+        lo, hi = chirp_band if chirp_band else (1.0, 100.0)
+        out["bandwidth"] = M.bandwidth(f, H, ep.stiffness, lo, hi)
+    return out
+
+
+def summarize(rows: list[dict[str, float]]) -> dict[str, float]:
+    """Mean of each metric over episodes (NaN-aware; ``release_delay`` over released
+    episodes only, ``stuck`` is the share of episodes that never released)."""
+    keys: list[str] = []
+    for r in rows:
+        keys.extend(k for k in r if k not in keys)
+    out = {}
+    for k in keys:
+        v = np.array([r.get(k, np.nan) for r in rows], dtype=float)
+        v = v[np.isfinite(v)]
+        out[k] = float(v.mean()) if v.size else float("nan")
+    return out
+
+
+def evaluate(policy, env, episodes: int = 5, seed: int = 0, options: Mapping | None = None,
+             keep: bool = False) -> tuple[list[dict[str, float]], list[Episode]]:
+    """Run ``episodes`` episodes with seeds ``seed, seed + 1, ...``; returns the per-episode
+    metrics (and the recorded episodes when ``keep``)."""
+    base = env.unwrapped
+    up = base.user_params
+    band = (max(up.chirp_f0 * 10, 1.0), up.chirp_f1) if up.protocol == "chirp" else None
+    rows, eps = [], []
+    for i in range(episodes):
+        ep = run_episode(env, policy, seed=seed + i, options=options)
+        m = episode_metrics(ep, base.preset, band)
+        m["seed"] = seed + i
+        rows.append(m)
+        if keep:
+            eps.append(ep)
+    return rows, eps
