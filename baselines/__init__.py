@@ -59,4 +59,4 @@ def supports(name: str, preset, sensors: str = "device") -> bool:
     return baseline_class(name).supports(preset, sensors)
 
 
-__all__ = ["BASELINES", "Partitioner", "make_baseline", "baseline_class", "supports"]
+__all__ = ["BASELINES", "Partitioner", "baseline_class", "make_baseline", "supports"]

@@ -10,10 +10,10 @@ fields it needs (``requires``): a preset whose device lacks one cannot run it.
 
 from __future__ import annotations
 
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
-
 from hapticgym.envs.spaces import commands_to_action, observation_fields
 
 ALWAYS = ("theta", "omega", "tau_d")  # encoder, velocity estimate, virtual-environment torque

@@ -1,3 +1,4 @@
+# ruff: noqa: N999  (module name given by the project brief: seed 001 symbol dF)
 """Drum load-cell release detection with brake saturation split and transient compensation
 (seed 001, "Hybrid actuator with a 1-DOF load cell in the brake housing").
 
@@ -37,8 +38,8 @@ class DeltaFDetector:
 
     def __init__(self, dt: float, t0: float, delta: float):
         self.dt = dt
-        self.n0 = max(1, int(round(t0 / dt)))
-        self.nd = max(1, int(round(delta / dt)))
+        self.n0 = max(1, round(t0 / dt))
+        self.nd = max(1, round(delta / dt))
         self.reset()
 
     def reset(self) -> None:
