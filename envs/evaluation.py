@@ -12,8 +12,9 @@ transparency; chirp episodes get the bandwidth against the ideal virtual spring.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -130,7 +131,7 @@ def episode_metrics(ep: Episode, preset, chirp_band: tuple[float, float] | None 
             out["release_delay"] = rd
             out["stuck"] = 1.0 if (math.isnan(rd) and rel.any() and contact.any()) else 0.0
     elif ep.protocol == "free_space":
-        skip = int(round(0.1 / dt))  # ASSUMPTION: skip the first 0.1 s (start-up transient)
+        skip = round(0.1 / dt)  # ASSUMPTION: skip the first 0.1 s (start-up transient)
         _, force = M.transparency(tau_r, preset.moment_arm, skip)
         out["transparency"] = force
     elif ep.protocol == "chirp":

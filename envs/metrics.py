@@ -77,3 +77,171 @@ def episode_sums(steps) -> dict[str, float]:
         for k in REWARD_TERMS:
             out[k] += s[k]
     return out
+
+
+# ============================================================================= episode metrics
+# (issue 4: evaluation, leaderboard, paper claims.) Built from the per-tick terms above; each
+# takes per-tick arrays of one episode (SI units, one sample per control tick of length dt).
+import math as _math
+
+import numpy as _np
+
+HF_CUTOFF = 50.0        # Hz, chatter's high-frequency torque share (DESIGN §4: "e.g. 50 Hz")
+RELEASE_FRACTION = 0.02  # handle "moves out" once it left 2 % of its depth (ASSUMPTION)
+
+
+def _contact(tau_d, contact=None):
+    tau_d = _np.asarray(tau_d, dtype=float)
+    return tau_d != 0.0 if contact is None else _np.asarray(contact, dtype=bool)
+
+
+def rendering_error(tau_r, tau_d, contact=None) -> float:
+    """RMS(tau_r - tau_d) / RMS(tau_d) over contact (DESIGN §4) [-]; NaN without contact."""
+    m = _contact(tau_d, contact)
+    td = _np.asarray(tau_d, dtype=float)[m]
+    if td.size == 0:
+        return float("nan")
+    tr = _np.asarray(tau_r, dtype=float)[m]
+    den = _math.sqrt(float(_np.mean(td * td)))
+    num = _math.sqrt(float(_np.mean([rendering_term(a, b) for a, b in zip(tr, td)])))
+    return num / den if den > 0 else float("nan")
+
+
+def stiction(tau_b, tau_d, dt: float, contact=None) -> tuple[float, float]:
+    """(impulse [N·m·s], peak [N·m]) of the brake torque opposing tau_d, the integral and the
+    maximum of :func:`stiction_term` over contact (tau_d != 0)."""
+    td = _np.asarray(tau_d, dtype=float)
+    m = _contact(td, contact) & (td != 0.0)
+    terms = [stiction_term(a, b) for a, b in zip(_np.asarray(tau_b, dtype=float)[m], td[m])]
+    if not terms:
+        return 0.0, 0.0
+    return float(sum(terms) * dt), float(max(terms))
+
+
+def release_delay(t, theta, tau_d, tau_user, release_mask) -> float:
+    """Time [s] from the moment the user's force into the object drops below abs(tau_d) (the
+    user wants out; searched from the first ``release_mask`` sample, i.e. once the scripted user
+    starts releasing) to the moment the handle has moved out by RELEASE_FRACTION of its depth
+    (depth measured from the angle at first contact). NaN when the handle never moves out
+    (the user stays stuck) or the user never wants out."""
+    t = _np.asarray(t, dtype=float)
+    th = _np.asarray(theta, dtype=float)
+    td = _np.asarray(tau_d, dtype=float)
+    fu = _np.asarray(tau_user, dtype=float)
+    rel = _np.asarray(release_mask, dtype=bool)
+    touch = _np.flatnonzero(td != 0.0)
+    start = _np.flatnonzero(rel)
+    if touch.size == 0 or start.size == 0:
+        return float("nan")
+    surface = th[touch[0]]
+    want = None
+    for i in range(start[0], len(t)):
+        if td[i] != 0.0 and -_np.sign(td[i]) * fu[i] < abs(td[i]):
+            want = i
+            break
+    if want is None:
+        return float("nan")
+    depth = abs(th[want] - surface)
+    inward = _np.sign(th[want] - surface) or 1.0
+    target = th[want] - inward * max(RELEASE_FRACTION * depth, 1e-9)
+    out = _np.flatnonzero(inward * (th[want:] - target) <= 0.0)
+    return float(t[want + out[0]] - t[want]) if out.size else float("nan")
+
+
+def chatter_rate(capacity, rated_torque: float, drag: float, dt: float, contact) -> float:
+    """Brake engage/disengage transitions per second during contact [1/s]
+    (:func:`brake_engaged`, :func:`chatter_term`)."""
+    m = _np.asarray(contact, dtype=bool)
+    if not m.any():
+        return 0.0
+    cap = _np.asarray(capacity, dtype=float)
+    n = 0.0
+    was = brake_engaged(cap[0], rated_torque, drag)
+    for i in range(1, len(cap)):
+        e = brake_engaged(cap[i], rated_torque, drag)
+        if m[i]:
+            n += chatter_term(e, was)
+        was = e
+    return n / (m.sum() * dt)
+
+
+def _longest_run(mask):
+    m = _np.concatenate(([False], _np.asarray(mask, dtype=bool), [False]))
+    d = _np.diff(m.astype(int))
+    starts, ends = _np.flatnonzero(d == 1), _np.flatnonzero(d == -1)
+    if starts.size == 0:
+        return slice(0, 0)
+    k = int(_np.argmax(ends - starts))
+    return slice(int(starts[k]), int(ends[k]))
+
+
+def high_frequency_share(tau_r, dt: float, contact, cutoff: float = HF_CUTOFF) -> float:
+    """Share of the rendered-torque power above ``cutoff`` [Hz] over the longest contact
+    segment (linear trend removed, periodogram) [-]; NaN if the segment is too short."""
+    from scipy.signal import periodogram
+
+    seg = _np.asarray(tau_r, dtype=float)[_longest_run(contact)]
+    if seg.size < max(16, int(4.0 / (cutoff * dt))):
+        return float("nan")
+    f, p = periodogram(seg, fs=1.0 / dt, detrend="linear", window="hann")
+    tot = float(p[1:].sum())
+    return float(p[f > cutoff].sum()) / tot if tot > 0 else 0.0
+
+
+def transparency(tau_r, moment_arm: float, skip: int = 0) -> tuple[float, float]:
+    """Free space: mean resistive torque abs(tau_b + tau_m) [N·m] and the force at the moment
+    arm [N] (seed 000 §III.C reports 0.06-0.15 N), after ``skip`` initial samples."""
+    a = _np.abs(_np.asarray(tau_r, dtype=float)[skip:])
+    m = float(a.mean()) if a.size else float("nan")
+    return m, m / moment_arm
+
+
+def impedance(theta, torque, dt: float, segment: float = 1.0):
+    """Impedance torque/angle from a chirp: Welch cross-spectral estimate (Hann window, 50 %
+    overlap, scipy.signal; seed 000 Fig. 8), H(f) = P_theta,torque / P_theta,theta [N·m/rad].
+    Returns (f [Hz], H complex)."""
+    from scipy.signal import csd, welch
+
+    fs = 1.0 / dt
+    n = min(len(theta), max(16, round(segment * fs)))
+    th = _np.asarray(theta, dtype=float)
+    tq = _np.asarray(torque, dtype=float)
+    f, pxx = welch(th, fs=fs, window="hann", nperseg=n, noverlap=n // 2)
+    _, pxy = csd(th, tq, fs=fs, window="hann", nperseg=n, noverlap=n // 2)
+    with _np.errstate(divide="ignore", invalid="ignore"):
+        return f, pxy / pxx
+
+
+def bandwidth(f, H, stiffness: float, f_lo: float, f_hi: float, tol_db: float = 3.0,
+              tol_deg: float = 45.0) -> float:
+    """Rendering bandwidth against the ideal virtual spring [Hz]: the highest frequency in
+    [f_lo, f_hi] up to which |H|/K stays within ±tol_db and the phase within ±tol_deg (f_hi
+    when the whole band passes, i.e. "at least f_hi")."""
+    f = _np.asarray(f)
+    sel = (f >= f_lo) & (f <= f_hi)
+    last = float(f_lo)
+    for fi, h in zip(f[sel], _np.asarray(H)[sel]):
+        mag = 20.0 * _math.log10(max(abs(h), 1e-300) / stiffness)
+        ph = _math.degrees(_math.atan2(h.imag, h.real))
+        if abs(mag) > tol_db or abs(ph) > tol_deg:
+            return last
+        last = float(fi)
+    return float(f_hi) if sel.any() else float("nan")
+
+
+def motor_dissipation_share(tau_m, tau_b, omega, dt: float) -> float:
+    """Share of the energy absorbed by the actuators that the motor absorbs [-] (seed 002 §5:
+    under power flow "the motor is rarely used to dissipate energy"); NaN if none absorbed."""
+    w = _np.asarray(omega, dtype=float)
+    pm = _np.maximum(0.0, -_np.asarray(tau_m, dtype=float) * w).sum() * dt
+    pb = _np.maximum(0.0, -_np.asarray(tau_b, dtype=float) * w).sum() * dt
+    return float(pm / (pm + pb)) if pm + pb > 0 else float("nan")
+
+
+def energy(device) -> dict[str, float]:
+    """Electrical energy of an episode [J] from a HybridDevice's bookkeeping: motor drive
+    integral v i (negative: regenerated), motor and brake-coil copper losses R i^2."""
+    return {"motor_drive_J": float(device.motor_electrical),
+            "motor_copper_J": float(device.motor_copper),
+            "brake_copper_J": float(device.brake_copper),
+            "energy_J": float(device.motor_copper + device.brake_copper)}
