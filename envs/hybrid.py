@@ -233,6 +233,11 @@ class HybridEnv(gym.Env):
                               f"got kind {kind!r} (unknown_stiffness: virtual.stiffness_range)")
         self.reward_weights = self._build_weights(reward_weights)
         self.reward_scales = reward_scales(self.preset)
+        self._scales = tuple(self.reward_scales[k] for k in REWARD_TERMS)
+        self._weights = tuple(self.reward_weights[k] for k in REWARD_TERMS)
+        self._rated_brake = self.preset.brake.rated_torque
+        self._max_angle = self.preset.mechanics.max_angle
+        self._max_speed = self.preset.mechanics.max_speed
         self.sensors_mode = sensors
         self.obs_fields: tuple[str, ...] = observation_fields(self.preset, sensors)
         self._has_bt = "brake_torque" in self.obs_fields
@@ -437,17 +442,17 @@ class HybridEnv(gym.Env):
         it.tick(brake_cmd, motor_cmd)
         tau_b, tau_m = dev.tau_brake, dev.tau_motor
         brake = dev.brake
-        sc, w = self.reward_scales, self.reward_weights
-        rend = rendering_term(tau_b + tau_m, tau_d) * sc["rendering"]
-        stic = stiction_term(tau_b, tau_d) * sc["stiction"]
-        engaged = brake_engaged(brake.capacity, preset.brake.rated_torque, brake.drag)
-        chat = chatter_term(engaged, self._was_engaged) * sc["chatter"]
+        s_r, s_s, s_c, s_e = self._scales
+        w_r, w_s, w_c, w_e = self._weights
+        rend = rendering_term(tau_b + tau_m, tau_d) * s_r
+        stic = stiction_term(tau_b, tau_d) * s_s
+        engaged = brake_engaged(brake.capacity, self._rated_brake, brake.drag)
+        chat = chatter_term(engaged, self._was_engaged) * s_c
         self._was_engaged = engaged
         mc, bc = dev.motor_copper, dev.brake_copper
-        en = energy_term(mc - self._mc, bc - self._bc) * sc["energy"]
+        en = energy_term(mc - self._mc, bc - self._bc) * s_e
         self._mc, self._bc = mc, bc
-        reward = -(w["rendering"] * rend + w["stiction"] * stic + w["chatter"] * chat
-                   + w["energy"] * en)
+        reward = -(w_r * rend + w_s * stic + w_c * chat + w_e * en)
         sums = self._sums
         sums[0] += rend
         sums[1] += stic
@@ -455,11 +460,11 @@ class HybridEnv(gym.Env):
         sums[3] += en
         rb = dev._rb
         th, om = _GET_ANGLE(rb), _GET_W(rb)
-        mech = preset.mechanics
         reason = None
-        if not (-mech.max_angle <= th <= mech.max_angle):
+        max_angle, max_speed = self._max_angle, self._max_speed
+        if not (-max_angle <= th <= max_angle):
             reason = "angle out of range" if th == th else "non-finite state"
-        elif not (-mech.max_speed <= om <= mech.max_speed):
+        elif not (-max_speed <= om <= max_speed):
             reason = "speed out of range" if om == om else "non-finite state"
         terminated = reason is not None
         truncated = user.done and not terminated
