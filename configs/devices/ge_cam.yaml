@@ -11,7 +11,12 @@ computational_delay: false
 moment_arm: 0.028           # seed 003 eq. 5: L = 0.028 m, cam profile to cam centre
 mechanics:
   inertia: 4.0e-4           # seed 003 §2.3: J_m^(out) = J / K^2 = 4.0e-4 kg·m²
-  viscous_damping: 1.0e-3   # ASSUMPTION: B of eq. 7 is not printed (fitted with the cam env)
+  # B of eq. 7 is not printed. ASSUMPTION (criterion, not tuned to the loops): gear/bearing
+  # viscous loss small against the electrical damping Cm*N*eta*Ce*N/R = 0.017 N·m·s/rad, chosen
+  # so the no-load speed at 4.8 V, Cm*N*eta*(V/R) / (B + 0.017) = 9.9 rad/s = 0.106 s/60 deg,
+  # is within 6 % of the SG90 datasheet 0.1 s/60 deg. k_theta of eq. 7 is not a parameter: it
+  # is the linearised cam-tissue contact stiffness (envs/device/cam.py, zero in free space).
+  viscous_damping: 1.0e-3
   max_angle: 6.3            # valid range of the simulation (blow-up detection)
   max_speed: 100.0          # valid range of the simulation (blow-up detection)
   effects: [viscous_damping]
@@ -56,6 +61,30 @@ hand:                       # the forearm is a contact in the cam env; here a li
 servo:                      # seed 003 §2.3
   position_pid: {kp: 9.7, ki: 38.7, kd: 0.05}
   current_pi: {kp: 2.6, ki: 0.8}
+cam:                        # seed 003 §2.2.2, eq. 1-5; read by envs/device/cam.py (CamParams)
+  ellipse_a: 20.0           # seed 003 §2.2.2: forearm ellipse semi-major axis (dimensionless)
+  ellipse_b: 15.0           # seed 003 §2.2.2: semi-minor axis (dimensionless)
+  parabola_p: 3.3           # seed 003 eq. 1
+  parabola_q: 13.8          # seed 003 eq. 1
+  base_radius: 0.011        # seed 003 eq. 2: l0 = 11 mm, radius of the cam base circle
+  scale_mm: 0.0             # ASSUMPTION: 0 = base circle tangent to the parabola (0.934 mm/unit), see cam.py
+  first_contact_deg: 38.0   # seed 003 §2.2.2: first contact of the short end at 38 deg
+  long_end_length: 0.028    # seed 003 eq. 5: L = 0.028 m
+  arc_points: 121           # numerical: polygon vertices per parabolic arc
+  ellipse_points: 720       # numerical: polygon vertices of the forearm
+  tissue_modulus: 1.2e+5    # seed 003 eq. 3: E = 0.12 MPa
+  tissue_area: 1.0e-4       # seed 003 eq. 3: A = 100 mm²
+  tissue_thickness: 1.1e-3  # seed 003 eq. 3: L = 1.1 mm (k = E A / L = 10.9 N/mm; the paper prints 11.2)
+  stiffness_override: 0.0   # 0: use E A / L; 11.2e3 reproduces the paper's printed k
+  friction: 0.25            # seed 003 eq. 4: mu
+  slip_velocity: 1.0e-3     # ASSUMPTION: Coulomb friction regularised over 1 mm/s of slip
+  nominal_load_torque: 1.5e-3  # seed 003 §2.3: tau_load,nom = 0.15 N·cm
+  long_end:                 # seed 003 eq. 5 as printed
+    torque_constant: 0.39
+    gear_ratio: 20.0
+    efficiency: 0.8
+    lever: 0.028
+    resistance: 20.0
 published:                  # seed 003 §3
   force_at_90_7_deg_N: 32.37
   force_at_59_4_deg_N: 11.57

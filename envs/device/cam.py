@@ -1,0 +1,418 @@
+"""Cam–forearm contact of the wearable device of seed 003 (Ge et al., §2.2.2), in pymunk.
+
+Geometry (seed 003 §2.2.2 and eq. 1). The paper gives the shapes in *dimensionless* units:
+the forearm cross-section is the ellipse x²/a² + y²/b² = 1 (a = 20, b = 15); the cam is a
+central circle plus parabolic lobes y = x²/(4p) − q (p = 3.3, q = 13.8). Its force model uses
+millimetres: l₀ = 11 mm is both "the radius of the cam base circle" and the profile distance at
+first contact (38°). We build:
+
+- the **short-end lobe** as the convex region inside the parabola, from its vertex (distance q
+  from the cam axis) to the point where the parabola comes closest to the axis,
+  r_min = sqrt(4pq − 4p²) = 11.773 units, where its normal is radial. A base circle of exactly
+  that radius meets the parabola *tangentially* there (a G1, kink-free profile);
+- **scale** (ASSUMPTION, documented): l₀ = 11 mm is that base radius, so 1 unit =
+  11 / 11.773 = 0.934 mm (``scale_mm = 0`` selects this). The paper's own arithmetic
+  (32.37 N = sqrt(1+μ²) · 11.2 N/mm · (13.8 − 11) mm) takes the lobe tip at q = 13.8 mm with a
+  base circle of 11 mm, but this parabola never comes closer than 11.773 units to its axis, so
+  no base circle of 11 units can join it; with ``scale_mm = 1`` the lobe is closed by straight
+  flanks tangent to an 11 mm circle (convex hull, a kink in the profile) — available for
+  comparison;
+- the **long end** (seed 003 eq. 5, Fig. 17) as the mirrored parabola with its tip at
+  L = 0.028 m, closed by flanks tangent to the base circle. It acts on the side of the arm
+  through the strap (eq. 5, :func:`long_end_force`), not through the tissue contact;
+- the **forearm** as a static convex polygon inscribed in the ellipse, resting on the base
+  circle (zero preload: the base circle is tangent to the arm, seed 003 eq. 2 "l₀ = radius of
+  the cam base circle"); the cam's mounting angle is placed so that the short end first touches
+  the arm at ``first_contact_deg`` = 38° (seed 003 §2.2.2).
+
+Contact (seed 003 eq. 2–4): compliant soft tissue, never a rigid pymunk contact. The forearm
+shape is a pymunk *sensor* (no collision response); every physics substep a
+``space.shape_query`` of the cam shapes gives the penetration depth δ = l_θ − l₀, the contact
+point and normal, and the penalty force F_N = k δ with k = E·A/L (eq. 3). Coulomb friction
+μ F_N (μ = 0.25) opposes the cam surface's slip along the skin, regularised over
+``slip_velocity``; when sliding, |F| = sqrt(1 + μ²) F_N (eq. 4). The reaction torque
+r × F acts on the cam body, so the contact loads the motor.
+
+Units: pymunk coordinates are in millimetres (chipmunk's collision tolerances are absolute, so
+millimetre-sized numbers keep them negligible); forces in N, torques returned in N·m.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pymunk
+
+from ..validation import ConfigError, param
+
+
+@dataclass(frozen=True)
+class LongEndParams:
+    """Seed 003 eq. 5, F_t = k_t N η U / (L R), with the paper's printed numbers."""
+
+    torque_constant: float = param(0.39, "N·m/A", 0.0, 100.0, "k_t (seed 003 eq. 5)", lo_open=True)
+    gear_ratio: float = param(20.0, "", 0.0, 1000.0, "N (seed 003 eq. 5)", lo_open=True)
+    efficiency: float = param(0.8, "", 0.0, 1.0, "η (seed 003 eq. 5)", lo_open=True)
+    lever: float = param(0.028, "m", 0.0, 1.0, "L, cam profile to centre (seed 003 eq. 5)",
+                         lo_open=True)
+    resistance: float = param(20.0, "Ω", 0.0, 1e4, "R (seed 003 eq. 5; eq. 6 prints 10 Ω)",
+                              lo_open=True)
+
+
+@dataclass(frozen=True)
+class CamParams:
+    """Cam, forearm and tissue parameters (the ``cam:`` section of ``ge_cam.yaml``)."""
+
+    ellipse_a: float = param(20.0, "unit", 0.0, 1e3, "forearm semi-major axis (seed 003 §2.2.2)",
+                             lo_open=True)
+    ellipse_b: float = param(15.0, "unit", 0.0, 1e3, "forearm semi-minor axis (seed 003 §2.2.2)",
+                             lo_open=True)
+    parabola_p: float = param(3.3, "unit", 0.0, 1e3, "p of eq. 1", lo_open=True)
+    parabola_q: float = param(13.8, "unit", 0.0, 1e3, "q of eq. 1 (vertex distance)",
+                              lo_open=True)
+    base_radius: float = param(0.011, "m", 0.0, 1.0, "l₀, base circle radius (seed 003 eq. 2)",
+                               lo_open=True)
+    scale_mm: float = param(0.0, "mm/unit", 0.0, 100.0,
+                            "geometry scale; 0 = tangent blend (base radius = r_min)")
+    first_contact_deg: float = param(38.0, "deg", 0.0, 180.0, "seed 003 §2.2.2")
+    long_end_length: float = param(0.028, "m", 0.0, 1.0, "long-end tip radius (seed 003 eq. 5 L)",
+                                   lo_open=True)
+    arc_points: int = param(121, "", 8, 5000, "polygon vertices on each parabolic arc")
+    ellipse_points: int = param(720, "", 16, 20000, "polygon vertices of the forearm ellipse")
+    tissue_modulus: float = param(0.12e6, "Pa", 0.0, 1e9, "E (seed 003 eq. 3)", lo_open=True)
+    tissue_area: float = param(100e-6, "m²", 0.0, 1.0, "A (seed 003 eq. 3)", lo_open=True)
+    tissue_thickness: float = param(1.1e-3, "m", 0.0, 1.0, "L (seed 003 eq. 3)", lo_open=True)
+    stiffness_override: float = param(0.0, "N/m", 0.0, 1e9,
+                                      "k if > 0 (e.g. the paper's printed 11.2e3), else E·A/L")
+    friction: float = param(0.25, "", 0.0, 5.0, "μ cam–skin (seed 003 eq. 4)")
+    slip_velocity: float = param(1e-3, "m/s", 0.0, 1.0,
+                                 "ASSUMPTION: Coulomb regularisation width", lo_open=True)
+    nominal_load_torque: float = param(1.5e-3, "N·m", 0.0, 10.0,
+                                       "τ_load,nom = 0.15 N·cm (seed 003 §2.3)")
+    long_end: LongEndParams = field(default_factory=LongEndParams)  # seed 003 eq. 5
+
+    def check(self, where: str) -> None:
+        if self.ellipse_b > self.ellipse_a:
+            raise ConfigError(f"{where}: ellipse_b: must be <= ellipse_a (major axis horizontal), "
+                              f"got {self.ellipse_b:g} > {self.ellipse_a:g}")
+        if self.parabola_q <= 2.0 * self.parabola_p:
+            raise ConfigError(f"{where}: parabola_q: must exceed 2 parabola_p = "
+                              f"{2 * self.parabola_p:g} (lobe needs a closest point), "
+                              f"got {self.parabola_q:g}")
+        s = self.scale
+        if s * self.r_min_units < self.base_radius * 1e3 * (1.0 - 1e-9):
+            raise ConfigError(f"{where}: scale_mm: the lobe would cut into the base circle; "
+                              f"need scale_mm >= {self.base_radius * 1e3 / self.r_min_units:.4f}, "
+                              f"got {s:g}")
+        if self.long_end_length * 1e3 <= self.base_radius * 1e3:
+            raise ConfigError(f"{where}: long_end_length: must exceed base_radius")
+
+    @property
+    def r_min_units(self) -> float:
+        """Closest distance of the parabola to its axis origin, sqrt(4pq − 4p²) [unit]."""
+        p, q = self.parabola_p, self.parabola_q
+        return math.sqrt(4.0 * p * q - 4.0 * p * p)
+
+    @property
+    def scale(self) -> float:
+        """Millimetres per dimensionless unit."""
+        return self.scale_mm if self.scale_mm > 0 else self.base_radius * 1e3 / self.r_min_units
+
+    @property
+    def stiffness(self) -> float:
+        """Tissue stiffness k [N/m]: E·A/L = 10.9 N/mm (seed 003 eq. 3; the paper prints 11.2)."""
+        if self.stiffness_override > 0:
+            return self.stiffness_override
+        return self.tissue_modulus * self.tissue_area / self.tissue_thickness
+
+
+def build_cam_params(mapping, where: str) -> CamParams:
+    """Validate a ``cam:`` mapping (with its nested ``long_end:``) into :class:`CamParams`."""
+    from ..validation import build
+
+    return build(CamParams, mapping or {}, where)
+
+
+def load_cam_params(preset_name: str = "ge_cam") -> CamParams:
+    """The ``cam:`` section of a device preset YAML, validated."""
+    from ..presets import load_raw
+
+    raw = load_raw(preset_name)
+    return build_cam_params(raw.get("cam"), f"configs/devices/{preset_name}.yaml: cam")
+
+
+def long_end_force(voltage: float, p: LongEndParams) -> float:
+    """Long-end lateral force [N] for an effective voltage U [V], seed 003 eq. 5."""
+    return p.torque_constant * p.gear_ratio * p.efficiency * voltage / (p.lever * p.resistance)
+
+
+def _lobe_vertices(p: float, q: float, scale: float, r_base: float, n: int,
+                   sign: float) -> list[tuple[float, float]]:
+    """Convex lobe [mm]: parabolic arc y = sign (x²/(4p) − q) from the vertex to the points
+    closest to the axis, plus (if outside the base circle) the tangent points on that circle."""
+    xm = math.sqrt(4.0 * p * (q - 2.0 * p))  # closest point: y = -(q - 2p), x = ±xm
+    pts = [(x * scale, sign * (x * x / (4.0 * p) - q) * scale) for x in np.linspace(-xm, xm, n)]
+    ex, ey = pts[-1]
+    d = math.hypot(ex, ey)
+    if d > r_base * (1.0 + 1e-9):  # flanks from the arc ends tangent to the base circle
+        ang = math.atan2(ey, ex)
+        g = math.acos(r_base / d) * (-sign)
+        tx, ty = r_base * math.cos(ang + g), r_base * math.sin(ang + g)
+        pts.append((tx, ty))
+        pts.insert(0, (-tx, ty))
+    return pts
+
+
+class CamForearm:
+    """pymunk space: the cam body on a pivot (dynamic) and the forearm (static sensor polygon).
+
+    The cam angle ``alpha`` [rad] is the servo angle; ``alpha = 0`` is the mounting orientation
+    fixed by the first contact at ``first_contact_deg``. Positive alpha turns the short end into
+    the arm.
+    """
+
+    def __init__(self, p: CamParams, inertia: float = 4e-4):
+        self.p = p
+        s = p.scale
+        self.r_base = p.base_radius * 1e3  # mm
+        self.k = p.stiffness * 1e-3        # N/mm
+        self.mu = p.friction
+        space = pymunk.Space()
+        space.iterations = 1
+        body = pymunk.Body(1.0, inertia)
+        space.add(body, pymunk.PivotJoint(space.static_body, body, (0.0, 0.0)))
+        self.short_lobe = pymunk.Poly(body, _lobe_vertices(p.parabola_p, p.parabola_q, s,
+                                                           self.r_base, p.arc_points, 1.0))
+        q_long = p.long_end_length * 1e3 / s
+        self.long_lobe = pymunk.Poly(body, _lobe_vertices(p.parabola_p, q_long, s, self.r_base,
+                                                          p.arc_points, -1.0))
+        self.base_circle = pymunk.Circle(body, self.r_base)
+        for sh in (self.short_lobe, self.long_lobe, self.base_circle):
+            sh.sensor = True
+        a_mm, b_mm = p.ellipse_a * s, p.ellipse_b * s
+        self.forearm_center = (0.0, self.r_base + b_mm)
+        t = np.linspace(0.0, 2.0 * math.pi, p.ellipse_points, endpoint=False)
+        self.forearm = pymunk.Poly(space.static_body, [
+            (a_mm * math.cos(u), self.forearm_center[1] + b_mm * math.sin(u)) for u in t])
+        self.forearm.sensor = True
+        space.add(self.short_lobe, self.long_lobe, self.base_circle, self.forearm)
+        self.space, self.body = space, body
+        self.tip_mm = p.parabola_q * s
+        self.offset = 0.0
+        self.offset = self._mounting_offset()
+        lo, hi = self._contact_window()
+        self.window = (lo, hi)
+
+    # ---------------------------------------------------------------- geometry
+    def set_angle(self, alpha: float) -> None:
+        """Place the cam at servo angle alpha [rad] (static evaluation)."""
+        self.body.angle = alpha + self.offset
+        self.body.angular_velocity = 0.0
+        self.space.reindex_shapes_for_body(self.body)
+
+    def query(self) -> tuple[float, float, float, float, float]:
+        """Deepest penetration of the short end into the forearm at the current pose:
+        (depth [mm], contact x, y [mm] w.r.t. the cam axis, normal nx, ny pointing into the arm)."""
+        best = (0.0, 0.0, 0.0, 0.0, 1.0)
+        for info in self.space.shape_query(self.short_lobe):
+            if info.shape is not self.forearm:
+                continue
+            cps = info.contact_point_set
+            for c in cps.points:
+                d = -c.distance
+                if d > best[0]:
+                    best = (d, 0.5 * (c.point_a.x + c.point_b.x), 0.5 * (c.point_a.y + c.point_b.y),
+                            cps.normal.x, cps.normal.y)
+        return best
+
+    def depth(self, alpha: float) -> float:
+        """Penetration l_θ − l₀ [mm] of the short end at servo angle alpha [rad]."""
+        self.set_angle(alpha)
+        return self.query()[0]
+
+    def _mounting_offset(self) -> float:
+        """Body angle at alpha = 0 such that first contact happens at ``first_contact_deg``:
+        bisection on the body angle where the short lobe starts to penetrate (CCW rotation)."""
+        # body angle beta puts the short tip (body -y) at world angle beta - pi/2; the tip faces
+        # the arm (+y) at beta = pi. Sweep from beta = pi/2 (tip along +x, clear) up to pi.
+        lo, hi = 0.5 * math.pi, math.pi
+
+        def touching(beta: float) -> bool:
+            self.body.angle = beta
+            self.space.reindex_shapes_for_body(self.body)
+            return self.query()[0] > 1e-9
+
+        if touching(lo):
+            raise ConfigError("cam: the short end touches the arm with its tip horizontal; "
+                              "geometry out of range")
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if touching(mid):
+                hi = mid
+            else:
+                lo = mid
+        return hi - math.radians(self.p.first_contact_deg)
+
+    def _contact_window(self) -> tuple[float, float]:
+        """Servo-angle interval [rad] outside which the short end cannot touch (with margin)."""
+        a0 = math.radians(self.p.first_contact_deg)
+        peak = math.pi - self.offset  # tip facing the arm
+        return a0 - 0.02, 2.0 * peak - a0 + 0.02
+
+    @property
+    def peak_angle(self) -> float:
+        """Servo angle [rad] at which the short-end tip faces the arm (maximum penetration)."""
+        return math.pi - self.offset
+
+    def static_force(self, alpha: float, sliding: bool = True) -> float:
+        """Quasi-static contact force magnitude [N] at servo angle alpha: k δ (eq. 2), times
+        sqrt(1 + μ²) with fully developed sliding friction (eq. 4)."""
+        fn = self.k * self.depth(alpha)
+        return fn * math.sqrt(1.0 + self.mu * self.mu) if sliding else fn
+
+    def force_curve(self, alphas, sliding: bool = True) -> np.ndarray:
+        return np.array([self.static_force(float(a), sliding) for a in alphas])
+
+    # ----------------------------------------------------------------- dynamics
+    def contact(self, alpha: float, omega: float, slip_velocity: float):
+        """Contact at the pose already set in the space (``body.angle``).
+
+        Returns (torque on the cam [N·m], normal force [N], force on the arm fx, fy [N], depth
+        [mm]). Friction on the cam opposes the slip velocity ω × r of its surface along the
+        skin, μ F_N · tanh(v_t / slip_velocity)."""
+        lo, hi = self.window
+        if alpha < lo or alpha > hi:
+            return 0.0, 0.0, 0.0, 0.0, 0.0
+        d, cx, cy, nx, ny = self.query()
+        if d <= 0.0:
+            return 0.0, 0.0, 0.0, 0.0, 0.0
+        fn = self.k * d
+        tx, ty = -ny, nx
+        v_t = omega * (-cy * tx + cx * ty) * 1e-3  # slip speed along t [m/s]
+        ff = self.mu * fn * math.tanh(v_t / slip_velocity)
+        fx = fn * nx + ff * tx  # on the arm: normal push + friction dragged along the slip
+        fy = fn * ny + ff * ty
+        tau = -(cx * fy - cy * fx) * 1e-3  # reaction on the cam [N·m]
+        return tau, fn, fx, fy, d
+
+    def stiffness_at(self, alpha: float, h: float = 1e-3) -> float:
+        """Linearised contact stiffness k_θ = −dτ_N/dα [N·m/rad] of the normal force (the k_θ
+        of seed 003 eq. 7 is this, evaluated at the operating point; zero in free space)."""
+        def tau(a):
+            self.set_angle(a)
+            return self.contact(a, 0.0, 1.0)[0]
+        return -(tau(alpha + h) - tau(alpha - h)) / (2.0 * h)
+
+
+class CamDevice:
+    """The wearable device: SG90 DC servo motor (voltage drive, seed 003 eq. 6-8) turning the cam
+    against the forearm, optionally a brake on the cam shaft (hybrid variant, not in the paper),
+    with the preset's sensors; ``tick(brake_cmd, voltage)`` once per control tick.
+
+    Output-shaft dynamics (seed 003 eq. 7 with the contact as the load): J α̈ = τ_motor + τ_contact
+    − B α̇ − τ_load + τ_brake, integrated by pymunk over ``substeps`` per tick; the motor's
+    armature (eq. 6) is :class:`~hapticgym.envs.device.motor.DCMotor`, the brake
+    :class:`~hapticgym.envs.device.brake.Brake` (Karnopp stick on the shaft).
+    """
+
+    def __init__(self, preset, cam: CamParams, brake: bool = False, contact: bool = True,
+                 load_torque: float = 0.0, substeps: int | None = None):
+        from .brake import Brake
+        from .motor import DCMotor
+        from .sensors import Sensors
+
+        if preset.motor.drive != "voltage":
+            raise ConfigError(f"preset {preset.name}: motor.drive: the cam device needs "
+                              f"'voltage', got {preset.motor.drive!r}")
+        self.preset, self.cam = preset, cam
+        self.dt = preset.dt
+        self.substeps = substeps or preset.substeps
+        self.h = self.dt / self.substeps
+        self.geom = CamForearm(cam, preset.mechanics.inertia)
+        self.motor = DCMotor(preset.motor)
+        self.brake = Brake(preset.brake, self.dt) if brake else None
+        self.sensors = Sensors(preset.sensors, self.dt)
+        mech = preset.mechanics
+        self.damping = mech.viscous_damping if "viscous_damping" in mech.effects else 0.0
+        self.contact_on = contact
+        self.load_torque = load_torque
+        self.reset(0.0, np.random.default_rng(0))
+
+    def reset(self, alpha: float, rng: np.random.Generator) -> None:
+        g = self.geom
+        g.set_angle(alpha)
+        g.body.velocity = (0.0, 0.0)
+        g.body.position = (0.0, 0.0)
+        self.motor.reset()
+        if self.brake is not None:
+            self.brake.reset()
+            self.brake.set_angle(alpha)
+        self.sensors.reset(alpha, rng)
+        self.t = 0.0
+        self.force = 0.0         # contact force magnitude on the arm [N]
+        self.normal_force = 0.0  # F_N [N]
+        self.depth = 0.0         # l_θ − l₀ [mm]
+        self.tau_contact = self.tau_motor = self.tau_brake = 0.0
+        self.motor_electrical = 0.0  # ∫ v i dt [J]
+        self.motor_copper = 0.0      # ∫ R i² dt [J]
+        self.brake_copper = 0.0      # ∫ R_coil i² dt [J]
+        self.peak_current = 0.0
+        if self.contact_on:
+            self._contact(alpha, 0.0)
+
+    @property
+    def alpha(self) -> float:
+        return self.geom.body.angle - self.geom.offset
+
+    @property
+    def omega(self) -> float:
+        return self.geom.body.angular_velocity
+
+    def _contact(self, alpha: float, omega: float) -> float:
+        tau, fn, fx, fy, d = self.geom.contact(alpha, omega, self.cam.slip_velocity)
+        self.normal_force, self.depth = fn, d
+        self.force = math.hypot(fx, fy)
+        self.tau_contact = tau
+        return tau
+
+    def tick(self, brake_cmd: float, voltage: float) -> None:
+        """One control tick: latch the commands (zero-order hold), integrate the substeps."""
+        motor, brake, body, space = self.motor, self.brake, self.geom.body, self.geom.space
+        motor.command(voltage)
+        if brake is not None:
+            brake.command(brake_cmd)
+        J = body.moment
+        h = self.h
+        b = self.damping
+        R = motor.p.resistance
+        rc = brake.p.coil_resistance if brake is not None else 0.0
+        off = self.geom.offset
+        e_el = e_cu = e_bc = 0.0
+        for _ in range(self.substeps):
+            th = body.angle - off
+            w = body.angular_velocity
+            tau_m = motor.torque(h, w, th)
+            tau_c = self._contact(th, w) if self.contact_on else 0.0
+            tau_other = tau_m + tau_c - b * w - self.load_torque
+            tau_b = 0.0
+            if brake is not None:
+                brake.update_electrical(h)
+                tau_b = brake.rotor_torque(th, w, tau_other, J, h)
+                ic = brake.current
+                e_bc += rc * ic * ic * h
+            body.torque = tau_other + tau_b
+            space.step(h)
+            i = motor.current
+            e_el += motor.voltage * i * h
+            e_cu += R * i * i * h
+            self.peak_current = max(self.peak_current, abs(i))
+            self.tau_motor, self.tau_brake = tau_m, tau_b
+        if self.contact_on:
+            self._contact(self.alpha, self.omega)
+        self.motor_electrical += e_el
+        self.motor_copper += e_cu
+        self.brake_copper += e_bc
+        self.t += self.dt
+        self.sensors.measure(self.alpha, self.tau_brake, 0.0)
