@@ -161,6 +161,7 @@ class CamForearmEnv(gym.Env):
     | substeps | None | physics substeps per tick (default: preset) |
     | start_noise | 0.0 | uniform noise on the start angle [rad] |
     | tail | 0.3 | time after the last collision [s] |
+    | duration | None | fixed episode length [s] instead (e.g. servo step tests) |
 
     ``gym.make("hapticgym/CamForearm-v0", scenario={"n_collisions": 5})``; ``reset(options=
     {"schedule": [...]})`` fixes one episode's collisions.
@@ -177,7 +178,8 @@ class CamForearmEnv(gym.Env):
                  scenario: dict | None = None, schedule: list | None = None,
                  reward_weights: dict | None = None, contact: bool = True,
                  load_torque: float = 0.0, substeps: int | None = None,
-                 start_noise: float = 0.0, tail: float = 0.3, render_mode: str | None = None):
+                 start_noise: float = 0.0, tail: float = 0.3, duration: float | None = None,
+                 render_mode: str | None = None):
         if render_mode is not None:
             raise ConfigError(f"render_mode: this env has no renderer, got {render_mode!r}")
         self.preset = preset if isinstance(preset, DevicePreset) else load_preset(preset)
@@ -197,6 +199,10 @@ class CamForearmEnv(gym.Env):
             raise ConfigError(f"start_noise: must be in [0, 0.5] rad, got {start_noise!r}")
         if not (isinstance(tail, (int, float)) and 0.0 <= tail <= 10.0):
             raise ConfigError(f"tail: must be in [0, 10] s, got {tail!r}")
+        if duration is not None and not (isinstance(duration, (int, float))
+                                         and 0.0 < duration <= 1e4):
+            raise ConfigError(f"duration: must be in (0, 1e4] s, got {duration!r}")
+        self.duration = None if duration is None else float(duration)
         if substeps is not None and not (isinstance(substeps, int) and 1 <= substeps <= 1000):
             raise ConfigError(f"substeps: must be an integer in [1, 1000], got {substeps!r}")
         self.fixed_schedule = self._check_schedule(schedule, "schedule") if schedule else None
@@ -321,7 +327,7 @@ class CamForearmEnv(gym.Env):
         self.schedule = self._make_schedule(fixed)
         sc = self.scenario
         last = max(c.start + sc.rise_time + c.hold + sc.release_time for c in self.schedule)
-        self.t_end = last + self.tail
+        self.t_end = last + self.tail if self.duration is None else self.duration
         alpha0 = (float(self.np_random.uniform(-self.start_noise, self.start_noise))
                   if self.start_noise > 0 else 0.0)
         self.device.reset(alpha0, self.np_random)

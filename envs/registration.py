@@ -3,13 +3,17 @@
 String entry points only: nothing heavy is imported until ``gym.make``. ``import hapticgym.envs``
 calls :func:`register_envs`; ``gym.make("hapticgym.envs:hapticgym/HybridWall-v0")`` works too.
 
-| id                                  | preset          | virtual object |
-|-------------------------------------|-----------------|----------------|
-| hapticgym/HybridWall-v0             | rossa_loadcell  | unilateral wall, K ~ log-U(0.4, 0.8) N·m/rad (seed 001 §III) |
-| hapticgym/HybridSpring-v0           | rossa_loadcell  | bilateral spring about the wall position, same K range |
-| hapticgym/HybridButton-v0           | dills_particle  | button of seed 000 Fig. 10 (the paper's own demonstration) |
-| hapticgym/HybridUnknownStiffness-v0 | rossa_loadcell  | wall of unknown K ~ log-U(0.2, 2.0) N·m/rad (seed 000 appendix B) |
-| hapticgym/HybridFreeSpace-v0        | rossa_loadcell  | free space, sinusoidal user motion (transparency) |
+| id                                  | preset         | virtual object                      |
+|-------------------------------------|----------------|-------------------------------------|
+| hapticgym/HybridWall-v0             | rossa_loadcell | unilateral wall, K log-U(0.4, 0.8)  |
+|                                     |                | N·m/rad (seed 001 §III walls)       |
+| hapticgym/HybridSpring-v0           | rossa_loadcell | bilateral spring, same K range      |
+| hapticgym/HybridButton-v0           | dills_particle | button of seed 000 Fig. 10 (that    |
+|                                     |                | paper's own demonstration device)   |
+| hapticgym/HybridUnknownStiffness-v0 | rossa_loadcell | wall of unknown K, log-U(0.2, 2.0)  |
+|                                     |                | N·m/rad (seed 000 appendix B)       |
+| hapticgym/HybridFreeSpace-v0        | rossa_loadcell | free space, sinusoidal user motion  |
+|                                     |                | (transparency)                      |
 """
 
 from __future__ import annotations
@@ -35,12 +39,21 @@ ENVS: dict[str, dict] = {
                                      "kwargs": {"preset": "rossa_loadcell",
                                                 "virtual": {"kind": "free"},
                                                 "user": {"protocol": "free_space"}}},
-    # the wearable cam device (issue: CamForearm) registers here once envs/cam_forearm.py exists
 }
+
+# --- wearable cam device (seed 003; envs/cam_forearm.py, issue 5) -------------------------
+# Kept apart from ENVS: the tests parametrised over ENVS exercise the HybridEnv API (its reward
+# terms, ``interaction``, brake passivity); the cam envs have their own tests (tests/test_cam.py).
+CAM_ENVS: dict[str, dict] = {
+    "hapticgym/CamForearm-v0": {"entry_point": "hapticgym.envs.cam_forearm:CamForearmEnv"},
+    "hapticgym/CamForearmHybrid-v0": {
+        "entry_point": "hapticgym.envs.cam_forearm:CamForearmHybridEnv"},
+}
+# --- end wearable cam device --------------------------------------------------------------
 
 
 def register_envs() -> None:
     """Register every hapticgym env id (a no-op for ids already registered)."""
-    for env_id, spec in ENVS.items():
+    for env_id, spec in {**ENVS, **CAM_ENVS}.items():
         if env_id not in registry:
             register(id=env_id, **spec)
