@@ -17,8 +17,6 @@ import argparse
 import time
 
 import gymnasium as gym
-import numpy as np
-
 import hapticgym.envs  # noqa: F401  (registers the ids)
 from hapticgym.envs.registration import ENVS
 

@@ -18,8 +18,15 @@ from gymnasium import spaces
 
 from .device.device import _GET_ANGLE, _GET_W
 from .interaction import Interaction, make_interaction
-from .metrics import (REWARD_TERMS, brake_engaged, chatter_term, energy_term, rendering_term,
-                      reward_scales, stiction_term)
+from .metrics import (
+    REWARD_TERMS,
+    brake_engaged,
+    chatter_term,
+    energy_term,
+    rendering_term,
+    reward_scales,
+    stiction_term,
+)
 from .presets import DevicePreset, load_preset
 from .spaces import ALL_OBS_FIELDS, action_to_commands, observation_fields
 from .users import UserParams
@@ -87,10 +94,11 @@ class HybridEnv(gym.Env):
 
     `Box(-1, 1, (2,), float32)`, mapped by `hapticgym.envs.spaces.action_to_commands`:
 
-    | Num | Action | Min | Max | Maps to |
-    |-----|--------|-----|-----|---------|
-    | 0   | brake  | -1  | 1   | brake torque request `(a + 1)/2 * rated_torque` [N·m], always >= 0 |
-    | 1   | motor  | -1  | 1   | motor output torque `a * max_output_torque` [N·m] (current drive) or voltage `a * max_voltage` [V] |
+    | Num | Action | Min | Max | Maps to                                                  |
+    |-----|--------|-----|-----|----------------------------------------------------------|
+    | 0   | brake  | -1  | 1   | brake torque request `(a + 1)/2 * rated_torque` [N·m] >= 0 |
+    | 1   | motor  | -1  | 1   | output torque `a * max_output_torque` [N·m] (current drive) |
+    |     |        |     |     | or armature voltage `a * max_voltage` [V] (voltage drive)  |
 
     The device physics decides what the brake actually does (coil lag, Karnopp stick, Dahl
     hysteresis). Out-of-range actions are clipped and flagged (`info["action_clipped"]`);
@@ -103,17 +111,20 @@ class HybridEnv(gym.Env):
     currents and the last action). Values are clipped to the bounds below (a value at a bound
     means the simulation is leaving its valid range and the episode terminates).
 
-    | Field         | Unit  | Bound (±)                                  | Present |
-    |---------------|-------|--------------------------------------------|---------|
-    | theta         | rad   | mechanics.max_angle                         | always (encoder, quantized) |
-    | omega         | rad/s | mechanics.max_speed                         | always (filtered backward difference) |
-    | tau_d         | N·m   | max desired torque in the valid range       | always (virtual object at measured theta, omega) |
-    | brake_torque  | N·m   | 2 x brake capacity + offset + 6 sigma noise | presets with a brake-torque sensor / drum load cell |
-    | user_torque   | N·m   | 10 x (rated brake + peak motor torque)      | presets with a handle torque transducer (rossa_mr) |
-    | brake_current | A     | 2 x max(rated current, supply / coil R)     | always |
-    | motor_current | A     | motor.max_current                           | always |
-    | last_brake    | -     | 1                                           | always (previous action) |
-    | last_motor    | -     | 1                                           | always (previous action) |
+    | Field         | Unit  | Measured by                         | Bound (±)                      |
+    |---------------|-------|-------------------------------------|--------------------------------|
+    | theta         | rad   | encoder (quantized)                 | mechanics.max_angle            |
+    | omega         | rad/s | filtered backward difference        | mechanics.max_speed            |
+    | tau_d         | N·m   | virtual object at measured theta    | largest tau_d in valid range   |
+    | brake_torque  | N·m   | brake-torque sensor / drum load cell| 2 capacity + offset + 6 sigma  |
+    | user_torque   | N·m   | handle torque transducer (rossa_mr) | 10 (rated brake + peak motor)  |
+    | brake_current | A     | coil current                        | 2 max(I_rated, V_max / R_coil) |
+    | motor_current | A     | armature current                    | motor.max_current              |
+    | last_brake    | -     | previous action                     | 1                              |
+    | last_motor    | -     | previous action                     | 1                              |
+
+    `brake_torque` only for presets with such a sensor (rossa_loadcell, dills_particle),
+    `user_torque` only with a handle transducer (rossa_mr); neither with `sensors="light"`.
 
     Privileged ground truth is only in `info`: `tau_user` (true user intent torque), `tau_grip`
     (hand-handle torque), `tau_brake`, `tau_motor` (true actuator torques on the rotor, last
@@ -124,16 +135,17 @@ class HybridEnv(gym.Env):
 
     ## Rewards
 
-    `r = -(w_rendering * rendering + w_stiction * stiction + w_chatter * chatter + w_energy * energy)`
+    `r = -(w_rendering rendering + w_stiction stiction + w_chatter chatter + w_energy energy)`
     with the per-tick terms of `hapticgym.envs.metrics` scaled by `metrics.reward_scales`:
 
-    | Term      | Per tick                                                          | Scale |
-    |-----------|-------------------------------------------------------------------|-------|
-    | rendering | `(tau_b + tau_m - tau_d)^2` (free space included: transparency)    | `dt / rated_torque^2` |
-    | stiction  | brake torque opposing `tau_d` (`|tau_b|` when `tau_d = 0`)         | `dt / rated_torque` |
-    | chatter   | 1 for a brake engage/disengage transition                          | 0.1 (ASSUMPTION) |
-    | energy    | motor + brake-coil copper losses `R i^2 dt` [J]                     | `1 / (R_m I_max^2 + R_c I_rated^2)` |
+    | Term      | Per tick                                          | Scale                   |
+    |-----------|---------------------------------------------------|-------------------------|
+    | rendering | `(tau_b + tau_m - tau_d)^2`, free space included  | `dt / rated_torque^2`   |
+    | stiction  | brake torque opposing `tau_d` (all of it if 0)    | `dt / rated_torque`     |
+    | chatter   | 1 per brake engage/disengage transition           | 0.1 (ASSUMPTION)        |
+    | energy    | motor + brake-coil copper loss `R i^2 dt` [J]     | `1 / P_ref`             |
 
+    with `P_ref = R_m I_max^2 + R_coil I_rated^2` (both actuators at full current).
     So an error equal to the rated brake torque held for 1 s costs 1: episode sums are O(1).
     Weights default to 1 (`reward_weights={"energy": 0.1, ...}`).
 
@@ -158,19 +170,21 @@ class HybridEnv(gym.Env):
 
     ## Arguments
 
-    | kwarg            | default | meaning |
-    |------------------|---------|---------|
-    | `preset`         | `"rossa_loadcell"` | device preset name, YAML path or `DevicePreset` |
-    | `virtual`        | `{"kind": "wall"}` | `VirtualParams` mapping (kind wall/spring/damper/button/unknown_stiffness/free, stiffness, damping, position, ...) |
-    | `user`           | `{}` | `UserParams` mapping (protocol and per-episode ranges) |
-    | `sensors`        | `"device"` | `"device"` (the preset's sensors) or `"light"` (encoder + currents) |
-    | `sensor_noise`   | `True` | `False` zeroes the torque-sensor noise |
-    | `control_rate`   | preset | controller rate override [Hz] |
-    | `substeps`       | preset | physics substeps per tick |
-    | `reward_weights` | all 1 | mapping term -> weight >= 0 |
-    | `stiffness_range`| preset | `[lo, hi]` N·m/rad for wall/spring |
-    | `record_trace`   | `False` | keep a per-tick trace; `env.unwrapped.save_trace("t.png")` |
-    | `render_mode`    | `None` | `"rgb_array"`: handle, wall and torque bars |
+    | kwarg             | default            | meaning                                        |
+    |-------------------|--------------------|------------------------------------------------|
+    | `preset`          | `"rossa_loadcell"` | preset name, YAML path or `DevicePreset`       |
+    | `virtual`         | `{"kind": "wall"}` | `VirtualParams` mapping: kind (wall, spring,   |
+    |                   |                    | damper, button, unknown_stiffness, free),      |
+    |                   |                    | stiffness, damping, position, button_*, ...    |
+    | `user`            | `{}`               | `UserParams` mapping: protocol, ranges         |
+    | `sensors`         | `"device"`         | `"device"` or `"light"` (encoder + currents)   |
+    | `sensor_noise`    | `True`             | `False` zeroes the torque-sensor noise         |
+    | `control_rate`    | preset             | controller rate override [Hz]                  |
+    | `substeps`        | preset             | physics substeps per control tick              |
+    | `reward_weights`  | all 1              | mapping term -> weight >= 0                    |
+    | `stiffness_range` | preset             | `[lo, hi]` N·m/rad, wall and spring            |
+    | `record_trace`    | `False`            | per-tick trace for `unwrapped.save_trace(png)` |
+    | `render_mode`     | `None`             | `"rgb_array"`: handle, wall and torque bars    |
 
     Invalid kwargs raise one `ConfigError` (a `ValueError`) naming the key and allowed range.
 
@@ -180,8 +194,8 @@ class HybridEnv(gym.Env):
     >>> env = gym.make("hapticgym/HybridWall-v0", preset="rossa_loadcell",
     ...                reward_weights={"energy": 0.1}, sensor_noise=False)
     >>> obs, info = env.reset(seed=0)
-    >>> env.unwrapped.obs_fields
-    ('theta', 'omega', 'tau_d', 'brake_torque', 'brake_current', 'motor_current', 'last_brake', 'last_motor')
+    >>> env.unwrapped.obs_fields[:4]
+    ('theta', 'omega', 'tau_d', 'brake_torque')
 
     ```
 

@@ -6,10 +6,9 @@ from __future__ import annotations
 import warnings
 
 import gymnasium as gym
+import hapticgym.envs  # noqa: F401
 import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
-
-import hapticgym.envs  # noqa: F401
 from hapticgym.envs.registration import ENVS
 
 

@@ -7,14 +7,13 @@ from __future__ import annotations
 import os
 
 import gymnasium as gym
+import hapticgym.envs  # noqa: F401
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
-
-import hapticgym.envs  # noqa: F401
 from hapticgym.envs.metrics import REWARD_TERMS
 from hapticgym.envs.registration import ENVS
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 FULL = bool(os.environ.get("HAPTICGYM_FULL"))
 WEIGHTS = {"rendering": 1.5, "stiction": 0.7, "chatter": 2.0, "energy": 0.3}
@@ -52,6 +51,7 @@ def test_random_actions_keep_invariants(envs, env_id, seed, actions):
     bound = dev.brake.strain_energy_bound()
     scale = u.preset.brake.rated_torque ** 2 / 20.0  # J, for the round-off tolerance
     done = False
+    w_min = dev.work_brake
     for a_b, a_m, hold in actions:
         a = np.array([a_b, a_m], dtype=np.float32)
         for _ in range(hold):
@@ -62,9 +62,10 @@ def test_random_actions_keep_invariants(envs, env_id, seed, actions):
             expect = -sum(WEIGHTS[k] * info[k] for k in REWARD_TERMS)
             assert r == pytest.approx(expect, rel=1e-12, abs=1e-15)
             assert all(info[k] >= 0.0 for k in REWARD_TERMS)
-            # passivity of the brake: its work on the rotor never exceeds the Dahl strain
-            # energy it can store (zero for the Karnopp brake)
-            assert dev.work_brake <= bound + 1e-9 * scale, (dev.work_brake, bound)
+            # passivity of the brake: over ANY interval [t1, t2] its work on the rotor never
+            # exceeds the Dahl strain energy it can store (zero for the Karnopp brake)
+            w_min = min(w_min, dev.work_brake)
+            assert dev.work_brake - w_min <= bound + 1e-9 * scale, (dev.work_brake, w_min, bound)
             assert term == (info["termination_reason"] is not None)
             if term or trunc:
                 done = True

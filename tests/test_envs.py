@@ -9,10 +9,9 @@ import subprocess
 import sys
 
 import gymnasium as gym
+import hapticgym.envs
 import numpy as np
 import pytest
-
-import hapticgym.envs
 from hapticgym.envs.device.device import HybridDevice
 from hapticgym.envs.metrics import REWARD_TERMS
 from hapticgym.envs.presets import PRESET_NAMES, load_preset
@@ -420,8 +419,12 @@ def test_rgb_array_frames_and_trace_png(tmp_path):
 
 # ------------------------------------------------------------------------- wrappers / vector
 def test_wrappers_compose():
-    from gymnasium.wrappers import (NormalizeObservation, RecordEpisodeStatistics, RescaleAction,
-                                    TimeLimit)
+    from gymnasium.wrappers import (
+        NormalizeObservation,
+        RecordEpisodeStatistics,
+        RescaleAction,
+        TimeLimit,
+    )
     env = gym.make(WALL)
     env = TimeLimit(env, max_episode_steps=300)
     env = RecordEpisodeStatistics(env)

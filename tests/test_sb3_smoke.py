@@ -5,10 +5,9 @@ from __future__ import annotations
 import os
 
 import gymnasium as gym
+import hapticgym.envs  # noqa: F401
 import numpy as np
 import pytest
-
-import hapticgym.envs  # noqa: F401
 from hapticgym.envs.registration import ENVS
 
 FULL = bool(os.environ.get("HAPTICGYM_FULL"))
