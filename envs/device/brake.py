@@ -135,7 +135,11 @@ class Brake:
     def command(self, torque: float) -> None:
         """Brake torque command [N·m], clipped to [0, rated]; the driver inverts the mean
         quasi-static curve (seed 000 Fig. 11) into a coil current command."""
-        i_cmd = self.current_for_torque(torque)
+        self.command_current(self.current_for_torque(torque))
+
+    def command_current(self, i_cmd: float) -> None:
+        """Coil current command [A] (e.g. a measured one), through the ``transport_delay``
+        queue; ``command(torque)`` calls this after inverting the quasi-static curve."""
         if self._queue is not None:
             self._queue.append(i_cmd)
             i_cmd = self._queue.popleft()

@@ -1,0 +1,202 @@
+"""Excitation for the calibration rigs, and simulated "measurements" made from it.
+
+The brake-rig excitation makes every named effect identifiable (DESIGN §5, issue 7):
+
+=========================  =====================================================  ==========================
+segment                    what it is                                             separates
+=========================  =====================================================  ==========================
+reversals                  triangle motions of several amplitudes (~3 mrad .. 0.3    dahl_hysteresis, backlash
+                           rad) at a constant current, and at zero current        vs coulomb_drag
+current steps              a staircase up and down, at constant speed, both       electrical_lag vs
+                           directions                                             transport_delay;
+                                                                                   magnetic_hysteresis
+current triangle           slow rise and fall of the current at constant speed    magnetic_hysteresis
+speed sweep                speed ramps to ``max_speed`` and back, both            viscous_damping vs
+                           directions, at a constant and at zero current          coulomb_drag
+rest                       the shaft held still while the current steps           sensor_offset vs
+                                                                                   coulomb_drag
+=========================  =====================================================  ==========================
+
+Numbers are ASSUMPTIONS chosen for a 0.1-1 N·m brake on a motor-driven rig: speeds up to
+15 rad/s, reversal amplitudes 3 mrad-0.3 rad (several Dahl lengths sigma/tau_c of seed 000
+Fig. 3a and several encoder counts), current levels 0-100 % of rated, 0.4 s per step (a few coil
+time constants of seed 001's beta = 5 1/s would need longer: the staircase also holds 1 s steps).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from hapticgym.envs.presets import DevicePreset
+
+from .data import Recording, from_arrays
+from .rigs import RIG_HAND, build_preset, replay_device, simulate_brake_rig
+
+
+def brake_excitation(duration: float = 20.0, rate: float = 1000.0, rated_current: float = 0.3,
+                     max_speed: float = 15.0, seed: int = 0):
+    """Prescribed angle [rad] and coil current command [A] for the brake rig.
+
+    Returns ``(t, theta, i_cmd)``; segments in the module docstring, scaled to ``duration``
+    (at least 4 s); amplitudes, levels and speeds jittered by ``seed``."""
+    rng = np.random.default_rng(seed)
+    dt = 1.0 / rate
+    I = rated_current
+    j = lambda lo=0.85, hi=1.15: float(rng.uniform(lo, hi))  # noqa: E731
+    w_parts: list[np.ndarray] = []  # angular velocity per sample
+    i_parts: list[np.ndarray] = []
+    scale = duration / 20.0
+
+    def seg(T, w, i):
+        n = max(1, int(round(T * scale / dt)))
+        w_parts.append(np.broadcast_to(w, n).astype(float) if np.ndim(w) == 0 else w)
+        i_parts.append(np.broadcast_to(i, n).astype(float) if np.ndim(i) == 0 else i)
+
+    def reversals(amps, i_level, T_total):
+        """Triangle-wave motions (constant speed, crisp reversals: an encoder dates a crisp
+        reversal to within q/v, a slow sine's peak only to within its flat top)."""
+        per = T_total / len(amps)
+        for A in amps:
+            v = float(np.clip(8.0 * A, 0.3, 2.0))
+            n = max(4, int(round(per * scale / dt)))
+            tt = np.arange(n) * dt
+            ph = (tt * v / A + 1.0) % 4.0  # position along the triangle, in units of A
+            w_parts.append(np.where(ph < 2.0, v, -v))
+            i_parts.append(np.full(n, i_level))
+
+    # rest at zero current (sensor offset), then reversals at several amplitudes
+    seg(0.5, 0.0, 0.0)
+    amps = [a * j() for a in (0.003, 0.01, 0.03, 0.1, 0.3)]
+    reversals(amps, 0.6 * I * j(0.9, 1.1), 4.0)
+    reversals([a * j() for a in (0.01, 0.1, 0.3)], 0.0, 1.5)
+    # current staircase at constant speed, both directions
+    levels = [0.25, 0.5, 1.0, 0.75, 0.35, 0.0, 0.6, 0.15, 0.9, 0.0]
+    w1 = 1.0 * j()
+    for k, lv in enumerate(levels):
+        seg(0.35 if k % 3 else 0.6, w1 if k < 5 else -w1, lv * I * j(0.95, 1.05))
+    # slow current triangle at constant speed
+    n = int(round(2.5 * scale / dt))
+    tri = np.concatenate([np.linspace(0, I, n // 2), np.linspace(I, 0, n - n // 2)])
+    seg(2.5, np.full(n, -0.6 * j()), tri)
+    # speed sweep at a constant and at zero current
+    for lv, T in ((0.5 * I * j(0.9, 1.1), 3.0), (0.0, 1.5)):
+        n = int(round(T * scale / dt))
+        s = np.sin(np.linspace(0, 2 * np.pi, n))
+        seg(T, max_speed * j(0.7, 1.0) * s, np.full(n, lv))
+    # rest with current steps (stuck: the friction holds its value)
+    seg(0.2, 0.0, 0.0)
+    for lv in (0.8, 0.3, 0.0):
+        seg(0.4, 0.0, lv * I)
+    # reversals at high current
+    reversals([a * j() for a in (0.005, 0.05)], 0.9 * I, 1.0)
+    w = np.concatenate(w_parts)
+    i_cmd = np.concatenate(i_parts)
+    theta = np.concatenate([[0.0], np.cumsum(w[:-1]) * dt])
+    t = np.arange(len(w)) * dt
+    return t, theta, i_cmd
+
+
+def quantize(x: np.ndarray, q: float) -> np.ndarray:
+    return np.round(x / q) * q if q > 0 else x
+
+
+def simulate_brake_measurement(preset: DevicePreset, effects, values: dict, duration=20.0,
+                               seed: int = 0, noise: float | None = None,
+                               torque_lsb: float | None = None, substeps: int = 4,
+                               excitation=None) -> Recording:
+    """A brake-rig recording produced by the simulator: the effects and values given, encoder
+    quantisation of the preset, torque-sensor noise (default: the preset's, or 1 % of rated
+    torque if it has none) and ADC quantisation (default rated/4000, ASSUMPTION: 12-bit over
+    +-2 rated), the brake advanced on ``substeps`` per sample (finer than the fitting model)."""
+    rate = preset.control_rate
+    if excitation is None:
+        excitation = brake_excitation(duration, rate, preset.brake.rated_current,
+                                      seed=seed + 1000)
+    t, theta, i_cmd = excitation
+    p = build_preset(preset, effects, values)
+    T = p.brake.rated_torque
+    if noise is None:
+        noise = preset.sensors.torque_sensor_noise or 0.01 * T
+    if torque_lsb is None:
+        torque_lsb = T / 4000.0
+    s = dataclasses.replace(p.sensors, torque_sensor="brake_torque", torque_sensor_noise=noise)
+    p = dataclasses.replace(p, sensors=s)
+    dt = 1.0 / rate
+    omega = np.gradient(theta, dt)
+    tau = simulate_brake_rig(p, theta.tolist(), omega.tolist(), i_cmd.tolist(), dt,
+                             np.random.default_rng(seed), substeps=substeps)
+    cpr = preset.sensors.counts_per_rev
+    theta_m = quantize(theta, 2 * np.pi / cpr if cpr else 0.0)
+    return from_arrays("brake", "<simulated>", t=t, theta=theta_m, brake_current_cmd=i_cmd,
+                       tau_brake=quantize(tau, torque_lsb))
+
+
+def device_excitation(duration: float = 20.0, rate: float = 1000.0, rated_current: float = 0.3,
+                      rated_torque: float = 0.1, seed: int = 0):
+    """Inputs for the device rig: a position-controlled drive (voice coil) moving the handle
+    through reversals of several amplitudes and a speed sweep while the brake current steps and
+    the motor plays a small multisine. Returns ``(t, ref, ref_vel, i_cmd, motor_cmd)``; the
+    drive's force ``tau_ext`` follows from the simulated motion (see
+    :func:`simulate_device_measurement`)."""
+    rng = np.random.default_rng(seed)
+    dt = 1.0 / rate
+    n = int(round(duration / dt))
+    t = np.arange(n) * dt
+    f = np.array([0.3, 0.7, 1.3, 2.9]) * rng.uniform(0.9, 1.1, 4)
+    a = np.array([0.6, 0.2, 0.06, 0.02])
+    ph = rng.uniform(0, 2 * np.pi, 4)
+    ref = (a[:, None] * np.sin(2 * np.pi * f[:, None] * t + ph[:, None])).sum(0)
+    ref -= ref[0]
+    ref_vel = np.gradient(ref, dt)
+    levels = rng.permutation([0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 0.3, 0.7, 0.0, 0.5])
+    step = max(1, n // len(levels))
+    i_cmd = np.repeat(levels, step)[:n] * rated_current
+    i_cmd = np.concatenate([i_cmd, np.full(n - len(i_cmd), i_cmd[-1] if len(i_cmd) else 0)])
+    mf = np.array([1.1, 3.7, 7.3]) * rng.uniform(0.9, 1.1, 3)
+    motor_cmd = 0.15 * rated_torque * np.sin(2 * np.pi * mf[:, None] * t).sum(0) / 3
+    return t, ref, ref_vel, i_cmd, motor_cmd
+
+
+def simulate_device_measurement(preset: DevicePreset, effects, values: dict, duration=20.0,
+                                seed: int = 0, drive_k: float | None = None,
+                                drive_b: float | None = None) -> Recording:
+    """A device-rig recording from the simulator: a stiff PD drive (ASSUMPTION: stiffness
+    ``drive_k`` = 20x rated brake torque per rad, the torque it applies is what a force sensor on
+    the drive records) moves the handle; the measured angle is encoder-quantised, the recorded
+    ``tau_ext`` carries 0.5 % of rated-torque noise (ASSUMPTION: force-sensor class)."""
+    from hapticgym.envs.device.device import HybridDevice
+
+    rate = preset.control_rate
+    t, ref, ref_vel, i_cmd, motor_cmd = device_excitation(
+        duration, rate, preset.brake.rated_current, preset.brake.rated_torque, seed + 2000)
+    p = build_preset(preset, effects, values)
+    p = dataclasses.replace(p, hand=RIG_HAND, computational_delay=False)
+    T = p.brake.rated_torque
+    k = drive_k if drive_k is not None else 20.0 * T
+    bd = drive_b if drive_b is not None else 0.05 * k
+    dev = HybridDevice(p, RIG_HAND)
+    rng = np.random.default_rng(seed)
+    dev.reset(0.0, rng)
+    n = len(t)
+    tau_ext = np.empty(n)
+    theta = np.empty(n)
+    rot = dev.mech.rotor
+    brake = dev.brake
+    rc = p.brake.rated_current
+    for kk in range(n):
+        u = k * (ref[kk] - rot.angle) + bd * (ref_vel[kk] - rot.angular_velocity)
+        tau_ext[kk] = u
+        x = min(i_cmd[kk] / rc, 1.0)
+        dev.tick(brake.static_torque(x) if x > 0 else 0.0, motor_cmd[kk], external=u)
+        theta[kk] = rot.angle
+    cpr = preset.sensors.counts_per_rev
+    theta_m = quantize(theta, 2 * np.pi / cpr if cpr else 0.0)
+    tau_m = tau_ext + 0.005 * T * rng.standard_normal(n)
+    return from_arrays("device", "<simulated>", t=t, tau_ext=tau_m, motor_cmd=motor_cmd,
+                       brake_current_cmd=i_cmd, theta=theta_m)
+
+
+__all__ = ["brake_excitation", "device_excitation", "simulate_brake_measurement",
+           "simulate_device_measurement", "replay_device"]

@@ -1,0 +1,319 @@
+"""Fitting a rig model's parameters to a recording (scipy ``least_squares`` on the simulator).
+
+Every named effect's fitted parameter is described by a :class:`ParamSpec`: its ``part.field``
+key, whether it is fitted in log space, bounds and starting grid derived from the data's own
+scales (torque level, encoder quantum, sample period, speed range — never from a test
+generator's ranges), and the smallest magnitude that is physically meaningful for this data
+(``floor``: e.g. a backlash below two encoder counts or a delay below one sample cannot be told
+from quantisation). Smooth parameters are fitted by ``least_squares`` with finite differences on
+the simulator; non-smooth ones (``backlash`` on a quantised angle, the integer
+``transport_delay``) by a 1-D search with the other parameters refitted afterwards.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+# effect -> fitted parameter keys (``part.field``); quasi-static curve always fitted
+EFFECT_PARAMS: dict[str, tuple[str, ...]] = {
+    "coulomb_drag": ("brake.drag_torque",),
+    "viscous_damping": ("mechanics.viscous_damping",),
+    "dahl_hysteresis": ("brake.dahl_stiffness",),
+    "electrical_lag": ("brake.coil_time_constant",),
+    "magnetic_hysteresis": ("brake.magnetic_hysteresis_width",),
+    "backlash": ("brake.backlash",),
+    "transport_delay": ("brake.transport_delay",),
+    "sensor_offset": ("sensors.torque_sensor_offset",),
+    "sensor_lowpass": ("sensors.torque_sensor_bandwidth",),
+    "torque_saturation": (),
+    "cogging": (),
+}
+QS_KEYS = ("brake.rated_torque", "brake.qs_a1", "brake.qs_a2")
+SMOOTH_FAIL = 1e3  # residual value returned when a parameter set makes the simulation blow up
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    key: str
+    log: bool           # fitted as log(value); "zero" is the limit value -> 0 (or inf for sigma)
+    lo: float
+    hi: float
+    grid: tuple         # starting values tried [value units]
+    scale: float        # typical magnitude [value units] (finite-difference step, x_scale)
+    floor: float        # smallest meaningful |value| (log params: see ``magnitude``)
+    smooth: bool = True
+    ticks: float = 0.0  # integer parameter in units of this period [s] (transport_delay)
+
+    def magnitude(self, v: float, T: float) -> float:
+        """The effect's size in the units of ``floor`` (Dahl: its length tau_c/sigma [rad];
+        sensor lowpass: time constant 1/(2 pi f) [s]; otherwise |value|)."""
+        if self.key == "brake.dahl_stiffness":
+            return T / v
+        if self.key == "sensors.torque_sensor_bandwidth":
+            return 1.0 / (2 * math.pi * v)
+        return abs(v)
+
+
+@dataclass
+class Scales:
+    """Data scales the parameter ranges are built from."""
+
+    T: float        # torque level [N·m]
+    dt: float       # sample period [s]
+    q: float        # encoder quantum [rad]
+    wmax: float     # speed range [rad/s]
+    duration: float
+
+    @classmethod
+    def from_model(cls, model, T: float) -> "Scales":
+        cpr = model.preset.sensors.counts_per_rev
+        th = model.rec["theta"]
+        dq = np.abs(np.diff(th))
+        dq = dq[dq > 0]
+        q = 2 * math.pi / cpr if cpr else (float(np.min(dq)) if dq.size else 1e-4)
+        w = np.abs(model.omega)
+        return cls(T=T, dt=model.dt, q=q, wmax=max(float(np.percentile(w, 99)), 1e-3),
+                   duration=model.dt * model.rec.n)
+
+
+def geom(lo: float, hi: float, n: int) -> tuple:
+    return tuple(float(x) for x in np.geomspace(lo, hi, n))
+
+
+def param_spec(key: str, s: Scales) -> ParamSpec:
+    """Bounds, starting grid and significance floor of a parameter for data of scales ``s``."""
+    T, dt, q, wmax = s.T, s.dt, s.q, s.wmax
+    if key == "brake.rated_torque":
+        return ParamSpec(key, False, 0.02 * T, 20 * T, (T,), 0.1 * T, 0.0)
+    if key == "brake.qs_a1":
+        return ParamSpec(key, False, -2.0, 4.0, (1.0,), 0.1, 0.0)
+    if key == "brake.qs_a2":
+        return ParamSpec(key, False, -6.0, 6.0, (0.0,), 0.1, 0.0)
+    if key == "brake.drag_torque":
+        return ParamSpec(key, False, 0.0, 0.5 * T, (0.01 * T, 0.05 * T), 0.01 * T, 0.005 * T)
+    if key == "mechanics.viscous_damping":
+        b = T / wmax
+        return ParamSpec(key, False, 0.0, 2 * b, (0.0, 0.05 * b), 0.01 * b, 0.005 * b)
+    if key == "brake.dahl_stiffness":
+        # Dahl length T/sigma from half a count to 0.2 rad
+        lens = geom(max(q, 1e-5), 0.1, 6)
+        return ParamSpec(key, True, T / 0.3, T / (0.1 * q), tuple(T / x for x in lens), 1.0,
+                         2 * q)
+    if key == "brake.coil_time_constant":
+        return ParamSpec(key, True, dt / 4, max(3.0, s.duration / 5), geom(2 * dt, 0.5, 6), 1.0,
+                         dt)
+    if key == "brake.magnetic_hysteresis_width":
+        return ParamSpec(key, False, 0.0, 0.45, (0.02, 0.08), 0.01, 0.005)
+    if key == "brake.backlash":
+        return ParamSpec(key, False, 0.0, 0.3, tuple(sorted({2 * q, 5 * q, 20 * q, 0.01, 0.03})),
+                         q, 2 * q, smooth=False)
+    if key == "brake.transport_delay":
+        return ParamSpec(key, False, 0.0, min(0.3, s.duration / 10),
+                         (1, 2, 3, 5, 8, 12, 18, 27, 40, 60, 90, 135, 200), dt, 0.99 * dt,
+                         smooth=False, ticks=dt)
+    if key == "sensors.torque_sensor_offset":
+        return ParamSpec(key, False, -T, T, (0.0,), 0.01 * T, 0.002 * T)
+    if key == "sensors.torque_sensor_bandwidth":
+        # time constant of at least two samples to be told from the sampling itself
+        return ParamSpec(key, True, 0.2, 0.5 / dt, geom(1.0, 0.2 / dt, 5), 1.0, 2 * dt)
+    raise KeyError(key)
+
+
+# ------------------------------------------------------------------ statistics
+def tau_int(r: np.ndarray, max_lag: int = 2000) -> float:
+    """Integrated autocorrelation time [samples] of a residual (Sokal's window, c = 5)."""
+    r = np.asarray(r, float) - np.mean(r)
+    n = len(r)
+    if n < 4 or not np.any(r):
+        return 1.0
+    m = 1 << int(math.ceil(math.log2(2 * n)))
+    f = np.fft.rfft(r, m)
+    ac = np.fft.irfft(f * np.conj(f), m)[: min(n, max_lag)]
+    ac /= ac[0]
+    tau = 1.0
+    for k in range(1, len(ac)):
+        tau += 2 * ac[k]
+        if k >= 5 * tau:
+            break
+    return float(min(max(tau, 1.0), n))
+
+
+def n_eff(r: np.ndarray) -> float:
+    """Effective number of independent samples of an autocorrelated residual: N / tau_int."""
+    return max(len(r) / tau_int(r), 2.0)
+
+
+# ------------------------------------------------------------------ fitting
+@dataclass
+class Fit:
+    effects: tuple[str, ...]
+    values: dict[str, float]
+    free: tuple[str, ...]
+    residual: np.ndarray       # simulated - measured, all samples
+    sse_train: float
+    n_train: int
+    t_stats: dict[str, float] = field(default_factory=dict)
+    nfev: int = 0
+
+    @property
+    def k(self) -> int:
+        return len(self.free)
+
+
+class Fitter:
+    """Fits parameter subsets of one rig model on the training samples."""
+
+    def __init__(self, model, train: np.ndarray, scales: Scales, max_nfev: int = 12):
+        self.model = model
+        self.train = train
+        self.s = scales
+        self.max_nfev = max_nfev
+        self.y = model.measured
+        self.nsim = 0
+
+    def spec(self, key: str) -> ParamSpec:
+        return param_spec(key, self.s)
+
+    def simulate(self, effects, values) -> np.ndarray:
+        self.nsim += 1
+        try:
+            y = self.model.simulate(effects, values)
+        except (ValueError, OverflowError, ZeroDivisionError, ArithmeticError):
+            return np.full(len(self.y), np.nan)
+        return y
+
+    def residual(self, effects, values) -> np.ndarray:
+        r = self.simulate(effects, values) - self.y
+        return np.where(np.isfinite(r), r, SMOOTH_FAIL)
+
+    def sse(self, effects, values) -> float:
+        r = self.residual(effects, values)[self.train]
+        return float(r @ r)
+
+    # -- transforms
+    def _to_u(self, sp: ParamSpec, v: float) -> float:
+        return math.log(v / sp.grid[len(sp.grid) // 2]) if sp.log else v / sp.scale
+
+    def _to_v(self, sp: ParamSpec, u: float) -> float:
+        return sp.grid[len(sp.grid) // 2] * math.exp(u) if sp.log else u * sp.scale
+
+    def _ls(self, effects, values: dict, keys: list[str], max_nfev: int | None = None):
+        specs = [self.spec(k) for k in keys]
+        u0, lo, hi = [], [], []
+        for sp, k in zip(specs, keys):
+            v = min(max(values[k], sp.lo), sp.hi)
+            if sp.log:
+                v = max(v, sp.lo)
+            u0.append(self._to_u(sp, v))
+            lo.append(self._to_u(sp, sp.lo) if (not sp.log or sp.lo > 0) else -50)
+            hi.append(self._to_u(sp, sp.hi))
+        u0 = np.clip(np.array(u0), np.array(lo) + 1e-9, np.array(hi) - 1e-9)
+        vals = dict(values)
+
+        def fun(u):
+            for sp, k, x in zip(specs, keys, u):
+                vals[k] = self._to_v(sp, x)
+            return self.residual(effects, vals)[self.train]
+
+        res = least_squares(fun, u0, bounds=(lo, hi), method="trf", diff_step=0.02,
+                            x_scale=1.0, max_nfev=max_nfev or self.max_nfev)
+        out = dict(values)
+        for sp, k, x in zip(specs, keys, res.x):
+            out[k] = self._to_v(sp, x)
+        return out, res
+
+    def _search_1d(self, effects, values: dict, key: str) -> dict:
+        """Grid then local refinement of one (possibly non-smooth) parameter, others fixed."""
+        sp = self.spec(key)
+        grid = list(sp.grid) if not sp.ticks else [g * sp.ticks for g in sp.grid]
+        grid = [g for g in grid if sp.lo <= g <= sp.hi] or [sp.lo]
+        best_v, best = None, math.inf
+        for g in grid:
+            e = self.sse(effects, {**values, key: g})
+            if e < best:
+                best_v, best = g, e
+        if sp.ticks:  # integer ticks: walk to the best neighbour
+            d = int(round(best_v / sp.ticks))
+            seen = {d: best}
+            while True:
+                moved = False
+                for nb in (d - 1, d + 1):
+                    if nb < 0 or nb * sp.ticks > sp.hi or nb in seen:
+                        continue
+                    seen[nb] = self.sse(effects, {**values, key: nb * sp.ticks})
+                    if seen[nb] < best:
+                        best, best_v, moved = seen[nb], nb * sp.ticks, True
+                if not moved:
+                    break
+                d = int(round(best_v / sp.ticks))
+        elif not sp.smooth:  # golden-section on the bracket around the best grid point
+            i = grid.index(best_v)
+            a = grid[i - 1] if i > 0 else sp.lo
+            b = grid[i + 1] if i + 1 < len(grid) else min(sp.hi, 2 * best_v)
+            gr = (math.sqrt(5) - 1) / 2
+            c, d = b - gr * (b - a), a + gr * (b - a)
+            fc = self.sse(effects, {**values, key: c})
+            fd = self.sse(effects, {**values, key: d})
+            for _ in range(10):
+                if fc < fd:
+                    b, d, fd = d, c, fc
+                    c = b - gr * (b - a)
+                    fc = self.sse(effects, {**values, key: c})
+                else:
+                    a, c, fc = c, d, fd
+                    d = a + gr * (b - a)
+                    fd = self.sse(effects, {**values, key: d})
+            for v, e in ((c, fc), (d, fd)):
+                if e < best:
+                    best, best_v = e, v
+        return {**values, key: best_v}
+
+    def fit(self, effects, values: dict, free: list[str], new: list[str] = ()) -> Fit:
+        """Fit ``free`` parameters; the ``new`` ones (just switched on) get a grid start."""
+        values = dict(values)
+        for k in new:
+            values = self._search_1d(effects, values, k)
+        smooth = [k for k in free if self.spec(k).smooth]
+        rough = [k for k in free if not self.spec(k).smooth]
+        nf0 = self.nsim
+        res = None
+        if smooth:
+            values, res = self._ls(effects, values, smooth)
+        for k in rough:  # refine after the smooth ones moved, then polish the smooth ones
+            values = self._search_1d(effects, values, k)
+        if rough and smooth:
+            values, res = self._ls(effects, values, smooth, max_nfev=4)
+        r = self.residual(effects, values)
+        rt = r[self.train]
+        fit = Fit(tuple(sorted(effects)), values, tuple(free), r, float(rt @ rt),
+                  int(self.train.sum()), nfev=self.nsim - nf0)
+        fit.t_stats = self.t_stats(effects, fit, smooth, rough, res)
+        return fit
+
+    def t_stats(self, effects, fit: Fit, smooth, rough, res) -> dict[str, float]:
+        """Significance of each fitted effect parameter: |value|/standard error (Jacobian, with
+        the variance inflated by tau_int for autocorrelated residuals); for non-smooth ones the
+        likelihood-ratio equivalent sqrt(dSSE / s^2) of switching the parameter to zero."""
+        rt = fit.residual[self.train]
+        ti = tau_int(rt)
+        dof = max(len(rt) - fit.k, 1)
+        s2 = fit.sse_train / dof
+        out: dict[str, float] = {}
+        if res is not None and smooth:
+            J = res.jac
+            try:
+                cov = np.linalg.pinv(J.T @ J) * s2 * ti
+            except np.linalg.LinAlgError:
+                cov = np.full((len(smooth), len(smooth)), np.inf)
+            for i, k in enumerate(smooth):
+                sp = self.spec(k)
+                se_u = math.sqrt(max(cov[i, i], 0.0)) or 1e-300
+                out[k] = 1.0 / se_u if sp.log else abs(fit.values[k]) / (se_u * sp.scale)
+        for k in rough:
+            e0 = self.sse(effects, {**fit.values, k: 0.0})
+            out[k] = math.sqrt(max(e0 - fit.sse_train, 0.0) / (s2 * ti))
+        return out

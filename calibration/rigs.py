@@ -1,0 +1,283 @@
+"""Rig models built from the simulator's own parts (one definition of the physics, DESIGN §5).
+
+- :class:`BrakeRigModel` (prescribed motion, seed 000 Fig. 3/12): the measured angle drives
+  :meth:`Brake.prescribed_torque`, the measured current command is fed through
+  :meth:`Brake.command_current` (so ``transport_delay`` applies) and
+  :meth:`Brake.update_electrical`; the torque reaches the data through the simulator's
+  :class:`Sensors` (``sensor_lowpass``, ``sensor_offset``), plus the rotor's viscous term
+  ``b·omega`` of :class:`MechanicsParams` when ``viscous_damping`` is on (an in-line torque
+  sensor between the drive and the brake sees the bearings too).
+- :class:`DeviceRigModel` (the device driven by a known external torque, seed 000 Fig. 8): the
+  :class:`HybridDevice` is ticked with ``external = tau_ext``, the motor torque command and the
+  brake current command (converted to the torque request whose quasi-static inversion is that
+  current). Open-loop replay of a free rotor drifts, so the simulation is re-initialised to the
+  measured angle and a smoothed velocity at the start of every window of ``window`` seconds
+  (multiple shooting); the prediction error within windows is the residual.
+
+A model is a preset, a set of named effects and a dict of parameter values keyed
+``"part.field"`` (``brake.drag_torque``, ``mechanics.viscous_damping``,
+``sensors.torque_sensor_offset``, and the quasi-static curve ``brake.rated_torque``,
+``brake.qs_a1``, ``brake.qs_a2`` with ``a3 = 1 - a1 - a2``).
+
+ASSUMPTION (fitting model): the coil is modelled by the simulator's first-order lag
+(``coil_model: first_order``, one time constant) whatever the preset says: one parameter is
+identifiable from current steps, a PI loop (seed 000 eq. 2) is then approximated by its dominant
+pole. The rated current of the model is raised to the largest commanded current so that the
+fitted quasi-static curve covers the data (``rated_torque`` is then the torque at that current).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from hapticgym.envs.device.brake import Brake
+from hapticgym.envs.device.sensors import Sensors
+from hapticgym.envs.presets import DevicePreset
+from hapticgym.envs.users import HandParams
+
+from .data import Recording
+
+PART_KEYS = ("brake", "mechanics", "sensors", "motor")
+
+
+def smooth_velocity(theta: np.ndarray, dt: float, half: int = 5) -> np.ndarray:
+    """Velocity [rad/s] of a (quantised) angle: central difference over +-half samples."""
+    n = len(theta)
+    k = np.arange(n)
+    lo = np.clip(k - half, 0, n - 1)
+    hi = np.clip(k + half, 0, n - 1)
+    span = np.maximum(hi - lo, 1) * dt
+    return (theta[hi] - theta[lo]) / span
+
+
+def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0) -> np.ndarray:
+    """Angle [rad] between encoder counts: piecewise-linear through the count transitions.
+
+    An encoder sees a reversal only once the shaft has moved back by a count, at slow reversals
+    many samples late, while the brake switches when the shaft reverses. Vertices are placed at
+    every transition (half a sample before the new count, at the mid value of the two counts); a
+    plateau between transitions in opposite directions is a reversal, put at the plateau's
+    middle; a plateau ``rest_factor`` times longer than its neighbouring count intervals is a
+    rest, held flat between short ramps. Input preprocessing only, no physics."""
+    th = np.asarray(theta, float)
+    n = len(th)
+    t = np.arange(n) * dt
+    c = np.flatnonzero(np.diff(th) != 0) + 1  # first sample of a new count
+    if c.size < 2:
+        return th.copy()
+    tv = [t[0]]
+    vv = [th[0]]
+    tc = t[c] - 0.5 * dt
+    mid = 0.5 * (th[c - 1] + th[c])
+    dirn = np.sign(th[c] - th[c - 1])
+    gaps = np.diff(tc)
+    first_gap = tc[0] - t[0]
+    for j in range(len(c)):
+        if j == 0 and first_gap > 0:  # initial rest
+            r = min(first_gap / 2, gaps[0] / 2)
+            tv.append(tc[0] - r)
+            vv.append(th[c[0] - 1])
+        tv.append(tc[j])
+        vv.append(mid[j])
+        if j + 1 >= len(c):
+            break
+        D = gaps[j]
+        L = th[c[j]]
+        nb_prev = gaps[j - 1] if j > 0 else D
+        nb_next = gaps[j + 1] if j + 1 < len(gaps) else D
+        long = D > rest_factor * max(nb_prev, nb_next) and D > 2 * dt
+        if long:
+            tv += [tc[j] + min(nb_prev, D) / 2, tc[j + 1] - min(nb_next, D) / 2]
+            vv += [L, L]
+        elif dirn[j] != dirn[j + 1]:
+            tv.append(tc[j] + D / 2)
+            vv.append(L)
+    tv.append(t[-1] + dt)
+    vv.append(th[-1])
+    tv = np.asarray(tv)
+    vv = np.asarray(vv)
+    keep = np.concatenate([[True], np.diff(tv) > 0])
+    return np.interp(t, tv[keep], vv[keep])
+
+
+def build_preset(preset: DevicePreset, effects, values: dict[str, float]) -> DevicePreset:
+    """The preset with exactly ``effects`` on and the ``part.field`` values substituted."""
+    p = preset.with_effects(effects)
+    changes: dict[str, dict] = {k: {} for k in PART_KEYS}
+    a1 = values.get("brake.qs_a1")
+    a2 = values.get("brake.qs_a2")
+    for key, v in values.items():
+        part, field = key.split(".", 1)
+        if field in ("qs_a1", "qs_a2"):
+            continue
+        changes[part][field] = float(v)  # plain floats: faster and no numpy warnings
+    if a1 is not None and a2 is not None:
+        changes["brake"]["qs_poly"] = (float(a1), float(a2), 1.0 - float(a1) - float(a2))
+    changes["brake"].setdefault("coil_model", "first_order")
+    new = {k: dataclasses.replace(getattr(p, k), **c) for k, c in changes.items() if c}
+    return dataclasses.replace(p, **new)
+
+
+def preset_values(preset: DevicePreset) -> dict[str, float]:
+    """Starting values of every fit parameter from a preset."""
+    b, m, s = preset.brake, preset.mechanics, preset.sensors
+    return {
+        "brake.rated_torque": b.rated_torque, "brake.qs_a1": b.qs_poly[0],
+        "brake.qs_a2": b.qs_poly[1], "brake.drag_torque": b.drag_torque,
+        "brake.dahl_stiffness": b.dahl_stiffness, "brake.coil_time_constant":
+        b.coil_time_constant if b.coil_model == "first_order" else
+        b.coil_inductance / (b.coil_resistance + b.amp_kp),
+        "brake.magnetic_hysteresis_width": b.magnetic_hysteresis_width,
+        "brake.backlash": b.backlash, "brake.transport_delay": b.transport_delay,
+        "mechanics.viscous_damping": m.viscous_damping,
+        "sensors.torque_sensor_offset": s.torque_sensor_offset,
+        "sensors.torque_sensor_bandwidth": s.torque_sensor_bandwidth,
+    }
+
+
+class BrakeRigModel:
+    """Prescribed-motion brake rig; ``simulate(effects, values)`` -> predicted ``tau_brake``."""
+
+    rig = "brake"
+    output = "tau_brake"
+
+    def __init__(self, preset: DevicePreset, rec: Recording):
+        self.preset = preset
+        self.rec = rec
+        self.dt = rec.dt
+        self.theta = dequantize(rec["theta"], rec.dt)
+        self.omega = smooth_velocity(self.theta, rec.dt)
+        self.i_cmd = rec["brake_current_cmd"]
+        self.measured = rec["tau_brake"]
+        self.rated_current = max(preset.brake.rated_current, float(np.max(self.i_cmd)))
+        self._theta_l = self.theta.tolist()
+        self._omega_l = self.omega.tolist()
+        self._i_l = self.i_cmd.tolist()
+
+    def model_preset(self, effects, values) -> DevicePreset:
+        p = build_preset(self.preset, effects, values)
+        b = dataclasses.replace(p.brake, rated_current=self.rated_current)
+        s = dataclasses.replace(p.sensors, torque_sensor_noise=0.0,
+                                torque_sensor="brake_torque")
+        return dataclasses.replace(p, brake=b, sensors=s)
+
+    def simulate(self, effects, values, noise: float = 0.0, rng=None) -> np.ndarray:
+        p = self.model_preset(effects, values)
+        if noise > 0:
+            p = dataclasses.replace(p, sensors=dataclasses.replace(
+                p.sensors, torque_sensor_noise=noise))
+        return simulate_brake_rig(p, self._theta_l, self._omega_l, self._i_l, self.dt, rng)
+
+
+def simulate_brake_rig(p: DevicePreset, theta, omega, i_cmd, dt: float, rng=None,
+                       substeps: int = 1) -> np.ndarray:
+    """Measured brake torque [N·m] of the prescribed-motion rig (see module docstring).
+
+    ``theta``/``omega``/``i_cmd`` are per-sample lists; with ``substeps > 1`` the brake is
+    advanced on a linearly interpolated angle (used to generate test data finer than the
+    fitting model)."""
+    brake = Brake(p.brake, dt)
+    sens = Sensors(p.sensors, dt)
+    b = p.mechanics.viscous_damping if "viscous_damping" in p.mechanics.effects else 0.0
+    brake.reset()
+    brake.set_angle(theta[0])
+    sens.reset(theta[0], rng if rng is not None else np.random.default_rng(0))
+    n = len(theta)
+    out = [0.0] * n
+    cmd = brake.command_current
+    elec = brake.update_electrical
+    presc = brake.prescribed_torque
+    meas = sens.measure
+    if substeps == 1:
+        for k in range(n):
+            cmd(i_cmd[k])
+            elec(dt)
+            th = theta[k]
+            f = presc(th, dt)
+            meas(th, f + b * omega[k], 0.0)
+            out[k] = sens.brake_torque
+    else:
+        h = dt / substeps
+        prev = theta[0]
+        for k in range(n):
+            cmd(i_cmd[k])
+            th = theta[k]
+            for j in range(1, substeps + 1):
+                elec(h)
+                f = presc(prev + (th - prev) * j / substeps, h)
+            prev = th
+            meas(th, f + b * omega[k], 0.0)
+            out[k] = sens.brake_torque
+    return np.asarray(out)
+
+
+RIG_HAND = HandParams(inertia=1e-9, grip_stiffness=0.0, grip_damping=0.0, arm_damping=0.0,
+                      arm_stiffness=0.0)  # no hand on the rig: a decoupled, negligible body
+
+
+class DeviceRigModel:
+    """Device driven by a known external torque; ``simulate`` -> predicted ``theta`` [rad]."""
+
+    rig = "device"
+    output = "theta"
+
+    def __init__(self, preset: DevicePreset, rec: Recording, window: float = 0.25):
+        self.preset = preset
+        self.rec = rec
+        self.dt = rec.dt
+        self.measured = rec["theta"]
+        self.omega = smooth_velocity(self.measured, rec.dt, half=3)
+        self.window = max(1, int(round(window / rec.dt)))
+        self.rated_current = max(preset.brake.rated_current,
+                                 float(np.max(rec["brake_current_cmd"])))
+        self._cols = [rec[c].tolist() for c in ("tau_ext", "motor_cmd", "brake_current_cmd")]
+
+    def model_preset(self, effects, values) -> DevicePreset:
+        p = build_preset(self.preset, effects, values)
+        b = dataclasses.replace(p.brake, rated_current=self.rated_current)
+        return dataclasses.replace(p, brake=b, control_rate=1.0 / self.dt, hand=RIG_HAND,
+                                   computational_delay=False)
+
+    def simulate(self, effects, values, reinit: bool = True) -> np.ndarray:
+        from hapticgym.envs.device.device import HybridDevice
+
+        p = self.model_preset(effects, values)
+        dev = HybridDevice(p, RIG_HAND)
+        th0 = float(self.measured[0])
+        dev.reset(th0, np.random.default_rng(0))
+        return replay_device(dev, self._cols, self.measured if reinit else None,
+                             self.omega, self.window)
+
+
+def replay_device(dev, cols, theta_meas=None, omega=None, window: int = 250) -> np.ndarray:
+    """Tick ``dev`` with the recorded inputs; re-initialise the rotor every ``window`` samples
+    to the measured angle/velocity when ``theta_meas`` is given. Returns the true angle."""
+    tau_ext, motor_cmd, i_cmd = cols
+    brake = dev.brake
+    rc = brake.p.rated_current
+    n = len(tau_ext)
+    out = [0.0] * n
+    rotor = dev.mech.rotor
+    for k in range(n):
+        if theta_meas is not None and k % window == 0 and k > 0:
+            th = float(theta_meas[k - 1])
+            brake.theta_b += th - rotor.angle  # move the brake rotor along: no spurious slip
+            rotor.angle = th
+            rotor.angular_velocity = float(omega[k - 1])
+        x = i_cmd[k] / rc
+        x = 1.0 if x > 1.0 else x
+        dev.tick(brake.static_torque(x) if x > 0 else 0.0, motor_cmd[k], external=tau_ext[k])
+        out[k] = rotor.angle
+    return np.asarray(out)
+
+
+def torque_scale(rec: Recording) -> float:
+    """Typical brake torque level [N·m] of a brake-rig recording (95th percentile of |tau|)."""
+    return float(np.percentile(np.abs(rec["tau_brake"]), 95)) or 1e-3
+
+
+def safe_log(x: float) -> float:
+    return math.log(max(x, 1e-300))

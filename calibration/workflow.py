@@ -1,0 +1,329 @@
+"""The calibration workflow: fit the base model, find where it disagrees, name the missing
+effect, add it, show the gap shrink (issue 7).
+
+1. **Fit** the preset's model restricted to the base effects: the quasi-static current-torque
+   curve (always; started from a linear regression on steady sliding samples) and every base
+   effect's parameter, on the *training* samples. The held-out samples are every 4th block of
+   0.5 s (or 1/40 of the recording, whichever is longer), so that every excitation segment is
+   represented in both sets; ``seed`` shifts which blocks are held out.
+2. **Find** where it disagrees (:mod:`.regimes`).
+3. **Name** the missing effect: each candidate not in the model is switched on and all free
+   parameters refitted (candidates in parallel processes). A candidate passes when
+   (a) the held-out mean squared error falls by at least ``heldout_margin`` (relative),
+   (b) ``dBIC = N_eff ln(SSE_new/SSE_old) + dk ln(N_eff) < -bic_threshold`` with the effective
+       sample size ``N_eff = N / tau_int`` of the more autocorrelated of the two training
+       residuals (an honest N for autocorrelated residuals), and
+   (c) its parameter is clearly non-zero: ``t >= t_min`` (standard error from the Jacobian,
+       variance inflated by tau_int; likelihood-ratio equivalent for non-smooth parameters) and
+       its size above the floor the data can resolve (:func:`.fit.param_spec`).
+   The passing candidate with the lowest held-out error is added; repeat until none passes.
+4. **Show** the held-out NRMSE before/after each addition and the fitted parameters.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from hapticgym.envs.effects import check_effects
+from hapticgym.envs.presets import DevicePreset
+from hapticgym.envs.validation import ConfigError
+
+from .data import Recording
+from .fit import EFFECT_PARAMS, QS_KEYS, Fit, Fitter, Scales, n_eff, param_spec
+from .regimes import analyse, regime_masks
+from .rigs import BrakeRigModel, DeviceRigModel, preset_values, torque_scale
+
+LIBRARY = ("coulomb_drag", "viscous_damping", "dahl_hysteresis", "electrical_lag",
+           "magnetic_hysteresis", "backlash", "transport_delay", "sensor_offset")
+FITTABLE = LIBRARY + ("sensor_lowpass", "torque_saturation")
+# the device rig records no brake torque: the torque-sensor effects cannot show in theta
+UNOBSERVABLE = {"device": {"sensor_offset", "sensor_lowpass"}, "brake": set()}
+
+HARD_PAIRS = [
+    ("coulomb_drag", "sensor_offset",
+     "identical under one-sided motion (both a constant torque); separated by reversals and "
+     "by rest at zero current (offset stays, drag flips sign with the motion)"),
+    ("coulomb_drag", "dahl_hysteresis",
+     "under one-sided motion Dahl only shows as a slower rise after current steps, which a "
+     "drag offset partly absorbs; separated by reversals of several amplitudes (Dahl's "
+     "amplitude-dependent rounding at reversals)"),
+    ("dahl_hysteresis", "backlash",
+     "both soften the torque at reversals; separated by small reversals (a few counts): "
+     "backlash gives zero torque across the dead band, Dahl a smooth ramp from the start"),
+    ("electrical_lag", "transport_delay",
+     "both late after current steps; separated by steps up and down of several sizes "
+     "(delay: a shifted jump; lag: an exponential of the same time constant for every size)"),
+    ("electrical_lag", "dahl_hysteresis",
+     "under one-sided motion a current step raises the Dahl torque over a displacement, i.e. "
+     "over a time that depends on the speed; separated by steps at several speeds and at rest"),
+    ("magnetic_hysteresis", "electrical_lag",
+     "both make falling-current torque higher than rising; separated by a slow current "
+     "triangle (rate independent: hysteresis stays, a lag vanishes)"),
+    ("viscous_damping", "coulomb_drag",
+     "at one speed the same; separated by the speed sweep (viscous grows with speed)"),
+]
+
+
+@dataclass(frozen=True)
+class Criteria:
+    heldout_margin: float = 0.10  # ASSUMPTION: >= 10 % lower held-out MSE (~5 % NRMSE)
+    bic_threshold: float = 10.0   # Kass & Raftery (1995): dBIC > 10 is "very strong" evidence
+    t_min: float = 5.0            # ASSUMPTION: parameter at least 5 standard errors from zero
+
+
+def heldout_mask(n: int, dt: float, seed: int = 0) -> np.ndarray:
+    block = max(int(round(0.5 / dt)), n // 40, 1)
+    b = np.arange(n) // block
+    return (b % 4) == (1 + seed) % 4
+
+
+def _effect_keys(effects) -> list[str]:
+    return [k for e in sorted(effects) for k in EFFECT_PARAMS.get(e, ())]
+
+
+def initial_quasistatic(model, base: set, T: float) -> dict[str, float]:
+    """Linear least-squares start of the quasi-static curve (and of the linear base effects)
+    from steady sliding samples of a brake-rig recording."""
+    if model.rig != "brake":
+        return {}
+    w = model.omega
+    i = model.i_cmd
+    dt = model.dt
+    x = i / model.rated_current
+    masks = regime_masks(w, i, dt, Scales.from_model(model, T).q)
+    ok = ~masks["rest"] & ~masks["reversal"] & ~masks["current_step"]
+    if ok.sum() < 20:
+        return {}
+    s = np.sign(w[ok])
+    cols = [s * x[ok], s * x[ok] ** 2, s * x[ok] ** 3]
+    names = ["c1", "c2", "c3"]
+    if "coulomb_drag" in base:
+        cols.append(s), names.append("drag")
+    if "sensor_offset" in base:
+        cols.append(np.ones(ok.sum())), names.append("offset")
+    if "viscous_damping" in base:
+        cols.append(w[ok]), names.append("b")
+    A = np.column_stack(cols)
+    c, *_ = np.linalg.lstsq(A, model.measured[ok], rcond=None)
+    d = dict(zip(names, c))
+    Tq = d["c1"] + d["c2"] + d["c3"]
+    if not Tq > 0:
+        return {}
+    out = {"brake.rated_torque": Tq, "brake.qs_a1": d["c1"] / Tq, "brake.qs_a2": d["c2"] / Tq}
+    if "drag" in d:
+        out["brake.drag_torque"] = max(d["drag"], 0.0)
+    if "offset" in d:
+        out["sensors.torque_sensor_offset"] = d["offset"]
+    if "b" in d:
+        out["mechanics.viscous_damping"] = max(d["b"], 0.0)
+    return out
+
+
+def _job(args):
+    fitter, effects, values, free, new = args
+    return fitter.fit(effects, values, free, new)
+
+
+class Calibration:
+    """One run of the workflow on one recording; :meth:`run` returns the report dict."""
+
+    def __init__(self, rec: Recording, preset: DevicePreset, base_effects=None, candidates=None,
+                 seed: int = 0, workers: int | None = None, progress: bool = True,
+                 criteria: Criteria = Criteria(), max_rounds: int = 3):
+        self.rec = rec
+        self.rig = rec.rig
+        self.preset = preset
+        base = set(check_effects(base_effects if base_effects is not None
+                                 else preset.effects, "--base-effects"))
+        cands = list(check_effects(candidates, "--candidates")) if candidates is not None \
+            else [c for c in LIBRARY if c not in UNOBSERVABLE[self.rig]]
+        for c in cands:
+            if c not in FITTABLE:
+                raise ConfigError(f"--candidates: effect {c!r} cannot be fitted by the workflow; "
+                                  "fittable: " + ", ".join(FITTABLE))
+            if c in UNOBSERVABLE[self.rig]:
+                raise ConfigError(f"--candidates: effect {c!r} does not show in {self.rig}-rig "
+                                  "data (no brake-torque column)")
+        self.base = base
+        self.candidates = [c for c in LIBRARY + ("sensor_lowpass", "torque_saturation")
+                           if c in cands]
+        self.seed = seed
+        self.workers = workers if workers is not None else min(2, os.cpu_count() or 1)
+        self.progress = progress
+        self.crit = criteria
+        self.max_rounds = max_rounds
+        if self.rig == "brake":
+            self.model = BrakeRigModel(preset, rec)
+            self.T = torque_scale(rec)
+        else:
+            self.model = DeviceRigModel(preset, rec)
+            self.T = preset.brake.rated_torque
+        self.scales = Scales.from_model(self.model, self.T)
+        self.ho = heldout_mask(rec.n, rec.dt, seed)
+        self.train = ~self.ho
+        self.fitter = Fitter(self.model, self.train, self.scales)
+        i_cmd = rec["brake_current_cmd"]
+        self.masks = regime_masks(self.model.omega, i_cmd, rec.dt, self.scales.q)
+        self.norm_ho = self.model_norm(self.ho)
+        self.child_sims = 0
+
+    # -------------------------------------------------------------- measures
+    def model_norm(self, mask) -> float:
+        y = self.model.measured
+        if self.rig == "brake":
+            return float(np.std(y[mask])) or 1e-12
+        w = self.model.window
+        start = np.repeat(y[np.maximum(np.arange(0, len(y), w) - 1, 0)], w)[: len(y)]
+        return float(np.sqrt(np.mean((y - start)[mask] ** 2))) or 1e-12
+
+    def gap(self, fit: Fit) -> float:
+        r = fit.residual[self.ho]
+        return float(np.sqrt(np.mean(r * r)) / self.norm_ho)
+
+    def noise_floor(self) -> float:
+        """Held-out NRMSE a perfect model would reach: robust estimate of the white measurement
+        noise from first differences (MAD), over the held-out normaliser."""
+        y = self.model.measured
+        if self.rig == "brake":
+            d = np.diff(y)
+            sig = 1.4826 * float(np.median(np.abs(d - np.median(d)))) / math.sqrt(2)
+            if sig == 0:  # quantised, nearly noiseless: the ADC step
+                nz = np.abs(d[d != 0])
+                sig = float(nz.min()) / math.sqrt(12) if nz.size else 0.0
+        else:
+            sig = self.scales.q / math.sqrt(12)
+        return sig / self.norm_ho
+
+    def analysis(self, fit: Fit) -> dict:
+        rec = self.rec
+        inputs = {"brake_current_cmd": rec["brake_current_cmd"], "omega": self.model.omega}
+        if self.rig == "device":
+            inputs["tau_ext"] = rec["tau_ext"]
+        return analyse(fit.residual, self.masks, inputs, rec.dt)
+
+    # -------------------------------------------------------------- steps
+    def fit_base(self) -> Fit:
+        values = preset_values(self.preset)
+        values.update(initial_quasistatic(self.model, self.base, self.T))
+        free = list(QS_KEYS) + _effect_keys(self.base)
+        return self.fitter.fit(self.base, values, free)
+
+    def try_candidates(self, cur: Fit, pbar=None) -> list[dict]:
+        cands = [c for c in self.candidates if c not in cur.effects]
+        jobs = []
+        for c in cands:
+            new = list(EFFECT_PARAMS.get(c, ()))
+            eff = set(cur.effects) | {c}
+            jobs.append((self.fitter, eff, cur.values, list(cur.free) + new, new))
+        fits: list[Fit] = []
+        nsim0 = self.fitter.nsim
+        if self.workers > 1 and len(jobs) > 1:
+            import multiprocessing as mp
+
+            with ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork")) as ex:
+                for f in ex.map(_job, jobs):
+                    fits.append(f)
+                    if pbar is not None:
+                        pbar.update(1)
+        else:
+            for j in jobs:
+                fits.append(_job(j))
+                if pbar is not None:
+                    pbar.update(1)
+        if self.fitter.nsim == nsim0:  # fitted in child processes
+            self.child_sims += sum(f.nfev for f in fits)
+        return [self.judge(cur, c, f) for c, f in zip(cands, fits)]
+
+    def judge(self, cur: Fit, name: str, new: Fit) -> dict:
+        c = self.crit
+        mse_old = float(np.mean(cur.residual[self.ho] ** 2))
+        mse_new = float(np.mean(new.residual[self.ho] ** 2))
+        rel = 1.0 - mse_new / mse_old if mse_old > 0 else 0.0
+        ne = min(n_eff(cur.residual[self.train]), n_eff(new.residual[self.train]))
+        dk = new.k - cur.k
+        ratio = new.sse_train / cur.sse_train if cur.sse_train > 0 else 1.0
+        dbic = ne * math.log(max(ratio, 1e-300)) + dk * math.log(ne)
+        sig = {}
+        for k in EFFECT_PARAMS.get(name, ()):
+            sp = param_spec(k, self.scales)
+            mag = sp.magnitude(new.values[k], self.T)
+            t = new.t_stats.get(k, 0.0)
+            sig[k] = {"value": new.values[k], "t": t, "size": mag, "floor": sp.floor,
+                      "ok": bool(t >= c.t_min and mag >= sp.floor)}
+        ok_ho = rel >= c.heldout_margin
+        ok_bic = dbic < -c.bic_threshold
+        ok_sig = all(s["ok"] for s in sig.values())
+        return {"effect": name, "fit": new, "gap": self.gap(new), "heldout_mse_drop": rel,
+                "delta_bic": dbic, "n_eff": ne, "significance": sig,
+                "passes": {"heldout": ok_ho, "bic": ok_bic, "significant": ok_sig},
+                "accepted": bool(ok_ho and ok_bic and ok_sig)}
+
+    # -------------------------------------------------------------- run
+    def run(self) -> dict:
+        from tqdm import tqdm
+
+        t0 = time.perf_counter()
+        n_c = len([c for c in self.candidates if c not in self.base])
+        total = 1 + sum(max(n_c - r, 0) for r in range(self.max_rounds + 1))
+        pbar = tqdm(total=total, desc="calibrate", unit="fit", file=sys.stderr,
+                    disable=not self.progress, leave=False)
+        base = self.fit_base()
+        pbar.update(1)
+        cur = base
+        before = self.analysis(base)
+        steps, rounds = [], []
+        for _ in range(self.max_rounds + 1):
+            pbar.set_postfix_str("+".join(s["effect"] for s in steps) or "base")
+            trials = self.try_candidates(cur, pbar)
+            rounds.append([{k: v for k, v in t.items() if k != "fit"} for t in trials])
+            ok = [t for t in trials if t["accepted"]]
+            if not ok or len(steps) >= self.max_rounds:
+                break
+            best = min(ok, key=lambda t: t["gap"])
+            steps.append({"effect": best["effect"], "gap_before": self.gap(cur),
+                          "gap_after": best["gap"], "delta_bic": best["delta_bic"],
+                          "n_eff": best["n_eff"], "heldout_mse_drop": best["heldout_mse_drop"],
+                          "significance": best["significance"],
+                          "parameters": self._params(best["fit"])})
+            cur = best["fit"]
+        pbar.close()
+        after = self.analysis(cur)
+        self.base_fit, self.final_fit = base, cur
+        return {
+            "rig": self.rig, "preset": self.preset.name, "data": self.rec.source,
+            "samples": self.rec.n, "dt": self.rec.dt, "seed": self.seed,
+            "base_effects": sorted(self.base), "candidates": self.candidates,
+            "missing_effects": [s["effect"] for s in steps],
+            "parameters": self._params(cur), "parameters_base": self._params(base),
+            "gap_before": self.gap(base), "gap_after": self.gap(cur),
+            "noise_floor": self.noise_floor(),
+            "steps": steps, "rounds": rounds,
+            "regions": before, "regions_after": after,
+            "criteria": {"heldout_margin": self.crit.heldout_margin,
+                         "bic_threshold": self.crit.bic_threshold, "t_min": self.crit.t_min},
+            "heldout": {"fraction": float(self.ho.mean()), "rule": "every 4th block of "
+                        f"{max(0.5, self.rec.n * self.rec.dt / 40):g} s"},
+            "hard_pairs": [{"pair": [a, b], "why": w} for a, b, w in HARD_PAIRS],
+            "simulations": self.fitter.nsim + self.child_sims,
+            "seconds": time.perf_counter() - t0,
+        }
+
+    def _params(self, fit: Fit) -> dict[str, float]:
+        return {k: float(fit.values[k]) for k in fit.free}
+
+    def predictions(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(measured, simulated before, simulated after) for the plots."""
+        y = self.model.measured
+        return y, self.base_fit.residual + y, self.final_fit.residual + y
+
+
+def calibrate(rec: Recording, preset: DevicePreset, **kw) -> dict:
+    """Run the workflow; returns the report dict (see :class:`Calibration`)."""
+    return Calibration(rec, preset, **kw).run()
