@@ -52,30 +52,44 @@ def run_episodes(policy, env, episodes: int, seed: int) -> list[dict]:
             infos.append(info)
             done = term or trunc
         row = {"seed": seed + k, "return": ret, "length": n,
-               "terminated": bool(term)}
+               "terminated": float(bool(term))}
         row.update(episode_metrics(env, infos))
         rows.append(row)
     return rows
 
 
 def episode_metrics(env, infos: list[dict]) -> dict[str, float]:
-    """Domain metrics of one finished episode.
+    """Domain metrics of one finished episode from the env's per-step ``info`` (privileged
+    ground truth), with the one definition of each in :mod:`hapticgym.envs.metrics`:
+    rendering error, stiction impulse and peak, release delay, chatter rate and high-frequency
+    share, energy [J], and the episode sums of the reward terms (``sum_<term>``)."""
+    from hapticgym.envs import metrics as M
 
-    Uses the env's own episode summary when it reports one (``info["episode_metrics"]`` or
-    ``info["episode_terms"]`` on the last step, computed by :mod:`hapticgym.envs.metrics`);
-    otherwise sums the per-step reward terms ``info["terms"]``."""
-    last = infos[-1] if infos else {}
-    for key in ("episode_metrics", "metrics"):
-        m = last.get(key)
-        if isinstance(m, dict):
-            return {k: float(v) for k, v in m.items() if _is_number(v)}
+    u = env.unwrapped
     out: dict[str, float] = {}
-    terms_key = "terms" if "terms" in last else ("reward_terms" if "reward_terms" in last else None)
-    if terms_key:
-        for info in infos:
-            for k, v in info.get(terms_key, {}).items():
-                if _is_number(v):
-                    out[f"sum_{k}"] = out.get(f"sum_{k}", 0.0) + float(v)
+    last = infos[-1] if infos else {}
+    for k, v in (last.get("episode_sums") or {}).items():
+        out[f"sum_{k}"] = float(v)
+    if not infos or "tau_d" not in last:
+        return out
+    preset = u.preset
+    dt = preset.dt
+    col = {k: np.array([i[k] for i in infos], dtype=float)
+           for k in ("tau_d", "tau_brake", "tau_motor", "tau_user", "theta", "brake_capacity")}
+    contact = np.array([bool(i["contact"]) for i in infos])
+    release = np.array([i["phase"] == "release" for i in infos])
+    t = dt * np.arange(1, len(infos) + 1)
+    tau_r = col["tau_brake"] + col["tau_motor"]
+    out["rendering_error"] = M.rendering_error(tau_r, col["tau_d"], contact)
+    out["stiction_impulse"], out["stiction_peak"] = M.stiction(col["tau_brake"], col["tau_d"],
+                                                               dt, contact)
+    out["release_delay"] = M.release_delay(t, col["theta"], col["tau_d"], col["tau_user"], release)
+    drag = getattr(u.interaction.device.brake, "drag", preset.brake.drag_torque)
+    out["chatter_rate"] = M.chatter_rate(col["brake_capacity"], preset.brake.rated_torque, drag,
+                                         dt, contact)
+    out["chatter_hf_share"] = M.high_frequency_share(tau_r, dt, contact)
+    out["energy_J"] = M.energy(u.interaction.device)["energy_J"]
+    out["stuck"] = 1.0 if math.isnan(out["release_delay"]) and release.any() else 0.0
     return out
 
 
@@ -85,8 +99,15 @@ def _is_number(v) -> bool:
 
 
 def mean_rows(rows: list[dict]) -> dict[str, float]:
-    keys = [k for k in rows[0] if k != "seed" and _is_number(rows[0][k])]
-    return {k: float(np.mean([r[k] for r in rows if _is_number(r.get(k))])) for k in keys}
+    """Mean of each numeric column over the finite values (NaN when none is finite)."""
+    keys: list[str] = []
+    for r in rows:
+        keys += [k for k in r if k not in keys and k != "seed" and not isinstance(r[k], str)]
+    out = {}
+    for k in keys:
+        vals = [float(r[k]) for r in rows if _is_number(r.get(k))]
+        out[k] = float(np.mean(vals)) if vals else float("nan")
+    return out
 
 
 # ------------------------------------------------------------------------------- callbacks
@@ -228,24 +249,19 @@ class ZWidthCallback(_Periodic):
 
 
 class TrainInfoCallback(BaseCallback):
-    """Per-episode sums of the training env's reward terms (``train_terms/<term>``)."""
+    """Per-episode sums of the training env's reward terms (``train_terms/<term>``, from the
+    env's ``info["episode_sums"]`` on the last step; ActionRepeat passes the last info on)."""
 
     def __init__(self):
         super().__init__(verbose=0)
-        self.sums: dict[int, dict[str, float]] = {}
 
     def _on_step(self) -> bool:
         infos = self.locals.get("infos", [])
         dones = self.locals.get("dones", np.zeros(len(infos), bool))
         for i, info in enumerate(infos):
-            terms = info.get("terms") or info.get("reward_terms")
-            if isinstance(terms, dict):
-                s = self.sums.setdefault(i, {})
-                for k, v in terms.items():
-                    if _is_number(v):
-                        s[k] = s.get(k, 0.0) + float(v)
-            if dones[i] and i in self.sums:
-                for k, v in self.sums.pop(i).items():
-                    self.logger.record_mean(f"train_terms/{k}", v)
+            sums = info.get("episode_sums")
+            if dones[i] and isinstance(sums, dict):
+                for k, v in sums.items():
+                    self.logger.record_mean(f"train_terms/{k}", float(v))
         return True
 

@@ -150,7 +150,7 @@ class ActionParams:
 
 @dataclass(frozen=True)
 class CurriculumParams:
-    """Linear widening of the wall stiffness range over the first ``steps`` env steps."""
+    """Stiffness curriculum: soft walls first, the full range after ``steps`` env steps."""
 
     steps: int = param(0, "steps", 0, 10**9, "0 = no curriculum")
     start_fraction: float = param(0.3, "", 0.0, 1.0, "share of the range used at step 0")
@@ -200,6 +200,16 @@ class EvalParams:
 
 
 @dataclass(frozen=True)
+class HeldoutParams:
+    """The held-out test set: env kwargs merged over ``env.kwargs`` (users, speeds and
+    stiffnesses outside the training ranges), never used for training or model selection."""
+
+    env_kwargs: dict = field(default_factory=dict)
+    episodes: int = param(20, "", 1, 10**5)
+    seed: int = param(900_000, "", 0, 2**31 - 1, "held-out episodes use seed, seed+1, ...")
+
+
+@dataclass(frozen=True)
 class AgentConfig:
     algo: str = param("ppo", choices=ALGOS)
     description: str = param("")
@@ -209,6 +219,7 @@ class AgentConfig:
     wrappers: WrapperParams = field(default_factory=WrapperParams)
     train: TrainParams = field(default_factory=TrainParams)
     eval: EvalParams = field(default_factory=EvalParams)
+    heldout: HeldoutParams = field(default_factory=HeldoutParams)
 
     def check(self, where: str) -> None:
         a, p = self.algo, self.policy_kwargs
@@ -270,7 +281,9 @@ def config_from_mapping(data: Mapping[str, Any], where: str) -> AgentConfig:
     params = build(ALGO_PARAMS[algo], hp, f"{where}: algo_kwargs")
     env = data.get("env", {}) or {}
     ev = data.get("eval", {}) or {}
-    for sect, sub, name in ((env, "kwargs", "env"), (ev, "env_kwargs", "eval")):
+    ho = data.get("heldout", {}) or {}
+    for sect, sub, name in ((env, "kwargs", "env"), (ev, "env_kwargs", "eval"),
+                            (ho, "env_kwargs", "heldout")):
         if isinstance(sect, Mapping) and sub in sect:
             if not isinstance(sect[sub], Mapping):
                 raise ConfigError(f"{where}: {name}: {sub}: expected a mapping, got {sect[sub]!r}")
@@ -303,5 +316,5 @@ def config_to_mapping(cfg: AgentConfig) -> dict[str, Any]:
     out = as_mapping(dataclasses.replace(cfg, algo_kwargs=None))
     out["algo_kwargs"] = as_mapping(cfg.algo_kwargs)
     order = ("algo", "description", "env", "algo_kwargs", "policy_kwargs", "wrappers", "train",
-             "eval")
+             "eval", "heldout")
     return {k: out[k] for k in order}

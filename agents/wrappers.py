@@ -6,7 +6,7 @@ Applied by :func:`wrap_env` in this fixed order (innermost first), each optional
 |----------------------|---------------------------|--------------|
 | `PartitionAction`    | `wrappers.action.mode`    | `brake_fraction`: a0 in [-1, 1] -> f = (a0+1)/2; brake request f·abs(tau_d), motor (1-f)·tau_d (+ a1·residual_scale·max motor torque if `motor: residual`; or tau_d - measured brake torque if `measured_brake`). The device physics still decides what the brake does: a stuck brake at release is stiction the agent must learn to avoid. |
 | `ActionRepeat`       | `wrappers.action_repeat`  | hold each agent action for k control ticks, rewards summed (shorter horizon) |
-| `CurriculumWrapper`  | `wrappers.curriculum`     | widen the env's `stiffness_range` reset option linearly from `start_fraction` of its log-range to all of it over `steps` env steps |
+| `CurriculumWrapper`  | `wrappers.curriculum`     | draw the episode's wall stiffness from the soft end of the env's `stiffness_range`, widening (in log K) from `start_fraction` of the range to all of it over `steps` env steps |
 | `ScaleObservation`   | `wrappers.scale_obs`      | divide each SI field by its device scale (torques by the larger actuator rating, currents by their limits, omega by 10 rad/s); clip to ±10 |
 | `HistoryObservation` | `wrappers.history`        | concatenate the last n (scaled) observations, oldest first (the force drop before a release is visible in a history, seed 001's δF) |
 
@@ -181,28 +181,36 @@ class HistoryObservation(gym.Wrapper):
 
 
 class CurriculumWrapper(gym.Wrapper):
-    """Widen the stiffness range passed as ``reset(options={"stiffness_range": [lo, hi]})``.
+    """Widen the per-episode wall/spring stiffness from the easy end of the env's range.
 
-    At env step s the range is the geometric sub-range of the full [lo, hi] around its
-    geometric centre covering ``start + (1 - start) * min(1, s / steps)`` of its log-width.
-    Steps are counted by this wrapper (per env instance)."""
+    The env draws K log-uniform in ``env.unwrapped.stiffness_range`` = [lo, hi]; this wrapper
+    instead draws K log-uniform in [lo, lo·(hi/lo)^g] with g = start + (1 - start)·min(1, s /
+    steps) at env step s (counted per env instance) and passes it as
+    ``reset(options={"stiffness": K})``. Soft walls first: the motor alone renders them, so
+    the agent first learns to render, then where the brake must take over."""
 
-    def __init__(self, env: gym.Env, params, full_range: tuple[float, float]):
+    def __init__(self, env: gym.Env, params):
         super().__init__(env)
+        rng = getattr(env.unwrapped, "stiffness_range", None)
+        if rng is None:
+            raise ConfigError("wrappers: curriculum: needs an env with a per-episode stiffness "
+                              "range (virtual kind wall or spring without a fixed stiffness)")
         self.p = params
-        self.lo, self.hi = float(full_range[0]), float(full_range[1])
+        self.lo, self.hi = float(rng[0]), float(rng[1])
         self.steps = 0
+        self._rng = np.random.default_rng()
 
     def current_range(self) -> tuple[float, float]:
-        frac = self.p.start_fraction + (1 - self.p.start_fraction) * min(
+        g = self.p.start_fraction + (1 - self.p.start_fraction) * min(
             1.0, self.steps / max(self.p.steps, 1))
-        c = 0.5 * (math.log(self.lo) + math.log(self.hi))
-        h = 0.5 * frac * (math.log(self.hi) - math.log(self.lo))
-        return math.exp(c - h), math.exp(c + h)
+        return self.lo, self.lo * (self.hi / self.lo) ** g
 
     def reset(self, *, seed=None, options=None):
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        lo, hi = self.current_range()
         options = dict(options or {})
-        options.setdefault("stiffness_range", list(self.current_range()))
+        options.setdefault("stiffness", math.exp(self._rng.uniform(math.log(lo), math.log(hi))))
         return self.env.reset(seed=seed, options=options)
 
     def step(self, action):
@@ -217,8 +225,7 @@ def wrap_env(env: gym.Env, wp) -> gym.Env:
     elif wp.action.measured_brake or wp.action.motor != "complement":
         raise ConfigError("wrappers: action: motor/measured_brake apply to mode brake_fraction")
     if wp.curriculum.steps > 0:
-        rng = _stiffness_range(env)
-        env = CurriculumWrapper(env, wp.curriculum, rng)
+        env = CurriculumWrapper(env, wp.curriculum)
     if wp.action_repeat > 1:
         env = ActionRepeat(env, wp.action_repeat)
     if wp.scale_obs:
@@ -226,16 +233,6 @@ def wrap_env(env: gym.Env, wp) -> gym.Env:
     if wp.history > 1:
         env = HistoryObservation(env, wp.history)
     return env
-
-
-def _stiffness_range(env: gym.Env) -> tuple[float, float]:
-    u = env.unwrapped
-    it = getattr(u, "interaction", None)
-    vp = getattr(it, "virtual_params", None)
-    if vp is None or vp.kind != "unknown_stiffness":
-        raise ConfigError("wrappers: curriculum: needs an env with a stiffness range "
-                          "(virtual kind unknown_stiffness, e.g. HybridUnknownStiffness-v0)")
-    return tuple(vp.stiffness_range)
 
 
 # ---------------------------------------------------------------------------- agent as policy

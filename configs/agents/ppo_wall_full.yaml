@@ -1,0 +1,50 @@
+# FULL config: the real result. PPO learns the partition on STIFF walls of the rossa_loadcell
+# device (seed 001) where the motor alone starts to oscillate (K >= ~20 N·m/rad at 1 kHz) and
+# the published hybrids pay with stiction and brake chatter.
+# Training distribution: K log-U(15, 50) N·m/rad, press 0.05-0.08 N·m, release 0.15-0.4 s,
+# hand impedance x0.85-1.15. The held-out set (section `heldout`) is disjoint in all four:
+# K 50-80 N·m/rad, press 0.08-0.10 N·m, faster releases 0.08-0.15 s, hand x1.15-1.3.
+# Model selection (best_model.zip) uses the TRAINING distribution with its own seeds (eval),
+# never the held-out set.
+# Action: brake fraction of |tau_d| + a residual motor torque (wrappers.py): the agent decides
+# how much of the desired torque the brake takes (f in [0, 1]; 0 = motor only) and may add
+# up to ±20 % of the motor's peak torque (damping / stiction compensation).
+# Hyperparameters, and why:
+#  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (seed 001 beta = 5),
+#    so a decision matters for ~40 decisions; gamma 0.99 gives a ~0.5 s horizon at this rate.
+#  - history 4 (20 ms): the force drop that announces a release (seed 001 δF) is a change
+#    over time, not visible in one sample.
+#  - n_steps 2048, batch 256, 10 epochs, lr 3e-4: SB3/rl-zoo defaults for continuous control;
+#    2048 decisions = ~7 episodes per rollout, enough to average over users.
+#  - log_std_init -1: exploration noise on the torque command is itself penalized.
+#  - net_arch [128, 128] tanh: 4 x 8 inputs; twice SB3's default width for the history.
+algo: ppo
+description: full result — PPO, brake fraction + residual motor, stiff walls, held-out users
+env:
+  id: hapticgym/HybridWall-v0
+  kwargs:
+    preset: rossa_loadcell
+    stiffness_range: [15.0, 50.0]
+    user: {press_torque: [0.05, 0.08], release_time: [0.15, 0.4], hand_scale: [0.85, 1.15]}
+algo_kwargs:
+  learning_rate: 3.0e-4
+  n_steps: 2048
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.0
+policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -1.0}
+wrappers:
+  action: {mode: brake_fraction, motor: residual, residual_scale: 0.2}
+  action_repeat: 5
+  scale_obs: true
+  history: 4
+train: {total_timesteps: 600000, seed: 0, checkpoint_freq: 50000, progress_bar: true}
+eval: {freq: 50000, episodes: 10, seed: 100000}
+heldout:
+  episodes: 30
+  seed: 900000
+  env_kwargs:
+    stiffness_range: [50.0, 80.0]
+    user: {press_torque: [0.08, 0.10], release_time: [0.08, 0.15], hand_scale: [1.15, 1.3]}
