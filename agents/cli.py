@@ -16,6 +16,8 @@ import sys
 COMMANDS: dict[str, str] = {
     "demo": ".cmd_demo",
     "train": ".cmd_train",
+    "evaluate": ".cmd_evaluate",
+    "cam-curve": ".cmd_cam_curve",
 }
 
 

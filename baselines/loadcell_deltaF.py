@@ -69,23 +69,37 @@ class LoadCellDeltaF(Partitioner):
     requires = ("brake_torque",)
 
     def __init__(self, preset, obs_fields=None, t0: float = 0.03, delta: float | None = None,
-                 alpha: float | None = None, beta: float = 5.0, offset: float | None = None):
+                 alpha: float | None = None, beta: float = 5.0, offset: float | None = None,
+                 latch: bool = True):
         # t0 = 30 ms: seed 001 §III Experiment 2 ("when t0 = 0.03 sec").
         self.t0 = float(t0)
         # ASSUMPTION: the delay term of eq. 6 is not printed; delta = t0 makes k the difference
         # of two adjacent window means (times t0), whose noise averages down as t0 grows
         # (the SNR trend of seed 001 Fig. 3 and Fig. 5).
         self.delta = float(delta) if delta is not None else self.t0
-        # ASSUMPTION: seed 001 sets alpha = 0.9 max(dF) of its step test (§III Exp. 2), a value
-        # in its own units; here alpha is a force drop of 10 % of the rated brake torque
-        # sustained over the window: alpha = 0.1 tau_bm min(t0, delta) [N·m·s].
+        # ASSUMPTION: seed 001 sets alpha = 0.9 max(dF) of its own step test (§III Exp. 2), a
+        # value in its units that is not printed. Here alpha is a detection threshold at 6 sigma
+        # of the dF noise of the device's load cell (white noise sigma_F per sample:
+        # sigma_k = dt sigma_F sqrt(2 N0)), and at least a 1 % drop of the rated brake torque
+        # sustained over the window (noise-free sensors). alpha = 0.1 tau_bm t0 (a 10 % drop)
+        # left the user stuck in 2 of 3 rossa_loadcell wall episodes with slow releases.
         self.tau_bm = preset.brake.rated_torque  # seed 001 §III: 110 mN·m (rossa_loadcell)
-        self.alpha = (float(alpha) if alpha is not None
-                      else 0.1 * self.tau_bm * min(self.t0, self.delta))
+        s = preset.sensors
+        n0 = max(1, round(min(self.t0, self.delta) / preset.dt))
+        sigma_k = preset.dt * s.torque_sensor_noise * (2.0 * n0) ** 0.5
+        self.alpha = (float(alpha) if alpha is not None else
+                      max(6.0 * sigma_k, 0.01 * self.tau_bm * min(self.t0, self.delta)))
         # beta = 5 1/s: seed 001 §III ("maximum torque of 110 mNm and beta = 5"); beta = inf
         # disables the transient compensation (seed 001 §II.B remark 4).
         self.beta = float(beta)
         self.offset_fixed = offset
+        # latch: once dF >= alpha released the brake, it stays off until the user moves into
+        # the object again (P > 0) or contact ends. Seed 001 §II.B relies on "the condition
+        # P < 0 ensures that the controller does not switch the brake back on"; that assumes the
+        # handle moves as soon as the brake is released, but a lagging coil (beta = 5 1/s) keeps
+        # it stuck while dF falls back below alpha, and eq. 8 read literally re-engages the brake
+        # (and restarts h(t)). latch=False is the literal eq. 8 (measured: see README).
+        self.latch = bool(latch)
         super().__init__(preset, obs_fields)
         self.detector = DeltaFDetector(self.dt, self.t0, self.delta)
 
@@ -97,7 +111,7 @@ class LoadCellDeltaF(Partitioner):
         self._off_sum = 0.0
         self._off_n = 0
         self._calibrating = self.offset_fixed is None
-        self.released = False  # last decision was the dF release
+        self.released = False  # the dF release is active (latched)
 
     def partition(self, o):
         tau_d, w = o["tau_d"], o["omega"]
@@ -113,7 +127,10 @@ class LoadCellDeltaF(Partitioner):
         dF = self.detector.update(F)
         mag = abs(tau_d)
         P = power(tau_d, w)
-        self.released = dF >= self.alpha
+        if dF >= self.alpha:
+            self.released = True
+        elif not self.latch or P > 0.0 or mag == 0.0:
+            self.released = False
         if P >= 0.0 and not self.released and mag > 0.0:
             if self.t_on is None:
                 self.t_on = 0.0
@@ -128,4 +145,5 @@ class LoadCellDeltaF(Partitioner):
         return 0.0, tau_d
 
     def params(self):
-        return {"t0": self.t0, "delta": self.delta, "alpha": self.alpha, "beta": self.beta}
+        return {"t0": self.t0, "delta": self.delta, "alpha": self.alpha, "beta": self.beta,
+                "latch": self.latch}

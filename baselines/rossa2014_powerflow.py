@@ -6,7 +6,7 @@ theta_dot* the controller's velocity estimate). Three variants:
 | name | brake gets abs(tau_d) when | otherwise |
 |---|---|---|
 | ``power_flow`` (eq. 3) | P >= 0 (times abs(sgn(theta_dot)): zero at rest) | motor tau_d |
-| ``power_flow_measurement`` (eq. 5) | P >= 0 and the user torque opposes tau_d with at least abs(tau_d) | motor tau_d |
+| ``power_flow_measurement`` (eq. 5) | P >= 0 and the user torque opposes tau_d with at least min(abs(tau_d), motor peak) | motor tau_d |
 | ``power_flow_detection`` (eq. 6) | P >= 0 and a user torque is detected (abs(M_z) > threshold) | motor tau_d |
 
 Reading of the printed equations (the seed's slips): eq. 3 writes the brake torque as
@@ -57,12 +57,24 @@ class PowerFlowMeasurement(Partitioner):
     paper = "seed 002 eq. 5"
     requires = ("user_torque",)
 
+    def __init__(self, preset, obs_fields=None, motor_limit: bool = True):
+        # seed 002 §3: "if motors and brakes do not have the same torque capacity, the measured
+        # torque must be compared to the maximum torque of the motor to avoid undesirable
+        # vibration at the transition brake/motor": the threshold is min(|tau_d|, motor peak).
+        self.motor_limit = bool(motor_limit)
+        self.motor_max = preset.motor.max_output_torque
+        super().__init__(preset, obs_fields)
+
     def partition(self, o):
         tau_d = o["tau_d"]
-        pushing = -sgn(tau_d) * o["user_torque"] >= abs(tau_d)
+        ref = min(abs(tau_d), self.motor_max) if self.motor_limit else abs(tau_d)
+        pushing = -sgn(tau_d) * o["user_torque"] >= ref
         if power(tau_d, o["omega"]) >= 0.0 and pushing:
             return abs(tau_d), 0.0
         return 0.0, tau_d
+
+    def params(self):
+        return {"motor_limit": self.motor_limit}
 
 
 class PowerFlowDetection(Partitioner):

@@ -1,0 +1,222 @@
+"""Z-width protocol (DESIGN §4): the range of virtual wall stiffness K x damping B a policy
+renders stably on a device preset.
+
+The standard stability test is two scripted interactions with the preset's hand impedance:
+
+- ``press_hold``: approach gently, press with a constant torque, hold;
+- ``tap``: hit the wall with a strong approach torque, then rest on it with a light touch.
+
+A grid point is **stable** when neither test diverges (the env terminates on leaving the valid
+range) and the handle shows no sustained or growing oscillation after the transient: in the
+late half of the hold window (the first ``settle`` seconds of hold are the transient) the
+peak-to-peak of the linearly detrended handle angle stays below ``max(4 encoder counts,
+2 % of the depth)`` (ASSUMPTION: "no discernible vibration", seed 000 §III.A).
+
+Reported: the stable/unstable map, the max stable K at B = 0 (the largest K whose grid points up
+to it are all stable), and its ratio to the active-only device (``motor_only``). The
+Colgate-Schenkel passivity bound for the active device, b > K T / 2 + |B| (Colgate & Schenkel
+1997), gives K_max = 2 (b - |B|) / T with b the device's physical viscous damping; the
+quantization bound K <= 2 f_c / Delta (Abbott & Okamura 2005) uses the Coulomb drag f_c and the
+encoder quantum Delta.
+
+Jobs are independent, picklable :class:`ZWidthJob` objects run by any executor
+(``concurrent.futures.ProcessPoolExecutor`` by default), so a distributed engine can run the same
+list. The policy is built inside the worker by ``job.factory(name, env, **params)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+TESTS = ("press_hold", "tap")
+
+
+@dataclass(frozen=True)
+class ZWidthJob:
+    """One grid point x one stability test (picklable)."""
+
+    policy: str
+    preset: str
+    stiffness: float        # K [N·m/rad]
+    damping: float          # B [N·m·s/rad]
+    test: str = "press_hold"
+    seed: int = 0
+    params: tuple = ()      # policy parameters as sorted (key, value) pairs
+    factory: Callable | None = None
+    hold_time: float = 0.4  # s
+    settle: float = 0.15    # s of hold treated as transient
+    press_fraction: float = 0.4  # press torque / min(rated brake, peak motor torque)
+    sensor_noise: bool = True
+    extra: dict = field(default_factory=dict, compare=False, hash=False)
+
+
+def user_for(test: str, preset, press_fraction: float, hold_time: float) -> dict:
+    """UserParams mapping of a stability test (fixed values: lo = hi)."""
+    ref = min(preset.brake.rated_torque, preset.motor.max_output_torque)
+    press = press_fraction * ref
+    if test == "press_hold":
+        # ASSUMPTION: a gentle approach (10 % of the press), 50 ms ramp to the press torque
+        approach, ramp = 0.1 * press, 0.05
+    elif test == "tap":
+        # ASSUMPTION: a tap arrives with the full press torque and then rests lightly (25 %)
+        approach, ramp, press = press, 0.005, 0.25 * press
+    else:
+        from .validation import ConfigError
+        raise ConfigError(f"zwidth: test: must be one of {', '.join(TESTS)}, got {test!r}")
+    return {"protocol": "press_hold_release", "approach_torque": (approach, approach),
+            "press_torque": (press, press), "pull_torque": (0.0, 0.0), "ramp_time": (ramp, ramp),
+            "hold_time": (hold_time, hold_time), "release_time": (0.05, 0.05),
+            "exit_time": (0.0, 0.0), "hand_scale": (1.0, 1.0), "approach_timeout": 1.0}
+
+
+def oscillation(theta: np.ndarray) -> float:
+    """Peak-to-peak [rad] of the linearly detrended signal."""
+    if theta.size < 3:
+        return 0.0
+    x = np.arange(theta.size, dtype=float)
+    c = np.polyfit(x, theta, 1)
+    r = theta - np.polyval(c, x)
+    return float(r.max() - r.min())
+
+
+def run_job(job: ZWidthJob) -> dict:
+    """Run one stability test; returns the job's grid point, ``stable`` and diagnostics."""
+    from .evaluation import make_env
+    from .presets import load_preset
+
+    preset = load_preset(job.preset)
+    env = make_env(preset=preset, sensor_noise=job.sensor_noise,
+                   virtual={"kind": "wall", "stiffness": job.stiffness, "damping": job.damping},
+                   user=user_for(job.test, preset, job.press_fraction, job.hold_time))
+    if job.factory is None:
+        from .validation import ConfigError
+        raise ConfigError("zwidth: job.factory: a policy factory is required")
+    policy = job.factory(job.policy, env, **dict(job.params))
+    base = env.unwrapped
+    obs, _ = env.reset(seed=job.seed)
+    if hasattr(policy, "reset"):
+        policy.reset()
+    it = base.interaction
+    rotor = it.device.mech.rotor
+    th_list, ph_list = [], []
+    terminated = truncated = False
+    start = True
+    reason = None
+    while not (terminated or truncated):
+        a, _ = policy.predict(obs, episode_start=np.array([start]), deterministic=True)
+        start = False
+        obs, _r, terminated, truncated, info = env.step(np.asarray(a).reshape(-1))
+        ph = info["phase"]
+        th_list.append(rotor.angle)
+        ph_list.append(ph)
+        reason = info.get("termination_reason")
+        if ph in ("release", "exit"):
+            break
+    theta = np.asarray(th_list)
+    hold = np.flatnonzero(np.asarray([p == "hold" for p in ph_list]))
+    dt = preset.dt
+    q = 2 * math.pi / preset.sensors.counts_per_rev if preset.sensors.counts_per_rev else 0.0
+    out = {"policy": job.policy, "preset": job.preset, "K": job.stiffness, "B": job.damping,
+           "test": job.test, "seed": job.seed}
+    if terminated:
+        out.update(stable=False, amplitude=float("inf"), growth=float("inf"),
+                   reason=reason or "terminated")
+        return out
+    n_settle = round(job.settle / dt)
+    win = hold[n_settle:] if hold.size > n_settle + 10 else hold
+    if win.size < 10:
+        out.update(stable=False, amplitude=float("nan"), growth=float("nan"),
+                   reason="no contact/hold reached")
+        return out
+    half = win.size // 2
+    a_early = oscillation(theta[win[:half]])
+    a_late = oscillation(theta[win[half:]])
+    surface = base.virtual_params.position
+    depth = abs(float(np.mean(theta[win])) - surface)
+    thr = max(4.0 * q, 0.02 * depth)
+    stable = a_late <= thr
+    out.update(stable=bool(stable), amplitude=a_late, growth=a_late / max(a_early, 1e-15),
+               threshold=thr, depth=depth,
+               reason="" if stable else "sustained or growing oscillation")
+    return out
+
+
+def grid_jobs(policy: str, preset: str, stiffness: Iterable[float], damping: Iterable[float],
+              tests: Iterable[str] = TESTS, seed: int = 0, params: dict | None = None,
+              factory: Callable | None = None, **kw) -> list[ZWidthJob]:
+    """The jobs of a K x B x test grid."""
+    ps = tuple(sorted((params or {}).items()))
+    return [ZWidthJob(policy, preset, float(k), float(b), t, seed, ps, factory, **kw)
+            for k in stiffness for b in damping for t in tests]
+
+
+def run_jobs(jobs: list[ZWidthJob], executor=None, max_workers: int | None = None,
+             progress: Callable[[int], None] | None = None) -> list[dict]:
+    """Run jobs with ``executor`` (a concurrent.futures Executor; default a ProcessPoolExecutor
+    of ``max_workers`` processes; ``max_workers=1`` runs in this process). Results keep the job
+    order; ``progress(n)`` is called as jobs finish."""
+    if max_workers == 1 and executor is None:
+        out = []
+        for j in jobs:
+            out.append(run_job(j))
+            if progress:
+                progress(1)
+        return out
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    own = executor is None
+    ex = executor or ProcessPoolExecutor(max_workers=max_workers)
+    try:
+        futs = {ex.submit(run_job, j): i for i, j in enumerate(jobs)}
+        out: list = [None] * len(jobs)
+        for f in as_completed(futs):
+            out[futs[f]] = f.result()
+            if progress:
+                progress(1)
+        return out
+    finally:
+        if own:
+            ex.shutdown()
+
+
+def stability_map(results: list[dict]) -> dict[tuple[float, float], bool]:
+    """(K, B) -> stable, a grid point being stable when every test there is."""
+    m: dict[tuple[float, float], bool] = {}
+    for r in results:
+        key = (r["K"], r["B"])
+        m[key] = m.get(key, True) and bool(r["stable"])
+    return m
+
+
+def max_stable_k(smap: dict[tuple[float, float], bool], damping: float = 0.0) -> float:
+    """Largest K at B = ``damping`` such that every grid K up to it is stable (0 if the lowest
+    is unstable)."""
+    ks = sorted(k for (k, b) in smap if b == damping)
+    best = 0.0
+    for k in ks:
+        if not smap[(k, damping)]:
+            break
+        best = k
+    return best
+
+
+def colgate_bound(preset, damping: float) -> float:
+    """K_max [N·m/rad] of the passivity condition b > K T/2 + |B| (Colgate & Schenkel 1997),
+    b = the device's viscous damping; 0 when |B| >= b."""
+    m = preset.mechanics
+    b = m.viscous_damping if "viscous_damping" in m.effects else 0.0
+    return max(0.0, 2.0 * (b - abs(damping)) / preset.dt)
+
+
+def quantization_bound(preset) -> float:
+    """K_max [N·m/rad] = 2 f_c / Delta (Abbott & Okamura 2005): f_c the brake's off-state drag,
+    Delta the encoder quantum (inf without either)."""
+    b, s = preset.brake, preset.sensors
+    fc = b.drag_torque if "coulomb_drag" in b.effects else 0.0
+    if s.counts_per_rev <= 0:
+        return float("inf")
+    return 2.0 * fc / (2 * math.pi / s.counts_per_rev) if fc > 0 else 0.0
