@@ -18,7 +18,7 @@ import time
 
 import gymnasium as gym
 import hapticgym.envs  # noqa: F401  (registers the ids)
-from hapticgym.envs.registration import ENVS
+from hapticgym.envs.registration import CAM_ENVS, ENVS
 
 
 def steps_per_second(env_id: str, steps: int, repeats: int, seed: int = 0) -> float:
@@ -47,7 +47,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--env", nargs="*", default=None, help="env ids (default: all registered)")
     args = ap.parse_args(argv)
-    ids = args.env or list(ENVS)
+    ids = args.env or [*ENVS, *CAM_ENVS]
     ref = steps_per_second("Pendulum-v1", args.steps, args.repeats)
     print(f"{'env':<38}{'steps/s':>10}{'us/step':>9}{'x Pendulum':>12}{'rate [Hz]':>11}"
           f"{'x real time':>13}")
@@ -55,7 +55,8 @@ def main(argv=None) -> int:
     ok = True
     for env_id in ids:
         sps = steps_per_second(env_id, args.steps, args.repeats)
-        rate = gym.make(env_id).unwrapped.preset.control_rate
+        u = gym.make(env_id).unwrapped
+        rate = u.preset.control_rate if hasattr(u.preset, "control_rate") else 1.0 / u.dt
         ratio, rtf = sps / ref, sps / rate
         print(f"{env_id:<38}{sps:>10.0f}{1e6 / sps:>9.2f}{ratio:>12.2f}{rate:>11.0f}{rtf:>13.1f}")
         if env_id == "hapticgym/HybridWall-v0":

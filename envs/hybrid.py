@@ -163,7 +163,8 @@ class HybridEnv(gym.Env):
     ## Episode End
 
     * Truncation: the user's protocol ends (exit phase over; at most approach timeout + ramp +
-      hold + release + exit time, 1.3-3.5 s with the defaults).
+      hold + release + exit time, <= 2.5 s with the default ranges; ~1.2 s typically, i.e.
+      ~1200 steps at 1 kHz). The free-space variant lasts `user.duration` (2 s).
     * Termination: the true state leaves the valid range, `|theta| > mechanics.max_angle` or
       `|omega| > mechanics.max_speed` or non-finite (instability blow-up);
       `info["termination_reason"]` says which.
@@ -259,7 +260,8 @@ class HybridEnv(gym.Env):
         lo, hi = self._obs_bounds()
         self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self._obs_lo, self._obs_hi = lo, hi
+        # (index, bound) of every measured field (the last action is clipped already)
+        self._clip_bounds = tuple((k, float(hi[k])) for k in range(len(hi) - 2))
         self.record_trace = record_trace
         self._trace = None
         self._episode_stiffness = self.interaction.virtual.stiffness
@@ -414,18 +416,24 @@ class HybridEnv(gym.Env):
         return self._observation(-1.0, 0.0), dict(info)
 
     def _observation(self, a_b: float, a_m: float) -> np.ndarray:
+        """The measured fields, clipped to the bounds (NaN -> lower bound), as float32."""
         it = self.interaction
         s = it.device.sensors
+        dev = it.device
         vals = [s.theta, s.velocity, it.tau_d]
         if self._has_bt:
             vals.append(s.brake_torque)
         if self._has_ut:
             vals.append(s.user_torque)
-        vals.extend((it.device.brake.current, it.device.motor.current, a_b, a_m))
-        obs = np.array(vals, dtype=np.float32)
-        _minimum(obs, self._obs_hi, out=obs)
-        _maximum(obs, self._obs_lo, out=obs)
-        return obs
+        vals.append(dev.brake.current)
+        vals.append(dev.motor.current)
+        for k, b in self._clip_bounds:  # plain-float clipping: cheaper than numpy on 8 values
+            x = vals[k]
+            if not -b <= x <= b:
+                vals[k] = b if x > 0.0 else -b
+        vals.append(a_b)
+        vals.append(a_m)
+        return np.array(vals, dtype=np.float32)
 
     def step(self, action):
         if self._needs_reset:
@@ -520,6 +528,3 @@ class HybridEnv(gym.Env):
         """Stiffness [N·m/rad] of the virtual object in this episode."""
         return self._episode_stiffness
 
-
-_minimum = np.minimum
-_maximum = np.maximum
