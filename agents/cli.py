@@ -15,8 +15,11 @@ import sys
 # subcommand name -> module (relative to hapticgym.agents)
 COMMANDS: dict[str, str] = {
     "demo": ".cmd_demo",
+    "calibrate": ".cmd_calibrate",
+    "excitation": ".cmd_excitation",
     "train": ".cmd_train",
     "evaluate": ".cmd_evaluate",
+    "zwidth": ".cmd_zwidth",
     "cam-curve": ".cmd_cam_curve",
 }
 

@@ -73,7 +73,7 @@ def _load_sb3_zip(path: Path):
         try:
             cls = getattr(importlib.import_module(mod), n)
             return cls.load(str(path), device="cpu")
-        except Exception as exc:  # wrong class for this file: try the next one
+        except Exception as exc:  # noqa: BLE001  (wrong class for this file: try the next)
             errors.append(f"{n}: {type(exc).__name__}")
     raise ConfigError(f"{path}: not loadable as an SB3 model ({'; '.join(errors)})")
 
@@ -126,7 +126,6 @@ def fmt(key: str, v: float) -> str:
 
 def run(args) -> int:
     import numpy as np
-
     from hapticgym.envs.evaluation import METRICS, evaluate, make_env, summarize
     from hapticgym.envs.trace import write_csv
 

@@ -1,0 +1,190 @@
+"""``hapticgym zwidth``: sweep the virtual wall K (log) x B grid for one policy on one preset
+in parallel processes; writes the stable/unstable map (CSV) and a PNG (log K vs B with the
+Colgate-Schenkel passivity line b > K T/2 + |B| of the active-only device)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("zwidth", help="Z-width sweep (K x B stability map) of a policy",
+                       description=__doc__)
+    p.add_argument("--policy", required=True, help="baseline name, NAME:key=value,...")
+    p.add_argument("--preset", default="dills_particle", help="device preset (default %(default)s)")
+    p.add_argument("--k-min", type=float, default=None,
+                   help="lowest K [N/mm at the preset's moment arm] (default: reference/10)")
+    p.add_argument("--k-max", type=float, default=None,
+                   help="highest K [N/mm] (default: reference x 10)")
+    p.add_argument("--nk", type=int, default=9, help="K grid points, log-spaced (default 9)")
+    p.add_argument("--b-max", type=float, default=None,
+                   help="largest |B| [N·m·s/rad] (default: 10 x the device's viscous damping)")
+    p.add_argument("--nb", type=int, default=5, help="B grid points in [-b_max, b_max] (odd: "
+                   "includes B = 0; default 5)")
+    p.add_argument("--tests", default="press_hold,tap", help="stability tests (default "
+                   "%(default)s)")
+    p.add_argument("--hold", type=float, default=0.4, help="hold time per test [s] (default 0.4)")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--workers", type=int, default=None, help="processes (default: CPU count)")
+    p.add_argument("--no-active", action="store_true",
+                   help="skip the active-only (motor_only) reference sweep at B = 0")
+    p.add_argument("--out", default=None, help="output folder (default results/zwidth/...)")
+    return p
+
+
+def k_grid(preset, k_min: float | None, k_max: float | None, nk: int):
+    """Log-spaced K grid [N·m/rad] from limits in N/mm at the moment arm."""
+    import numpy as np
+
+    from hapticgym.envs.hybrid import default_stiffness_range
+
+    r2 = preset.moment_arm ** 2
+    ref = default_stiffness_range(preset)[1]
+    lo = k_min * 1e3 * r2 if k_min is not None else ref / 10.0
+    hi = k_max * 1e3 * r2 if k_max is not None else ref * 10.0
+    return [float(k) for k in np.geomspace(lo, hi, nk)] if nk > 1 else [float(lo)]
+
+
+def sweep(policy: str, params: dict, preset_name: str, ks, bs, tests, seed: int, hold: float,
+          workers: int | None, desc: str) -> list[dict]:
+    from tqdm import tqdm
+
+    from hapticgym.baselines import make_baseline
+    from hapticgym.envs.zwidth import grid_jobs, run_jobs
+
+    jobs = grid_jobs(policy, preset_name, ks, bs, tests, seed=seed, params=params,
+                     factory=make_baseline, hold_time=hold)
+    with tqdm(total=len(jobs), desc=desc, unit="test") as bar:
+        return run_jobs(jobs, max_workers=workers, progress=bar.update)
+
+
+def plot_map(path: Path, preset, results_map: dict, ks, bs, title: str,
+             active_k: float | None) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from hapticgym.envs.zwidth import colgate_bound
+
+    r2 = preset.moment_arm ** 2
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for (k, b), ok in results_map.items():
+        ax.scatter(b, k, marker="o" if ok else "x", color="tab:green" if ok else "tab:red",
+                   s=40)
+    bb = np.linspace(min(bs), max(bs), 201)
+    kc = np.array([colgate_bound(preset, x) for x in bb])
+    good = kc > 0
+    if good.any():
+        ax.plot(bb[good], kc[good], "k--", label="Colgate-Schenkel b > KT/2 + |B| (active)")
+    if active_k:
+        ax.axhline(active_k, color="tab:blue", ls=":", label="max stable K, motor_only (B=0)")
+    ax.set_yscale("log")
+    ax.set_xlabel("virtual damping B [N·m·s/rad]")
+    ax.set_ylabel("virtual stiffness K [N·m/rad]")
+    sec = ax.secondary_yaxis("right", functions=(lambda k: k / r2 / 1e3, lambda n: n * r2 * 1e3))
+    sec.set_ylabel("K [N/mm at the moment arm]")
+    ax.scatter([], [], marker="o", color="tab:green", label="stable")
+    ax.scatter([], [], marker="x", color="tab:red", label="unstable")
+    low = min(min(ks), float(kc[good].min())) if good.any() else min(ks)
+    ax.set_ylim(low / 1.5, max(ks) * 1.5)
+    ax.legend(loc="best", fontsize=7)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def run(args) -> int:
+    import csv
+
+    import numpy as np
+
+    from hapticgym.baselines import baseline_class
+    from hapticgym.envs.presets import load_preset
+    from hapticgym.envs.zwidth import (TESTS, colgate_bound, max_stable_k, quantization_bound,
+                                       stability_map)
+
+    from .cli import UsageError
+    from .cmd_evaluate import parse_policy_spec
+
+    name, params = parse_policy_spec(args.policy)
+    cls = baseline_class(name)
+    preset = load_preset(args.preset)
+    if not cls.supports(preset):
+        raise UsageError(f"--policy {name}: preset {preset.name} lacks the sensors it needs "
+                         f"({', '.join(cls.requires)})")
+    tests = [t.strip() for t in args.tests.split(",") if t.strip()]
+    bad = [t for t in tests if t not in TESTS]
+    if bad or not tests:
+        raise UsageError(f"--tests: must be a comma list of {', '.join(TESTS)}, got {args.tests!r}")
+    if args.nk < 1 or args.nb < 1:
+        raise UsageError("--nk/--nb: must be >= 1")
+    if args.workers is not None and args.workers < 1:
+        raise UsageError(f"--workers: must be >= 1, got {args.workers}")
+    if args.hold <= 0.2:
+        raise UsageError(f"--hold: must exceed the 0.15 s transient (> 0.2 s), got {args.hold:g}")
+    ks = k_grid(preset, args.k_min, args.k_max, args.nk)
+    if ks[0] <= 0 or ks[-1] < ks[0]:
+        raise UsageError("--k-min/--k-max: need 0 < k_min <= k_max")
+    m = preset.mechanics
+    bmax = args.b_max if args.b_max is not None else 10.0 * m.viscous_damping
+    if bmax < 0:
+        raise UsageError(f"--b-max: must be >= 0, got {bmax:g}")
+    bs = [float(b) for b in np.linspace(-bmax, bmax, args.nb)] if args.nb > 1 else [0.0]
+    if args.nb % 2 == 1:
+        bs[args.nb // 2] = 0.0
+    results = sweep(name, params, preset.name, ks, bs, tests, args.seed, args.hold, args.workers,
+                    f"zwidth {name} on {preset.name}")
+    smap = stability_map(results)
+    kmax = max_stable_k(smap, 0.0) if 0.0 in bs else float("nan")
+    active = None
+    if not args.no_active and name != "motor_only":
+        ares = sweep("motor_only", {}, preset.name, ks, [0.0], tests, args.seed, args.hold,
+                     args.workers, f"zwidth motor_only on {preset.name} (B = 0)")
+        active = max_stable_k(stability_map(ares), 0.0)
+    elif name == "motor_only":
+        active = kmax
+    r2 = preset.moment_arm ** 2
+    tag = args.policy.replace(":", "_").replace(",", "_").replace("=", "")
+    out = Path(args.out) if args.out else Path("results/zwidth") / f"{tag}__{preset.name}"
+    out.mkdir(parents=True, exist_ok=True)
+    tmp = out / "map.csv.tmp"
+    with open(tmp, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["K_N_m_per_rad", "K_N_per_mm", "B_N_m_s_per_rad", "test", "stable",
+                    "amplitude_rad", "threshold_rad", "reason"])
+        for r in results:
+            w.writerow([f"{r['K']:.6g}", f"{r['K'] / r2 / 1e3:.6g}", f"{r['B']:.6g}", r["test"],
+                        int(r["stable"]), f"{r['amplitude']:.4g}", f"{r.get('threshold', 0):.4g}",
+                        r.get("reason", "")])
+    tmp.replace(out / "map.csv")
+    summary = {"policy": args.policy, "preset": preset.name, "tests": tests,
+               "max_stable_K_B0_N_m_per_rad": kmax, "max_stable_K_B0_N_per_mm": kmax / r2 / 1e3,
+               "active_only_max_K_N_per_mm": (active / r2 / 1e3) if active else None,
+               "ratio_to_active_only": (kmax / active) if active else None,
+               "stable_points": int(sum(smap.values())), "grid_points": len(smap),
+               "colgate_bound_B0_N_per_mm": colgate_bound(preset, 0.0) / r2 / 1e3,
+               "quantization_bound_N_per_mm": quantization_bound(preset) / r2 / 1e3}
+    (out / "summary.json.tmp").write_text(json.dumps(summary, indent=2))
+    (out / "summary.json.tmp").replace(out / "summary.json")
+    plot_map(out / "map.png", preset, smap, ks, bs,
+             f"{name} on {preset.name}: max stable K(B=0) = {kmax / r2 / 1e3:.3g} N/mm", active)
+    print(f"hapticgym zwidth — {name} on {preset.name}, {len(ks)} K x {len(bs)} B x "
+          f"{len(tests)} tests")
+    print(f"  max stable K at B = 0: {kmax:.4g} N·m/rad = {kmax / r2 / 1e3:.4g} N/mm")
+    if active:
+        print(f"  active only (motor_only): {active / r2 / 1e3:.4g} N/mm; ratio "
+              f"{kmax / active:.3g}")
+    print(f"  stable grid points: {summary['stable_points']} / {summary['grid_points']}")
+    print(f"  Colgate-Schenkel bound (B = 0, device b only): "
+          f"{summary['colgate_bound_B0_N_per_mm']:.3g} N/mm; quantization bound 2 f_c/Delta: "
+          f"{summary['quantization_bound_N_per_mm']:.3g} N/mm")
+    print(f"wrote {out / 'map.csv'}, {out / 'map.png'}, {out / 'summary.json'}")
+    return 0
