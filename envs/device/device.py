@@ -137,11 +137,8 @@ class HybridDevice:
         wb = wm = wg = we = wd = 0.0
         e_el = e_cu = e_bc = 0.0
         tau_b = tau_m = tau_g = 0.0
+        th, w, thh, wh = get_a(rb), get_w(rb), get_a(hb), get_w(hb)
         for _ in self._substep_range:
-            th = get_a(rb)
-            w = get_w(rb)
-            thh = get_a(hb)
-            wh = get_w(hb)
             tau_g = kg * (thh - th) + bg * (wh - w)
             tau_m = m_torque(h, w, th)
             b_elec(h)
@@ -152,7 +149,8 @@ class HybridDevice:
             set_t(hb, hand_force + hand_k * (hand_ref - thh) + hand_b * (hand_ref_vel - wh)
                   - tau_g)
             step(sp, h)
-            dth = get_w(rb) * h
+            th, w, thh, wh = get_a(rb), get_w(rb), get_a(hb), get_w(hb)  # next substep's state
+            dth = w * h
             wb += tau_b * dth
             wm += tau_m * dth
             wg += tau_g * dth
@@ -176,7 +174,7 @@ class HybridDevice:
         if f > self.brake_peak_friction:
             self.brake_peak_friction = f
         self.t += self.dt
-        self.sensors.measure(get_a(rb), tau_b, tau_g)
+        self.sensors.measure(th, tau_b, tau_g)
 
     def tick_reference(self, brake_cmd: float, motor_cmd: float, hand_force: float = 0.0,
              hand_ref: float = 0.0, hand_ref_vel: float = 0.0, hand_k: float = 0.0,
