@@ -43,8 +43,10 @@ class ServoLoopParams:
     pos_kp: float = param(9.7, "V/rad | A/rad", 0.0, 1e6, "position PID Kp (seed 003 §2.3)")
     pos_ki: float = param(38.7, "V/(rad·s) | A/(rad·s)", 0.0, 1e7, "position PID Ki")
     pos_kd: float = param(0.05, "V·s/rad | A·s/rad", 0.0, 1e4, "position PID Kd")
-    derivative_cutoff: float = param(0.0, "Hz", 0.0, 1e5,
-                                     "first-order filter on the derivative (0 = raw difference)")
+    # ASSUMPTION: the paper's PID block settings are not printed; Simulink's default derivative
+    # filter coefficient N = 100 rad/s (15.9 Hz). 0 = raw difference of the quantized angle.
+    derivative_cutoff: float = param(100.0 / (2.0 * math.pi), "Hz", 0.0, 1e5,
+                                     "first-order filter on the derivative")
     derivative_on: str = param("measurement", choices=("measurement", "error"),
                                src="derivative of the measured angle avoids set-point kicks")
     cur_kp: float = param(2.6, "V/A", 0.0, 1e6, "current PI Kp (seed 003 §2.3)")
@@ -227,3 +229,42 @@ class ServoDualLoop(gym.ActionWrapper):
         info = dict(info)
         info["servo"] = {"theta_ref": self.theta_ref, "i_ref": self.i_ref, "voltage": self.voltage}
         return obs, reward, terminated, truncated, info
+
+
+def step_metrics(t: np.ndarray, y: np.ndarray, target: float, start: float = 0.0,
+                 band: float = 0.02) -> dict:
+    """Overshoot [%], settling time [s] into ±band of the step, final error of a step response."""
+    step = target - start
+    over = (np.max((y - start) * np.sign(step)) - abs(step)) / abs(step) * 100.0
+    outside = np.nonzero(np.abs(y - target) > band * abs(step))[0]
+    settle = float(t[outside[-1]]) if len(outside) else 0.0
+    if len(outside) and outside[-1] == len(y) - 1:
+        settle = float("inf")
+    return {"overshoot_pct": float(max(over, 0.0)), "settling_s": settle,
+            "final_error": float(y[-1] - target)}
+
+
+def servo_step_response(env: gym.Env, target: float, mode: str = "dual", seed: int = 0,
+                        **loop_kwargs) -> dict:
+    """Drive ``ServoDualLoop(env, mode)`` with a constant target angle [rad] until the episode
+    ends; returns arrays t, theta (true angle from ``info["alpha"]`` or the observation),
+    current, voltage, and :func:`step_metrics` plus the peak |current|."""
+    w = ServoDualLoop(env, mode=mode, **loop_kwargs)
+    obs, _ = w.reset(seed=seed)
+    theta0 = float(obs[w.i_theta])
+    a = np.array([w.target_to_action(target)] if not w.has_brake
+                 else [-1.0, w.target_to_action(target)], dtype=np.float32)
+    rows = []
+    done = False
+    while not done:
+        obs, _, term, trunc, info = w.step(a)
+        done = term or trunc
+        th = info.get("alpha", float(obs[w.i_theta]))
+        cur = info.get("motor_current", float(obs[w.i_current]) if w.i_current is not None
+                       else float("nan"))
+        rows.append((info.get("t", len(rows) * w.dt + w.dt), th, cur, w.voltage))
+    t, th, cur, v = (np.array(c) for c in zip(*rows))
+    out = {"t": t, "theta": th, "current": cur, "voltage": v}
+    out.update(step_metrics(t, th, target, theta0))
+    out["peak_current"] = float(np.max(np.abs(cur)))
+    return out

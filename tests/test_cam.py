@@ -1,0 +1,256 @@
+"""The cam–forearm device of seed 003 (Ge et al.): geometry, compliant contact, envs.
+
+Paper numbers (seed 003 §2.2.2, §3): no force before 38°; 11.57 / 11.86 N at 59.4° / 60.1°;
+32.37 N at 90.7°. Our geometry (tangent-blend scale, envs/device/cam.py) reproduces the first
+contact and the *shape* of the curve but renders ~30 % less force than the paper; that is a
+finding (the paper's 32.37 N = sqrt(1+μ²)·11.2·(13.8 − 11) takes the lobe tip at q = 13.8 mm over
+an 11 mm base circle, which this parabola cannot join), checked here by the invariants that
+produce it, not hidden.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import gymnasium as gym
+import hapticgym.envs  # noqa: F401
+import numpy as np
+import pytest
+from hapticgym.envs.cam_forearm import CamForearmEnv, CamForearmHybridEnv
+from hapticgym.envs.device.cam import CamForearm, CamParams, load_cam_params, long_end_force
+from hapticgym.envs.validation import ConfigError
+
+MU = 0.25
+SQ = math.sqrt(1.0 + MU * MU)
+
+
+@pytest.fixture(scope="module")
+def cam():
+    return CamForearm(load_cam_params())
+
+
+@pytest.fixture(scope="module")
+def curve(cam):
+    deg = np.round(np.arange(0.0, 150.0 + 1e-9, 0.1), 1)
+    return deg, cam.force_curve(np.radians(deg))
+
+
+def test_tissue_stiffness_is_E_A_over_L():
+    p = load_cam_params()
+    assert p.stiffness == pytest.approx(0.12e6 * 100e-6 / 1.1e-3, rel=1e-12)  # 10.909 N/mm
+    # the paper prints 11.2 N/mm (seed 003 eq. 3): the override reproduces it
+    assert CamParams(stiffness_override=11.2e3).stiffness == 11.2e3
+
+
+def test_geometry_tangent_blend_scale_and_convex_lobe(cam):
+    p = cam.p
+    r_min = math.sqrt(4 * 3.3 * 13.8 - 4 * 3.3 ** 2)  # closest point of eq. 1's parabola
+    assert p.scale == pytest.approx(11.0 / r_min, rel=1e-12)
+    assert cam.tip_mm == pytest.approx(13.8 * p.scale, rel=1e-12)
+    verts = cam.short_lobe.get_vertices()
+    assert len(verts) == p.arc_points  # pymunk kept every arc vertex: the lobe is convex
+    radii = np.array([math.hypot(v.x, v.y) for v in verts])
+    assert radii.min() >= 11.0 * (1 - 1e-9)  # the lobe never cuts into the base circle
+    assert radii.max() == pytest.approx(cam.tip_mm, rel=1e-9)
+
+
+def test_no_force_before_first_contact_at_38_deg(cam, curve):
+    deg, f = curve
+    assert np.all(f[deg < 38.0] == 0.0)
+    assert f[deg == 38.2][0] > 0.0
+    onset = deg[np.nonzero(f > 0)[0][0]]
+    assert abs(onset - 38.0) <= 0.1  # seed 003: first contact at 38°
+
+
+def test_peak_is_the_tip_penetration(cam, curve):
+    deg, f = curve
+    i = int(np.argmax(f))
+    expect = SQ * cam.k * (cam.tip_mm - 11.0)  # eq. 2-4 at the lobe tip
+    assert f[i] == pytest.approx(expect, rel=5e-3)
+    assert deg[i] == pytest.approx(math.degrees(cam.peak_angle), abs=0.2)
+
+
+def test_curve_is_smooth_and_monotone_up_to_the_peak(cam, curve):
+    deg, f = curve
+    a, b = np.searchsorted(deg, 38.0), int(np.argmax(f))
+    seg = f[a:b + 1]
+    assert np.all(np.diff(seg) >= -1e-9)  # pressing deeper never lowers the force
+    # no contact-solver spikes: |second difference| on a 0.1° grid stays at the level of the
+    # curvature of a smooth curve (F'' ~ 100 N/rad² gives ~3e-4 N); a rigid impulse or a facet
+    # switch would show up as a jump orders of magnitude larger
+    assert np.max(np.abs(np.diff(f, 2))) < 5e-3
+
+
+def test_pymunk_penetration_matches_exact_geometry(cam):
+    """The pymunk query (polygons) against an independent dense computation of the deepest
+    point of the analytic parabola inside the analytic ellipse."""
+    p = cam.p
+    s = p.scale
+    a_mm, b_mm = p.ellipse_a * s, p.ellipse_b * s
+    cy = cam.forearm_center[1]
+    xm = math.sqrt(4 * p.parabola_p * (p.parabola_q - 2 * p.parabola_p))
+    x = np.linspace(-xm, xm, 4001)
+    body_pts = np.stack([x * s, (x * x / (4 * p.parabola_p) - p.parabola_q) * s], axis=1)
+    u = np.linspace(0, 2 * math.pi, 40000, endpoint=False)
+    ell = np.stack([a_mm * np.cos(u), cy + b_mm * np.sin(u)], axis=1)
+    for deg in (45.0, 60.0, 75.0, 93.0):
+        beta = math.radians(deg) + cam.offset
+        c, sn = math.cos(beta), math.sin(beta)
+        pts = body_pts @ np.array([[c, sn], [-sn, c]])
+        inside = pts[(pts[:, 0] / a_mm) ** 2 + ((pts[:, 1] - cy) / b_mm) ** 2 < 1.0]
+        d2 = ((inside[:, None, :] - ell[None, ::4, :]) ** 2).sum(-1).min(axis=1)
+        exact = math.sqrt(d2.max())
+        assert cam.depth(math.radians(deg)) == pytest.approx(exact, abs=0.01), deg
+
+
+def test_contact_torque_is_the_virtual_work_of_the_normal_force():
+    """With μ = 0 the contact is conservative: τ = −d(½ k δ²)/dα = −k δ dδ/dα."""
+    cam = CamForearm(CamParams(friction=0.0))
+    for deg in (50.0, 65.0, 80.0):
+        a, h = math.radians(deg), 1e-4
+        cam.set_angle(a)
+        tau = cam.contact(a, 0.0, 1e-3)[0]
+        d, dp, dm = cam.depth(a), cam.depth(a + h), cam.depth(a - h)
+        expect = -cam.k * d * (dp - dm) / (2 * h) * 1e-3  # N·mm -> N·m
+        assert tau == pytest.approx(expect, rel=0.02), deg
+
+
+def test_reaction_torque_loads_the_motor():
+    """Constant voltage into the arm, frictionless: the cam settles where the tissue's reaction
+    torque balances the motor's stall torque Cm·N·η·V/R (seed 003 eq. 6-7)."""
+    env = CamForearmEnv(cam={"friction": 0.0}, duration=1.5)
+    env.reset(seed=0)
+    m = env.preset.motor
+    volts = 0.8
+    done = False
+    while not done:
+        _, _, term, trunc, info = env.step(np.array([volts / m.max_voltage], dtype=np.float32))
+        done = term or trunc
+    dev = env.device
+    stall = m.torque_constant * m.ratio * m.efficiency * volts / m.resistance
+    assert abs(dev.omega) < 1e-3
+    assert 38.0 < math.degrees(dev.alpha) < math.degrees(dev.geom.peak_angle)
+    assert -dev.tau_contact == pytest.approx(stall, rel=0.02)
+    assert info["force"] > 1.0
+
+
+def test_friction_dissipates_and_gives_eq4_magnitude():
+    """Sliding into the arm, |F| = sqrt(1+μ²) F_N (eq. 4), and friction opposes the rotation."""
+    cam = CamForearm(load_cam_params())
+    a = math.radians(70.0)
+    cam.set_angle(a)
+    t_slide, fn, fx, fy, _ = cam.contact(a, 1.0, 1e-3)       # 1 rad/s ≫ regularisation
+    t_free = CamForearm(CamParams(friction=0.0))
+    t_free.set_angle(a)
+    t0 = t_free.contact(a, 1.0, 1e-3)[0]
+    assert math.hypot(fx, fy) == pytest.approx(SQ * fn, rel=1e-6)
+    assert t_slide < t0  # extra torque against the positive rotation
+
+
+def test_long_end_force_eq5():
+    p = load_cam_params().long_end
+    assert long_end_force(1.0, p) == pytest.approx(0.39 * 20 * 0.8 / (0.028 * 20), rel=1e-12)
+
+
+def test_paper_curve_shape_and_hull_variant_peak(curve):
+    """Shape: the paper's forces at 59.4° and 60.1° relative to the one at 90.7° are matched
+    within 15 % (stated tolerance). Magnitude: with the paper's own reading of the geometry
+    (scale 1 mm/unit, lobe tip 13.8 mm over an 11 mm base circle, flanks closing the lobe) the
+    peak is the paper's 32.37 N within 3 % (k = E·A/L = 10.9 N/mm instead of the printed 11.2)."""
+    deg, f = curve
+    f90 = np.interp(90.7, deg, f)
+    for d, paper in ((59.4, 11.57), (60.1, 11.86)):
+        assert np.interp(d, deg, f) / f90 == pytest.approx(paper / 32.37, rel=0.15)
+    hull = CamForearm(CamParams(scale_mm=1.0))
+    peak = hull.static_force(hull.peak_angle)
+    assert peak == pytest.approx(32.37, rel=0.03)
+    assert hull.static_force(math.radians(37.9)) == 0.0
+
+
+@pytest.mark.parametrize("env_id", ["hapticgym/CamForearm-v0", "hapticgym/CamForearmHybrid-v0"])
+def test_checkers_pass_without_warnings(env_id):
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make(env_id)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped)
+        sb3_check_env(gym.make(env_id).unwrapped, warn=True)
+    assert [str(w.message) for w in caught] == []
+
+
+def test_episode_schedule_reward_and_determinism():
+    env = CamForearmEnv()
+    obs, _ = env.reset(seed=3)
+    sched = env.schedule
+    assert len(sched) == 3
+    for c in sched:
+        assert 0.0 < c.target <= env.force_range[1] + 1e-9
+    rng = np.random.default_rng(0)
+    acts = rng.uniform(-1, 1, (400, 1)).astype(np.float32)
+    trace = []
+    for a in acts:
+        obs, r, _, _, info = env.step(a)
+        assert r == pytest.approx(-sum(info["terms"].values()), rel=1e-12)
+        assert env.observation_space.contains(obs)
+        trace.append((r, info["force"]))
+    env2 = CamForearmEnv()
+    env2.reset(seed=3)
+    trace2 = [(r, i["force"]) for _, r, _, _, i in (env2.step(a) for a in acts)]
+    assert trace == trace2
+
+
+def test_target_force_follows_the_schedule():
+    env = CamForearmEnv(schedule=[{"side": "front", "intensity": 1.0, "start": 0.1, "hold": 0.2}])
+    env.reset(seed=0)
+    fmax = env.peak_force * env.scenario.front_fraction
+    assert env.target_force(0.05) == 0.0
+    assert env.target_force(0.2) == pytest.approx(fmax)
+    inner = CamForearmEnv(schedule=[{"side": "inner", "intensity": 0.5, "start": 0.0,
+                                     "hold": 0.2}])
+    inner.reset(seed=0)
+    assert inner.target_force(0.1) == pytest.approx(0.5 * 11.57 / 32.37 * fmax)
+
+
+def test_hybrid_brake_holds_a_press_with_the_motor_off():
+    """The brake variant: press to ~60°, then full brake and zero voltage — the cam stays and
+    the force is kept while the motor draws no power."""
+    env = CamForearmHybridEnv(duration=2.0)
+    env.reset(seed=0)
+    v_hold = 0.8 / env.preset.motor.max_voltage
+    for _ in range(800):
+        _, _, _, _, info = env.step(np.array([-1.0, v_hold], dtype=np.float32))
+    a0, f0 = info["alpha"], info["force"]
+    assert f0 > 3.0
+    e0 = env.device.motor_electrical
+    for _ in range(500):
+        _, _, _, _, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
+    assert abs(info["alpha"] - a0) < math.radians(0.5)
+    assert info["force"] == pytest.approx(f0, rel=0.03)
+    assert abs(env.device.motor_electrical - e0) < 1e-3  # J
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"cam": {"bogus": 1}}, "unknown key 'bogus'"),
+    ({"cam": {"scale_mm": 0.5}}, "scale_mm"),
+    ({"scenario": {"sides": ["back"]}}, "unknown side 'back'"),
+    ({"schedule": [{"side": "front", "start": -1}]}, "start"),
+    ({"load_torque": -1.0}, "load_torque"),
+    ({"preset": "rossa_loadcell"}, "motor.drive"),
+])
+def test_bad_kwargs_raise_one_line_config_error(kwargs, match):
+    with pytest.raises(ConfigError, match=match) as exc:
+        CamForearmEnv(**kwargs)
+    assert "\n" not in str(exc.value)
+
+
+def test_cam_curve_cli_writes_outputs(tmp_path):
+    from hapticgym.agents.cli import main
+
+    assert main(["cam-curve", "--out", str(tmp_path), "--duration", "1.0"]) == 0
+    for name in ("force_angle.csv", "force_angle.png", "step_response.png", "summary.json"):
+        assert (tmp_path / name).stat().st_size > 0
+    assert main(["cam-curve", "--out", str(tmp_path / "x"), "--step", "5"]) == 2
+    assert not (tmp_path / "x").exists()
