@@ -29,73 +29,24 @@ from .config import ON_POLICY
 
 # --------------------------------------------------------------------------- evaluation core
 def domain_score(row: dict) -> float:
-    """Higher is better. The env's own episode return (minus the DESIGN §4 weighted sum of
-    rendering error, stiction, chatter and energy terms) is the domain score: one definition,
-    the same weights the env is configured with."""
+    """Higher is better: the env's own episode return, i.e. minus the DESIGN §4 weighted sum of
+    rendering error, stiction, chatter and energy terms with the weights the env is configured
+    with (one definition: :mod:`hapticgym.envs.metrics`, the env's reward)."""
     return float(row["return"])
 
 
-def run_episodes(policy, env, episodes: int, seed: int) -> list[dict]:
-    """Seeded episodes of ``policy`` (``reset``/``predict``) on the bare ``env``; one row each
-    with the return, length and the domain metrics (``episode_metrics``)."""
-    rows = []
-    for k in range(episodes):
-        obs, info = env.reset(seed=seed + k)
-        policy.reset()
-        ret, n, done = 0.0, 0, False
-        infos = []
-        while not done:
-            a, _ = policy.predict(obs, deterministic=True)
-            obs, r, term, trunc, info = env.step(a)
-            ret += float(r)
-            n += 1
-            infos.append(info)
-            done = term or trunc
-        row = {"seed": seed + k, "return": ret, "length": n,
-               "terminated": float(bool(term))}
-        row.update(episode_metrics(env, infos))
-        rows.append(row)
+def evaluate_agent(policy, env, episodes: int, seed: int) -> list[dict]:
+    """Seeded episodes of ``policy`` on the bare ``env`` through the evaluation protocol of
+    :func:`hapticgym.envs.evaluation.evaluate` (the same code path as ``hapticgym evaluate``);
+    each row gets the episode ``return`` too (recorded by ``RecordEpisodeStatistics``)."""
+    import gymnasium as gym
+    from hapticgym.envs.evaluation import evaluate
+
+    rec = gym.wrappers.RecordEpisodeStatistics(env, buffer_length=episodes)
+    rows, _ = evaluate(policy, rec, episodes=episodes, seed=seed)
+    for r, ret in zip(rows, list(rec.return_queue)[-episodes:]):
+        r["return"] = float(ret)
     return rows
-
-
-def episode_metrics(env, infos: list[dict]) -> dict[str, float]:
-    """Domain metrics of one finished episode from the env's per-step ``info`` (privileged
-    ground truth), with the one definition of each in :mod:`hapticgym.envs.metrics`:
-    rendering error, stiction impulse and peak, release delay, chatter rate and high-frequency
-    share, energy [J], and the episode sums of the reward terms (``sum_<term>``)."""
-    from hapticgym.envs import metrics as M
-
-    u = env.unwrapped
-    out: dict[str, float] = {}
-    last = infos[-1] if infos else {}
-    for k, v in (last.get("episode_sums") or {}).items():
-        out[f"sum_{k}"] = float(v)
-    if not infos or "tau_d" not in last:
-        return out
-    preset = u.preset
-    dt = preset.dt
-    col = {k: np.array([i[k] for i in infos], dtype=float)
-           for k in ("tau_d", "tau_brake", "tau_motor", "tau_user", "theta", "brake_capacity")}
-    contact = np.array([bool(i["contact"]) for i in infos])
-    release = np.array([i["phase"] == "release" for i in infos])
-    t = dt * np.arange(1, len(infos) + 1)
-    tau_r = col["tau_brake"] + col["tau_motor"]
-    out["rendering_error"] = M.rendering_error(tau_r, col["tau_d"], contact)
-    out["stiction_impulse"], out["stiction_peak"] = M.stiction(col["tau_brake"], col["tau_d"],
-                                                               dt, contact)
-    out["release_delay"] = M.release_delay(t, col["theta"], col["tau_d"], col["tau_user"], release)
-    drag = getattr(u.interaction.device.brake, "drag", preset.brake.drag_torque)
-    out["chatter_rate"] = M.chatter_rate(col["brake_capacity"], preset.brake.rated_torque, drag,
-                                         dt, contact)
-    out["chatter_hf_share"] = M.high_frequency_share(tau_r, dt, contact)
-    out["energy_J"] = M.energy(u.interaction.device)["energy_J"]
-    out["stuck"] = 1.0 if math.isnan(out["release_delay"]) and release.any() else 0.0
-    return out
-
-
-def _is_number(v) -> bool:
-    return isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) \
-        and math.isfinite(float(v))
 
 
 def mean_rows(rows: list[dict]) -> dict[str, float]:
@@ -108,6 +59,11 @@ def mean_rows(rows: list[dict]) -> dict[str, float]:
         vals = [float(r[k]) for r in rows if _is_number(r.get(k))]
         out[k] = float(np.mean(vals)) if vals else float("nan")
     return out
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) \
+        and math.isfinite(float(v))
 
 
 # ------------------------------------------------------------------------------- callbacks
@@ -184,7 +140,7 @@ class DomainEvalCallback(_Periodic):
             self.env = make_bare_env(self.cfg.env.id, eval_env_kwargs(self.cfg))
         fields, preset = env_contract(self.env)
         policy = AgentPolicy(model, self.cfg.wrappers, fields, preset)
-        rows = run_episodes(policy, self.env, self.cfg.eval.episodes, self.cfg.eval.seed)
+        rows = evaluate_agent(policy, self.env, self.cfg.eval.episodes, self.cfg.eval.seed)
         return mean_rows(rows)
 
     def fire(self, model=None) -> None:
@@ -242,7 +198,7 @@ class ZWidthCallback(_Periodic):
     def fire(self) -> None:
         from .train import zwidth_probe
 
-        res = zwidth_probe(self.model, self.cfg)
+        res = zwidth_probe(self.model, self.cfg, self.run_dir)
         for k, v in res.items():
             self.model.logger.record(f"zwidth/{k}", v)
         self.model.logger.dump(int(self.num_timesteps))

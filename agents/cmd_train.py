@@ -27,6 +27,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--run-dir", default=None, help="run directory (default runs/<name>_s<seed>)")
     p.add_argument("--resume", action="store_true", help="continue from the last checkpoint")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--score-heldout", nargs="+", metavar="RUN_DIR", default=None,
+                   help="do not train: score these runs' best models beside every baseline on "
+                        "the first run's held-out set (config section heldout) and write "
+                        "RUN_DIR/heldout.md, .csv")
+    p.add_argument("--episodes", type=int, default=None,
+                   help="with --score-heldout: episodes (default heldout.episodes)")
     return p
 
 
@@ -35,6 +41,8 @@ def run(args) -> int:
     from .config import load_config
     from .train import load_run_config, read_state, train
 
+    if args.score_heldout:
+        return _score(args)
     if args.total_timesteps is not None and args.total_timesteps < 1:
         raise UsageError(f"--total-timesteps: must be >= 1, got {args.total_timesteps}")
     if args.seed is not None and not 0 <= args.seed < 2**31:
@@ -73,4 +81,44 @@ def run(args) -> int:
           f"{state.get('best_timesteps', 0)} steps")
     print(f"run directory: {run_dir}  (tensorboard --logdir {run_dir / 'tb'})")
     print(f"evaluate: hapticgym evaluate --policy {run_dir / 'best_model.zip'}")
+    return 0
+
+
+def _score(args) -> int:
+    import csv
+    import io
+
+    from .cli import UsageError
+    from .train import (
+        HELDOUT_METRICS,
+        atomic_write_text,
+        heldout_table,
+        load_run_config,
+        score_heldout,
+    )
+
+    if args.episodes is not None and args.episodes < 1:
+        raise UsageError(f"--episodes: must be >= 1, got {args.episodes}")
+    runs = [Path(r) for r in args.score_heldout]
+    for r in runs:
+        if not (r / "best_model.zip").exists():
+            raise UsageError(f"--score-heldout: {r}: no best_model.zip (not a finished run)")
+    cfg = load_run_config(runs[0])
+    n = args.episodes or cfg.heldout.episodes
+    print(f"held-out set of {runs[0]}: {cfg.env.id} kwargs {cfg.env.kwargs} overridden by "
+          f"{cfg.heldout.env_kwargs}; {n} episodes from seed {cfg.heldout.seed}", flush=True)
+    rows = score_heldout(runs, n, progress=lambda name, row: print(
+        f"  scored {name}: return {row.get('return', float('nan')):.4g}", flush=True))
+    table = heldout_table(rows)
+    out = runs[0]
+    cmd = "hapticgym train --score-heldout " + " ".join(str(r) for r in runs) + (
+        f" --episodes {args.episodes}" if args.episodes else "")
+    atomic_write_text(out / "heldout.md", f"Held-out scores (`{cmd}`)\n\n" + table)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=["policy", *HELDOUT_METRICS], extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+    atomic_write_text(out / "heldout.csv", buf.getvalue())
+    print(table)
+    print(f"wrote {out / 'heldout.md'} and {out / 'heldout.csv'}")
     return 0

@@ -25,6 +25,7 @@ import os
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 from hapticgym.envs.validation import ConfigError
 
@@ -322,11 +323,122 @@ def load_agent(path: str | Path, env=None, name: str | None = None):
     info = json.loads((run_dir / "run.json").read_text()) if (run_dir / "run.json").exists() \
         else {}
     trained = info.get("obs_fields")
-    if trained is not None and fields is not None and list(fields) != list(trained):
-        raise ConfigError(f"{zip_path}: trained on observation fields {trained}, the env "
-                          f"gives {list(fields)} (other preset or sensors?)")
+    trained = tuple(trained) if trained is not None else fields
+    if fields is not None and preset is not None and cfg.env.kwargs.get("preset") not in (
+            None, preset.name) and isinstance(cfg.env.kwargs.get("preset"), str):
+        raise ConfigError(f"{zip_path}: trained on preset {cfg.env.kwargs['preset']!r}, the env "
+                          f"uses {preset.name!r}")
     model = algo_class(cfg.algo).load(str(zip_path), device="cpu")
     if own:
         env.close()
-    return AgentPolicy(model, cfg.wrappers, fields, preset,
-                       name=name or f"agent:{run_dir.name}")
+    return AgentPolicy(model, cfg.wrappers, trained, preset,
+                       name=name or f"agent:{run_dir.name}", env_fields=fields)
+
+
+def agent_factory(name: str, env, **params):
+    """Picklable policy factory for :mod:`hapticgym.envs.zwidth` jobs: ``name`` is the path of
+    a model zip inside a run directory."""
+    return load_agent(name, env)
+
+
+def zwidth_probe(model, cfg: AgentConfig, run_dir: Path) -> dict[str, float]:
+    """Z-width of the current model on the small grid ``eval.zwidth_stiffness`` x
+    ``eval.zwidth_damping`` (both stability tests, in this process) with
+    :mod:`hapticgym.envs.zwidth`; returns max stable K at B = 0 and the stable share."""
+    from hapticgym.envs import zwidth as Z
+
+    preset = cfg.env.kwargs.get("preset", "rossa_loadcell")
+    tmp = Path(run_dir) / "zwidth_probe_model.zip"
+    atomic_save_model(model, tmp)
+    jobs = Z.grid_jobs(str(tmp), preset, cfg.eval.zwidth_stiffness, cfg.eval.zwidth_damping,
+                       factory=agent_factory)
+    res = Z.run_jobs(jobs, max_workers=1)
+    smap = Z.stability_map(res)
+    return {"max_stable_k": float(Z.max_stable_k(smap, 0.0)),
+            "stable_share": float(np.mean(list(smap.values()))) if smap else float("nan")}
+
+
+# -------------------------------------------------------------------------- held-out scoring
+HELDOUT_METRICS = ("return", "rendering_error", "stiction_impulse", "stiction_peak",
+                   "release_delay", "stuck", "chatter_rate", "hf_share", "energy", "unstable",
+                   "max_stable_k")
+ZWIDTH_GRID = (5.0, 10.0, 20.0, 40.0, 80.0, 160.0, 320.0)  # N·m/rad, log-spaced, B = 0
+
+
+def _baseline_factory(name: str, env, **params):
+    from hapticgym.baselines import make_baseline
+    return make_baseline(name, env, **params)
+
+
+def score_heldout(run_dirs: list[Path], episodes: int | None = None,
+                  zwidth_grid: tuple[float, ...] = ZWIDTH_GRID, baselines: bool = True,
+                  progress=None) -> list[dict]:
+    """Score each run's ``best_model.zip`` and every applicable baseline on the FIRST run's
+    held-out set (``heldout`` section: env kwargs over ``env.kwargs``, seeds from
+    ``heldout.seed``), plus max stable K at B = 0 on ``zwidth_grid`` with the preset's
+    Z-width protocol (:mod:`hapticgym.envs.zwidth`). One row per policy (episode means)."""
+    from hapticgym.baselines import BASELINES, supports
+    from hapticgym.envs import zwidth as Z
+    from hapticgym.envs.evaluation import summarize
+
+    from .callbacks import evaluate_agent
+
+    run_dirs = [Path(r) for r in run_dirs]
+    cfg = load_run_config(run_dirs[0])
+    kwargs = {**cfg.env.kwargs, **cfg.heldout.env_kwargs}
+    n = episodes or cfg.heldout.episodes
+    env = make_bare_env(cfg.env.id, kwargs)
+    _, preset = env_contract(env)
+    sensors = kwargs.get("sensors", "device")
+    names = [b for b in BASELINES if supports(b, preset, sensors)] if baselines else []
+    rows = []
+    entries = [(b, None) for b in names] + [(None, r) for r in run_dirs]
+    for b, r in entries:
+        if b is not None:
+            policy = _baseline_factory(b, env)
+            label, zname, factory = b, b, _baseline_factory
+        else:
+            policy = load_agent(r / "best_model.zip", env)
+            label, zname, factory = f"agent:{r.name}", str(r / "best_model.zip"), agent_factory
+        ep_rows = evaluate_agent(policy, env, n, cfg.heldout.seed)
+        row = {"policy": label, **summarize(ep_rows)}
+        if zwidth_grid:
+            # the Z-width env has the device's sensors; a sensor-light agent reads only its own
+            jobs = Z.grid_jobs(zname, preset.name, zwidth_grid, (0.0,), factory=factory)
+            smap = Z.stability_map(Z.run_jobs(jobs, max_workers=1))
+            row["max_stable_k"] = Z.max_stable_k(smap, 0.0)
+        rows.append(row)
+        if progress:
+            progress(label, row)
+    env.close()
+    return rows
+
+
+def heldout_table(rows: list[dict]) -> str:
+    """Markdown table, best value per column in bold (higher is better for return and
+    max_stable_k, lower otherwise)."""
+    from hapticgym.envs.evaluation import SCALE
+
+    cols = [c for c in HELDOUT_METRICS if any(c in r for r in rows)]
+    units = {"stiction_impulse": "mN·m·s", "stiction_peak": "mN·m", "release_delay": "ms",
+             "hf_share": "%", "energy": "J", "max_stable_k": "N·m/rad"}
+    best = {}
+    for c in cols:
+        vals = [r.get(c, float("nan")) for r in rows]
+        fin = [v for v in vals if not np.isnan(v)]
+        if fin:
+            best[c] = max(fin) if c in ("return", "max_stable_k") else min(fin)
+    head = "| policy | " + " | ".join(c + (f" [{units[c]}]" if c in units else "")
+                                      for c in cols) + " |"
+    lines = [head, "|" + "---|" * (len(cols) + 1)]
+    for r in rows:
+        cells = []
+        for c in cols:
+            v = r.get(c, float("nan"))
+            if np.isnan(v):
+                cells.append("—")
+                continue
+            s = f"{v * SCALE.get(c, 1.0):.4g}"
+            cells.append(f"**{s}**" if v == best.get(c) else s)
+        lines.append(f"| {r['policy']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"

@@ -244,10 +244,20 @@ class AgentPolicy:
     evaluation code treats agents like the baselines. Call ``reset()`` at each episode start
     (or pass ``episode_start=True``)."""
 
-    def __init__(self, model, wp, fields: tuple[str, ...], preset, name: str = "agent"):
+    def __init__(self, model, wp, fields: tuple[str, ...], preset, name: str = "agent",
+                 env_fields: tuple[str, ...] | None = None):
         self.model = model
         self.name = name
         self.wp = wp
+        # an env that measures more (device sensors) than the agent was trained on (light):
+        # the agent sees only its own fields
+        self.select = None
+        if env_fields is not None and tuple(env_fields) != tuple(fields):
+            missing = [f for f in fields if f not in env_fields]
+            if missing:
+                raise ConfigError(f"{name}: the env does not measure {', '.join(missing)} "
+                                  f"(trained on {', '.join(fields)})")
+            self.select = np.array([list(env_fields).index(f) for f in fields])
         self.partition = Partition(fields, preset, wp.action) \
             if wp.action.mode == "brake_fraction" else None
         self.scale = obs_scales(fields, preset) if wp.scale_obs else None
@@ -271,7 +281,9 @@ class AgentPolicy:
 
     def predict(self, observation, state: Any = None, episode_start=None,
                 deterministic: bool = True):
-        obs = np.asarray(observation)
+        obs = np.asarray(observation).reshape(-1)
+        if self.select is not None:
+            obs = obs[self.select]
         if episode_start is not None and bool(np.any(episode_start)):
             self.reset()
         first = not self._started
