@@ -17,7 +17,7 @@ $(STAMP): $(PY) pyproject.toml constraints.txt
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(VENV)/bin/hapticgym demo
+	$(VENV)/bin/hapticgym leaderboard --quick
 
 test: $(STAMP)
 	$(PY) -m pytest -q

@@ -20,6 +20,7 @@ COMMANDS: dict[str, str] = {
     "train": ".cmd_train",
     "evaluate": ".cmd_evaluate",
     "zwidth": ".cmd_zwidth",
+    "leaderboard": ".cmd_leaderboard",
     "cam-curve": ".cmd_cam_curve",
 }
 

@@ -37,7 +37,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def k_grid(preset, k_min: float | None, k_max: float | None, nk: int):
     """Log-spaced K grid [N·m/rad] from limits in N/mm at the moment arm."""
     import numpy as np
-
     from hapticgym.envs.hybrid import default_stiffness_range
 
     r2 = preset.moment_arm ** 2
@@ -49,10 +48,9 @@ def k_grid(preset, k_min: float | None, k_max: float | None, nk: int):
 
 def sweep(policy: str, params: dict, preset_name: str, ks, bs, tests, seed: int, hold: float,
           workers: int | None, desc: str) -> list[dict]:
-    from tqdm import tqdm
-
     from hapticgym.baselines import make_baseline
     from hapticgym.envs.zwidth import grid_jobs, run_jobs
+    from tqdm import tqdm
 
     jobs = grid_jobs(policy, preset_name, ks, bs, tests, seed=seed, params=params,
                      factory=make_baseline, hold_time=hold)
@@ -67,7 +65,6 @@ def plot_map(path: Path, preset, results_map: dict, ks, bs, title: str,
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
-
     from hapticgym.envs.zwidth import colgate_bound
 
     r2 = preset.moment_arm ** 2
@@ -105,11 +102,15 @@ def run(args) -> int:
     import csv
 
     import numpy as np
-
     from hapticgym.baselines import baseline_class
     from hapticgym.envs.presets import load_preset
-    from hapticgym.envs.zwidth import (TESTS, colgate_bound, max_stable_k, quantization_bound,
-                                       stability_map)
+    from hapticgym.envs.zwidth import (
+        TESTS,
+        colgate_bound,
+        max_stable_k,
+        quantization_bound,
+        stability_map,
+    )
 
     from .cli import UsageError
     from .cmd_evaluate import parse_policy_spec

@@ -100,6 +100,12 @@ class LoadCellDeltaF(Partitioner):
         # it stuck while dF falls back below alpha, and eq. 8 read literally re-engages the brake
         # (and restarts h(t)). latch=False is the literal eq. 8 (measured: see README).
         self.latch = bool(latch)
+        # ASSUMPTION: "moves into the object again" = inward speed above one encoder count per
+        # 10 control ticks (the filtered velocity estimate decays slowly but never exactly to 0
+        # after a stop, so P > 0 alone would clear the latch at once).
+        q = (2 * math.pi / preset.sensors.counts_per_rev if preset.sensors.counts_per_rev > 0
+             else 1e-6)
+        self.reengage_speed = q / (10.0 * preset.dt)
         super().__init__(preset, obs_fields)
         self.detector = DeltaFDetector(self.dt, self.t0, self.delta)
 
@@ -129,7 +135,8 @@ class LoadCellDeltaF(Partitioner):
         P = power(tau_d, w)
         if dF >= self.alpha:
             self.released = True
-        elif not self.latch or P > 0.0 or mag == 0.0:
+        elif (not self.latch or mag == 0.0
+              or -sgn(tau_d) * w > self.reengage_speed):  # P > 0 beyond the noise
             self.released = False
         if P >= 0.0 and not self.released and mag > 0.0:
             if self.t_on is None:

@@ -1,0 +1,424 @@
+"""``hapticgym leaderboard``: every baseline (and optionally trained agents) on the standard
+scenario set -- each preset whose sensors it needs, wall/spring/button/free space (/chirp), a
+fixed set of seeded users -- into ``results/leaderboard.md`` (partitioner x metric per preset,
+best in bold, ``—`` where a partitioner cannot run), CSV and PNG plots."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+# leaderboard columns: metric -> (header, source scenarios)
+COLUMNS = ("rendering_error", "stiction_impulse", "release_delay", "stuck", "chatter_rate",
+           "hf_share", "motor_dissipation", "energy", "transparency", "bandwidth", "unstable")
+PRESS = ("press_hold_release", "hold")
+
+
+def add_parser(sub) -> argparse.ArgumentParser:
+    p = sub.add_parser("leaderboard", help="score every baseline on the standard scenarios",
+                       description=__doc__)
+    p.add_argument("--quick", action="store_true",
+                   help="short version (2 users, no chirp): a few minutes at most")
+    p.add_argument("--scenarios", default="standard",
+                   help="scenario set: name in configs/scenarios or a YAML path (default "
+                        "%(default)s; 'heldout' for held-out users)")
+    p.add_argument("--include-agents", nargs="*", default=[], metavar="RUN_DIR",
+                   help="training run directories (best_model.zip + config.yaml) to rank too")
+    p.add_argument("--baselines", default=None, help="comma list (default: all)")
+    p.add_argument("--presets", default=None, help="comma list (default: the set's presets)")
+    p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    p.add_argument("--out", default="results", help="output folder (default %(default)s)")
+    return p
+
+
+# ------------------------------------------------------------------------------ scenario set
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    virtual: dict
+    user: dict
+    full_only: bool = False
+    chirp_amplitude: float | None = None
+
+
+@dataclass(frozen=True)
+class ScenarioSet:
+    name: str
+    presets: tuple[str, ...]
+    seeds: tuple[int, ...]
+    quick: int
+    scenarios: tuple[Scenario, ...] = field(default_factory=tuple)
+
+
+def load_scenarios(name_or_path: str, quick: bool) -> ScenarioSet:
+    """Read and check a scenario set (``configs/scenarios/NAME.yaml`` or a path)."""
+    from importlib import resources
+
+    from hapticgym.envs.presets import PRESET_NAMES, load_yaml
+    from hapticgym.envs.validation import ConfigError
+
+    p = Path(name_or_path)
+    if p.suffix not in (".yaml", ".yml"):
+        p = Path(str(resources.files("hapticgym.configs") / "scenarios")) / f"{name_or_path}.yaml"
+    if not p.exists():
+        raise ConfigError(f"scenario set {name_or_path!r}: no such file {p}")
+    d = load_yaml(p)
+    allowed = {"name", "presets", "users", "scenarios"}
+    bad = sorted(set(d) - allowed)
+    if bad:
+        raise ConfigError(f"{p}: unknown key {bad[0]!r}; allowed: {', '.join(sorted(allowed))}")
+    presets = tuple(d.get("presets") or PRESET_NAMES)
+    for pr in presets:
+        if pr not in PRESET_NAMES:
+            raise ConfigError(f"{p}: presets: unknown {pr!r}; known: {', '.join(PRESET_NAMES)}")
+    users = d.get("users") or {}
+    seeds = users.get("seeds")
+    if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) for s in seeds):
+        raise ConfigError(f"{p}: users.seeds: expected a non-empty list of integers")
+    nq = users.get("quick", 2)
+    if not isinstance(nq, int) or nq < 1:
+        raise ConfigError(f"{p}: users.quick: expected an integer >= 1, got {nq!r}")
+    scs = []
+    for sname, s in (d.get("scenarios") or {}).items():
+        if not isinstance(s, dict):
+            raise ConfigError(f"{p}: scenarios.{sname}: expected a mapping")
+        okeys = {"virtual", "user", "quick_user", "full_only", "chirp_amplitude"}
+        bad = sorted(set(s) - okeys)
+        if bad:
+            raise ConfigError(f"{p}: scenarios.{sname}: unknown key {bad[0]!r}; allowed: "
+                              + ", ".join(sorted(okeys)))
+        user = dict(s.get("user") or {})
+        if quick:
+            user.update(s.get("quick_user") or {})
+        amp = s.get("chirp_amplitude")
+        if amp is not None and not (isinstance(amp, (int, float)) and 0 < amp <= 1):
+            raise ConfigError(f"{p}: scenarios.{sname}.chirp_amplitude: expected a fraction of "
+                              f"the rated brake torque in (0, 1], got {amp!r}")
+        sc = Scenario(str(sname), dict(s.get("virtual") or {}), user, bool(s.get("full_only")),
+                      float(amp) if amp is not None else None)
+        if quick and sc.full_only:
+            continue
+        scs.append(sc)
+    if not scs:
+        raise ConfigError(f"{p}: scenarios: none defined")
+    seeds_t = tuple(seeds[:nq]) if quick else tuple(seeds)
+    return ScenarioSet(str(d.get("name", p.stem)), presets, seeds_t, nq, tuple(scs))
+
+
+# ------------------------------------------------------------------------------------ jobs
+@dataclass(frozen=True)
+class BoardJob:
+    """One partitioner x preset x scenario over the users (picklable)."""
+
+    partitioner: str      # baseline name, or "agent:<run dir>"
+    preset: str
+    scenario: Scenario
+    seeds: tuple[int, ...]
+    env_kwargs: tuple = ()  # agents: the run's env kwargs (sensors etc.)
+
+
+def scenario_env_kwargs(job: BoardJob) -> dict:
+    from hapticgym.envs.presets import load_preset
+
+    kw = dict(job.env_kwargs)
+    sc = job.scenario
+    kw.pop("stiffness_range", None) if sc.virtual.get("kind") not in ("wall", "spring") else None
+    user = dict(sc.user)
+    if sc.chirp_amplitude is not None:
+        a = sc.chirp_amplitude * load_preset(job.preset).brake.rated_torque
+        user["amplitude"] = (a, a)
+    kw.update(preset=job.preset, virtual=dict(sc.virtual), user=user)
+    return kw
+
+
+def run_board_job(job: BoardJob) -> dict:
+    """Metrics rows of one job, plus the first wall episode's trace (for the release plot)."""
+    from hapticgym.envs.evaluation import episode_metrics, make_env, run_episode
+
+    from .cmd_evaluate import load_policy
+
+    env = make_env(**scenario_env_kwargs(job))
+    spec = job.partitioner.split(":", 1)[1] if job.partitioner.startswith("agent:") \
+        else job.partitioner
+    policy = load_policy(spec, env)
+    base = env.unwrapped
+    up = base.user_params
+    band = (max(up.chirp_f0 * 4, 1.0), up.chirp_f1) if up.protocol == "chirp" else None
+    rows, trace = [], None
+    for s in job.seeds:
+        ep = run_episode(env, policy, seed=s)
+        m = episode_metrics(ep, base.preset, band)
+        m.update(seed=s)
+        rows.append(m)
+        if trace is None and job.scenario.name == "wall":
+            trace = {k: ep.data[k] for k in ("t", "theta", "tau_d", "tau_brake", "tau_motor",
+                                              "tau_user", "phase")}
+    env.close()
+    return {"partitioner": job.partitioner, "preset": job.preset,
+            "scenario": job.scenario.name, "rows": rows, "trace": trace}
+
+
+# ---------------------------------------------------------------------------------- tables
+def aggregate(results: list[dict]) -> dict[tuple[str, str], dict[str, float]]:
+    """(partitioner, preset) -> metric means over every episode that has the metric."""
+    import numpy as np
+
+    acc: dict[tuple[str, str], dict[str, list]] = {}
+    for r in results:
+        d = acc.setdefault((r["partitioner"], r["preset"]), {})
+        for row in r["rows"]:
+            for k, v in row.items():
+                if k != "seed":
+                    d.setdefault(k, []).append(v)
+    out = {}
+    for key, d in acc.items():
+        out[key] = {}
+        for k, vs in d.items():
+            a = np.asarray(vs, dtype=float)
+            a = a[np.isfinite(a)]
+            out[key][k] = float(a.mean()) if a.size else float("nan")
+    return out
+
+
+def best_of(values: dict[str, float], better: str) -> set[str]:
+    vals = {k: v for k, v in values.items() if v is not None and math.isfinite(v)}
+    if not vals:
+        return set()
+    target = max(vals.values()) if better == "high" else min(vals.values())
+    return {k for k, v in vals.items() if math.isclose(v, target, rel_tol=1e-9, abs_tol=1e-15)}
+
+
+def markdown(board, partitioners, presets, sset: ScenarioSet, quick: bool,
+             supported: dict) -> str:
+    from hapticgym.envs.evaluation import METRICS, SCALE
+
+    from .cmd_evaluate import fmt
+
+    cols = [c for c in COLUMNS if any(c in board.get((p, pr), {}) for p in partitioners
+                                      for pr in presets)]
+    lines = [f"# hapticgym leaderboard ({sset.name}{', quick' if quick else ''})", "",
+             (f"Scenarios: {', '.join(s.name for s in sset.scenarios)}; users (seeds): "
+             f"{', '.join(map(str, sset.seeds))}. Means over every episode that has the metric "
+             f"(press scenarios: wall, spring, button; transparency: free space; bandwidth: "
+             f"chirp). **Bold**: best in the column; `—`: the partitioner cannot run on this "
+             f"device (a sensor it needs is missing) or the metric does not apply. "
+             f"`release_delay` averages the released episodes; `stuck` is the share of "
+             f"episodes in which the handle never left the object."), ""]
+    for pr in presets:
+        lines += [f"## {pr}", ""]
+        head = "| partitioner | " + " | ".join(
+            f"{c} [{METRICS.get(c, ('share', ''))[0]}]" for c in cols) + " |"
+        lines += [head, "|" + "---|" * (len(cols) + 1)]
+        best = {}
+        for c in cols:
+            better = METRICS.get(c, ("", "low"))[1]
+            best[c] = best_of({p: board.get((p, pr), {}).get(c) for p in partitioners
+                               if supported.get((p, pr))}, better)
+        for p in partitioners:
+            cells = []
+            for c in cols:
+                if not supported.get((p, pr)):
+                    cells.append("—")
+                    continue
+                v = board.get((p, pr), {}).get(c)
+                s = fmt(c, v) if v is not None else "—"
+                cells.append(f"**{s}**" if p in best[c] and s != "—" else s)
+            lines.append(f"| {p} | " + " | ".join(cells) + " |")
+        lines.append("")
+    lines += ["Units: " + ", ".join(f"{c}: {METRICS[c][0]}" + (
+        f" (x{SCALE[c]:g} of SI)" if c in SCALE else "") for c in cols if c in METRICS), ""]
+    return "\n".join(lines)
+
+
+def write_csv(path: Path, results: list[dict]) -> None:
+    import csv
+
+    keys = []
+    for r in results:
+        for row in r["rows"]:
+            keys.extend(k for k in row if k not in keys)
+    tmp = path.with_suffix(".csv.tmp")
+    with open(tmp, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["partitioner", "preset", "scenario"] + keys)
+        for r in results:
+            for row in r["rows"]:
+                w.writerow([r["partitioner"], r["preset"], r["scenario"]]
+                           + [("" if row.get(k) is None else f"{row.get(k):.6g}") for k in keys])
+    tmp.replace(path)
+
+
+# ----------------------------------------------------------------------------------- plots
+def _save(fig, path: Path) -> None:
+    import matplotlib.pyplot as plt
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=100)
+    plt.close(fig)
+    tmp.replace(path)
+
+
+def plot_bars(path: Path, board, partitioners, presets, supported) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    from hapticgym.envs.evaluation import METRICS, SCALE
+
+    cols = [c for c in COLUMNS if any(np.isfinite(board.get((p, pr), {}).get(c, np.nan))
+                                      for p in partitioners for pr in presets)]
+    n = len(cols)
+    ncol = 3
+    nrow = max(1, math.ceil(n / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(5.2 * ncol, 3.2 * nrow), squeeze=False)
+    x = np.arange(len(partitioners))
+    w = 0.8 / max(1, len(presets))
+    for ax, c in zip(axes.flat, cols):
+        for j, pr in enumerate(presets):
+            v = [board.get((p, pr), {}).get(c, np.nan) * SCALE.get(c, 1.0)
+                 if supported.get((p, pr)) else np.nan for p in partitioners]
+            ax.bar(x + (j - (len(presets) - 1) / 2) * w, v, w, label=pr)
+        ax.set_title(f"{c} [{METRICS.get(c, ('share',))[0]}]", fontsize=9)
+        ax.set_xticks(x)
+        ax.set_xticklabels(partitioners, rotation=40, ha="right", fontsize=7)
+    for ax in list(axes.flat)[n:]:
+        ax.axis("off")
+    axes.flat[0].legend(fontsize=7)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+def plot_release(path: Path, results: list[dict], preset: str) -> None:
+    """Time traces of one wall release per partitioner (the same seeded user)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    tr = [(r["partitioner"], r["trace"]) for r in results
+          if r["preset"] == preset and r["trace"] is not None]
+    if not tr:
+        return
+    fig, axes = plt.subplots(len(tr), 1, figsize=(8, 1.9 * len(tr)), sharex=False,
+                             squeeze=False)
+    for ax, (name, d) in zip(axes[:, 0], tr):
+        rel = np.flatnonzero(d["phase"] >= 2)  # from the hold on
+        if rel.size == 0:
+            rel = np.arange(d["t"].size)
+        s = slice(int(rel[0]), int(d["t"].size))
+        t = d["t"][s]
+        ax.plot(t, d["tau_d"][s], "k--", lw=1, label="τ_d")
+        ax.plot(t, d["tau_brake"][s], lw=1, label="τ_b")
+        ax.plot(t, d["tau_motor"][s], lw=1, label="τ_m")
+        ax.plot(t, -d["tau_user"][s], ":", lw=1, label="−user")
+        ax.set_ylabel("N·m", fontsize=7)
+        ax2 = ax.twinx()
+        ax2.plot(t, d["theta"][s], color="tab:gray", lw=0.8)
+        ax2.set_ylabel("θ [rad]", fontsize=7, color="tab:gray")
+        ax.set_title(name, fontsize=8, loc="left")
+    axes[0, 0].legend(fontsize=6, ncol=4, loc="upper right")
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(f"wall release, {preset} (hold -> release -> exit)", fontsize=9)
+    fig.tight_layout()
+    _save(fig, path)
+
+
+# ------------------------------------------------------------------------------------- run
+def _agent_info(run_dir: str) -> tuple[str, str, dict]:
+    """(label, preset, env kwargs) of a training run directory."""
+    from hapticgym.envs.validation import ConfigError
+
+    from .train import eval_env_kwargs, load_run_config, make_bare_env
+
+    d = Path(run_dir)
+    if not (d / "best_model.zip").exists():
+        raise ConfigError(f"{d}: no best_model.zip (not a finished training run directory)")
+    cfg = load_run_config(d)
+    kw = dict(eval_env_kwargs(cfg))
+    env = make_bare_env(cfg.env.id, kw)
+    preset = env.unwrapped.preset.name
+    spec_kwargs = dict(env.spec.kwargs) if env.spec is not None else {}
+    env.close()
+    merged = {**spec_kwargs, **kw}
+    merged.pop("preset", None)
+    merged.pop("virtual", None)
+    merged.pop("user", None)
+    return f"agent:{d}", preset, merged
+
+
+def run(args) -> int:
+    from hapticgym.baselines import BASELINES, supports
+    from hapticgym.envs.presets import load_preset
+
+    from .cli import UsageError
+
+    if args.workers < 1:
+        raise UsageError(f"--workers: must be >= 1, got {args.workers}")
+    sset = load_scenarios(args.scenarios, args.quick)
+    names = list(BASELINES)
+    if args.baselines:
+        names = [n.strip() for n in args.baselines.split(",") if n.strip()]
+        bad = [n for n in names if n not in BASELINES]
+        if bad:
+            raise UsageError(f"--baselines: unknown {bad[0]!r}; known: {', '.join(BASELINES)}")
+    presets = list(sset.presets)
+    if args.presets:
+        presets = [p.strip() for p in args.presets.split(",") if p.strip()]
+        bad = [p for p in presets if p not in sset.presets]
+        if bad:
+            raise UsageError(f"--presets: {bad[0]!r} is not in scenario set {sset.name} "
+                             f"({', '.join(sset.presets)})")
+    agents = [_agent_info(d) for d in args.include_agents]
+    partitioners = names + [a[0] for a in agents]
+    supported = {}
+    jobs = []
+    for pr in presets:
+        preset = load_preset(pr)
+        for n in names:
+            supported[(n, pr)] = supports(n, preset)
+            if supported[(n, pr)]:
+                jobs += [BoardJob(n, pr, sc, sset.seeds) for sc in sset.scenarios]
+        for label, apreset, kw in agents:
+            supported[(label, pr)] = apreset == pr
+            if apreset == pr:
+                jobs += [BoardJob(label, pr, sc, sset.seeds, tuple(sorted(kw.items())))
+                         for sc in sset.scenarios]
+    from tqdm import tqdm
+
+    results: list[dict] = []
+    with tqdm(total=len(jobs), desc="leaderboard", unit="job") as bar:
+        if args.workers == 1:
+            for j in jobs:
+                results.append(run_board_job(j))
+                bar.update(1)
+        else:
+            from concurrent.futures import ProcessPoolExecutor
+            with ProcessPoolExecutor(max_workers=args.workers) as ex:
+                for r in ex.map(run_board_job, jobs):
+                    results.append(r)
+                    bar.update(1)
+    board = aggregate(results)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    md = markdown(board, partitioners, presets, sset, args.quick, supported)
+    tmp = out / "leaderboard.md.tmp"
+    tmp.write_text(md)
+    tmp.replace(out / "leaderboard.md")
+    write_csv(out / "leaderboard.csv", results)
+    summary = {f"{p}|{pr}": board.get((p, pr)) for p in partitioners for pr in presets
+               if supported.get((p, pr))}
+    (out / "leaderboard.json.tmp").write_text(json.dumps(summary, indent=1, default=float))
+    (out / "leaderboard.json.tmp").replace(out / "leaderboard.json")
+    plot_bars(out / "leaderboard_bars.png", board, partitioners, presets, supported)
+    for pr in presets:
+        plot_release(out / f"leaderboard_release_{pr}.png", results, pr)
+    print(md)
+    print(f"wrote {out / 'leaderboard.md'}, {out / 'leaderboard.csv'}, "
+          f"{out / 'leaderboard_bars.png'}, {out}/leaderboard_release_*.png")
+    return 0
