@@ -7,7 +7,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-
 from hapticgym.agents.cli import main
 from hapticgym.agents.config import ALGOS, config_from_mapping, config_to_mapping, load_config
 from hapticgym.envs.validation import ConfigError

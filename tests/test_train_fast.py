@@ -9,11 +9,10 @@ import json
 from pathlib import Path
 
 import gymnasium as gym
+import hapticgym.envs  # noqa: F401
 import numpy as np
 import pytest
 import yaml
-
-import hapticgym.envs  # noqa: F401
 from hapticgym.agents.cli import main
 from hapticgym.agents.config import load_config
 from hapticgym.agents.train import build_model, load_agent, make_train_env

@@ -9,10 +9,8 @@ import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
-
 from hapticgym.agents.cli import main
 
 CONFIG = """
@@ -28,8 +26,8 @@ eval: {{freq: 1000000, episodes: 1}}
 
 
 def _cli(*args) -> list[str]:
-    return [sys.executable, "-c", "import sys; from hapticgym.agents.cli import main; "
-            "sys.exit(main(sys.argv[1:]))", *args]
+    code = "import sys; from hapticgym.agents.cli import main; sys.exit(main(sys.argv[1:]))"
+    return [sys.executable, "-c", code, *args]
 
 
 def test_killed_run_resumes_to_the_right_step_count(tmp_path):
@@ -62,7 +60,7 @@ def test_killed_run_resumes_to_the_right_step_count(tmp_path):
     assert not (run / "final_model.zip").exists()
     assert (run / st["checkpoint"]).exists()  # a complete checkpoint survived the kill
     res = subprocess.run(_cli("train", "--resume", "--run-dir", str(run), "--no-progress"),
-                         env=env, capture_output=True, text=True, timeout=300)
+                         env=env, capture_output=True, text=True, timeout=300, check=False)
     assert res.returncode == 0, res.stderr
     st = json.loads(state_file.read_text())
     # PPO finishes whole rollouts: an uninterrupted run ends at the first multiple of n_steps

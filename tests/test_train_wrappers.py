@@ -1,0 +1,119 @@
+"""Wrappers and AgentPolicy: the agent acting on the bare env (what ``hapticgym evaluate`` and
+the leaderboard run) issues exactly the actions it issues inside its training wrappers, and the
+brake-fraction parameterization renders the partition it claims."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import hapticgym.envs  # noqa: F401
+import numpy as np
+import pytest
+from hapticgym.agents.config import ActionParams, WrapperParams, config_from_mapping
+from hapticgym.agents.train import build_model, make_train_env
+from hapticgym.agents.wrappers import AgentPolicy, CurriculumWrapper, Partition, wrap_env
+from hapticgym.envs.spaces import action_to_commands
+from hapticgym.envs.validation import ConfigError
+
+KW = {"preset": "rossa_loadcell", "stiffness_range": [15.0, 50.0]}
+
+
+class _Record(gym.Wrapper):
+    def __init__(self, env):
+        super().__init__(env)
+        self.actions = []
+
+    def step(self, action):
+        self.actions.append(np.asarray(action, dtype=np.float32).copy())
+        return self.env.step(action)
+
+
+@pytest.mark.parametrize("wrappers", [
+    {"action": {"mode": "brake_fraction", "motor": "residual"}, "action_repeat": 5,
+     "history": 4},
+    {"action": {"mode": "raw"}, "history": 3},
+    {"action": {"mode": "brake_fraction", "measured_brake": True}, "action_repeat": 2},
+])
+def test_agent_policy_on_bare_env_matches_wrapped_env(wrappers):
+    cfg = config_from_mapping({"algo": "ppo", "env": {"id": "hapticgym/HybridWall-v0",
+                                                      "kwargs": KW},
+                               "algo_kwargs": {"n_steps": 64, "batch_size": 32},
+                               "policy_kwargs": {"log_std_init": 0.0},
+                               "wrappers": wrappers}, "test")
+    model = build_model(cfg, make_train_env(cfg, 0), "/tmp/hapticgym_test_tb", 0)
+    # wrapped: the SB3 model steps the training wrappers
+    rec = _Record(gym.make(cfg.env.id, **KW))
+    wenv = wrap_env(rec, cfg.wrappers)
+    obs, _ = wenv.reset(seed=3)
+    done = False
+    while not done:
+        a, _ = model.predict(obs, deterministic=True)
+        obs, _, term, trunc, _ = wenv.step(a)
+        done = term or trunc
+    # bare: AgentPolicy mirrors the wrappers tick by tick
+    env = gym.make(cfg.env.id, **KW)
+    u = env.unwrapped
+    pol = AgentPolicy(model, cfg.wrappers, u.obs_fields, u.preset)
+    obs, _ = env.reset(seed=3)
+    acts, done = [], False
+    while not done:
+        a, _ = pol.predict(obs)
+        acts.append(a)
+        obs, _, term, trunc, _ = env.step(a)
+        done = term or trunc
+    assert len(acts) == len(rec.actions) > 500
+    np.testing.assert_array_equal(np.array(acts), np.array(rec.actions))
+
+
+def test_brake_fraction_partition():
+    env = gym.make("hapticgym/HybridWall-v0")
+    u = env.unwrapped
+    fields, preset = u.obs_fields, u.preset
+    obs = np.zeros(len(fields))
+    obs[fields.index("tau_d")] = -0.06
+    p = Partition(fields, preset, ActionParams(mode="brake_fraction"))
+    for a0, f in ((-1.0, 0.0), (0.0, 0.5), (1.0, 1.0)):
+        brake, motor = action_to_commands(*p(np.array([a0, 0.3]), obs), preset)
+        assert brake == pytest.approx(f * 0.06, abs=1e-6)       # f |tau_d| to the brake
+        assert motor == pytest.approx((1 - f) * -0.06, abs=1e-6)  # the rest to the motor
+        assert brake >= 0.0
+    p = Partition(fields, preset, ActionParams(mode="brake_fraction", motor="residual",
+                                               residual_scale=0.2))
+    _, motor = action_to_commands(*p(np.array([-1.0, 0.5]), obs), preset)
+    assert motor == pytest.approx(-0.06 + 0.5 * 0.2 * preset.motor.max_output_torque, abs=1e-6)
+    # the sensor-light env has no brake-torque sensor to compensate with
+    light = gym.make("hapticgym/HybridWall-v0", sensors="light").unwrapped
+    with pytest.raises(ConfigError, match="measured_brake"):
+        Partition(light.obs_fields, light.preset, ActionParams(mode="brake_fraction",
+                                                               measured_brake=True))
+
+
+def test_curriculum_widens_the_stiffness_range():
+    from hapticgym.agents.config import CurriculumParams
+
+    env = CurriculumWrapper(gym.make("hapticgym/HybridWall-v0", stiffness_range=[1.0, 100.0]),
+                            CurriculumParams(steps=1000, start_fraction=0.0))
+    ks = []
+    for s in range(3):
+        env.reset(seed=s)
+        ks.append(env.unwrapped.episode_stiffness)
+    assert ks == pytest.approx([1.0] * 3)  # start: the soft end only
+    env.steps = 500
+    assert env.current_range() == pytest.approx((1.0, 10.0))
+    env.steps = 10_000
+    assert env.current_range() == pytest.approx((1.0, 100.0))
+    with pytest.raises(ConfigError, match="curriculum"):
+        wrap_env(gym.make("hapticgym/HybridButton-v0"),
+                 dataclasses.replace(WrapperParams(), curriculum=CurriculumParams(steps=10)))
+
+
+def test_sensor_light_agent_reads_only_its_fields():
+    dev = gym.make("hapticgym/HybridWall-v0").unwrapped
+    light = gym.make("hapticgym/HybridWall-v0", sensors="light").unwrapped
+    assert set(light.obs_fields) < set(dev.obs_fields)
+    wp = WrapperParams()
+    pol = AgentPolicy(None, wp, light.obs_fields, dev.preset, env_fields=dev.obs_fields)
+    assert [dev.obs_fields[i] for i in pol.select] == list(light.obs_fields)
+    with pytest.raises(ConfigError, match="does not measure"):
+        AgentPolicy(None, wp, dev.obs_fields, dev.preset, env_fields=light.obs_fields)
