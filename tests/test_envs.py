@@ -324,6 +324,7 @@ def test_user_torques_scale_with_the_preset_brake():
     ({"stiffness_range": [0.0, 1.0]}, "stiffness_range"),
     ({"render_mode": "ascii"}, "render_mode"),
 ])
+@pytest.mark.filterwarnings("ignore:.*render_mode")  # gymnasium's own warning for "ascii"
 def test_invalid_kwargs_raise_one_config_error(kwargs, match):
     with pytest.raises(ConfigError, match=match) as exc:
         gym.make(WALL, **kwargs)
