@@ -78,17 +78,19 @@ class LoadCellDeltaF(Partitioner):
         # (the SNR trend of seed 001 Fig. 3 and Fig. 5).
         self.delta = float(delta) if delta is not None else self.t0
         # ASSUMPTION: seed 001 sets alpha = 0.9 max(dF) of its own step test (§III Exp. 2), a
-        # value in its units that is not printed. Here alpha is a detection threshold at 6 sigma
-        # of the dF noise of the device's load cell (white noise sigma_F per sample:
-        # sigma_k = dt sigma_F sqrt(2 N0)), and at least a 1 % drop of the rated brake torque
-        # sustained over the window (noise-free sensors). alpha = 0.1 tau_bm t0 (a 10 % drop)
-        # left the user stuck in 2 of 3 rossa_loadcell wall episodes with slow releases.
+        # value in its units that is not printed, and warns that a low threshold disengages the
+        # brake too early. Here alpha = a drop of 5 % of the rated brake torque sustained over
+        # the window, alpha = 0.05 tau_bm min(t0, delta) [N·m·s], and at least 6 sigma of the dF
+        # noise of the device's load cell (white noise sigma_F per sample: sigma_k = dt sigma_F
+        # sqrt(2 N0)). Measured trade-off on rossa_loadcell walls (12 users, README): 6 sigma
+        # releases during the hold in 12/12 episodes, 5 % in 5/12, 7.5 % in 0/12 but leaves
+        # 2/12 users stuck, 10 % 3/12 stuck.
         self.tau_bm = preset.brake.rated_torque  # seed 001 §III: 110 mN·m (rossa_loadcell)
         s = preset.sensors
         n0 = max(1, round(min(self.t0, self.delta) / preset.dt))
         sigma_k = preset.dt * s.torque_sensor_noise * (2.0 * n0) ** 0.5
         self.alpha = (float(alpha) if alpha is not None else
-                      max(6.0 * sigma_k, 0.01 * self.tau_bm * min(self.t0, self.delta)))
+                      max(6.0 * sigma_k, 0.05 * self.tau_bm * min(self.t0, self.delta)))
         # beta = 5 1/s: seed 001 §III ("maximum torque of 110 mNm and beta = 5"); beta = inf
         # disables the transient compensation (seed 001 §II.B remark 4).
         self.beta = float(beta)

@@ -1,0 +1,123 @@
+"""Episode metrics (DESIGN §4) on hand-made signals, and the evaluation protocol end to end."""
+
+import math
+
+import numpy as np
+import pytest
+
+from hapticgym.agents.cli import main
+from hapticgym.baselines import make_baseline
+from hapticgym.envs import metrics as M
+from hapticgym.envs.evaluation import evaluate, make_env, summarize
+
+DT = 1e-3
+
+
+def test_rendering_error_is_normalized_rms_over_contact():
+    td = np.r_[np.zeros(50), -np.ones(100), np.zeros(50)]
+    assert M.rendering_error(td, td) == 0.0
+    assert M.rendering_error(np.zeros_like(td), td) == pytest.approx(1.0)
+    # a 10 % error during contact only; free-space samples do not count
+    tr = td * 1.1 + np.r_[np.ones(50), np.zeros(150)]
+    assert M.rendering_error(tr, td) == pytest.approx(0.1)
+
+
+def test_stiction_impulse_and_peak():
+    n = 300
+    td = -np.ones(n) * 0.05
+    tb = np.zeros(n)
+    tb[100:200] = 0.02           # brake pushes into the wall: opposes tau_d < 0
+    tb[200:250] = -0.04          # brake with tau_d: not stiction
+    imp, peak = M.stiction(tb, td, DT)
+    assert imp == pytest.approx(0.02 * 0.1) and peak == pytest.approx(0.02)
+    assert M.stiction(tb, np.zeros(n), DT) == (0.0, 0.0)  # no contact, no stiction
+
+
+def test_release_delay_from_force_drop_to_motion_out():
+    t = np.arange(2000) * DT
+    surface, depth = 0.1, 0.05
+    th = np.full_like(t, surface + depth)
+    th[:100] = surface - 0.01
+    k = 1.0
+    td = np.where(th > surface, -k * (th - surface), 0.0)
+    fu = np.where(t < 1.0, 0.06, 0.06 - (t - 1.0) * 0.5)   # |tau_d| = 0.05: drops below at 1.02
+    move = t >= 1.3                                       # handle released at 1.3 s
+    th[move] = surface + depth - (t[move] - 1.3) * 0.5
+    td = np.where(th > surface, -k * (th - surface), 0.0)
+    rel = t >= 0.9
+    d = M.release_delay(t, th, td, fu, rel)
+    # wants out at 1.02 s; moved out by 2 % of depth (1 mm) at 1.3 + 0.002 s
+    assert d == pytest.approx(1.302 - 1.02, abs=2 * DT)
+    assert math.isnan(M.release_delay(t, np.full_like(t, surface + depth),
+                                      np.full_like(t, -0.05), fu, rel))  # stuck
+
+
+def test_chatter_rate_counts_transitions_during_contact():
+    n = 1000
+    cap = np.where((np.arange(n) // 50) % 2 == 0, 0.1, 0.0)  # toggles every 50 ms
+    contact = np.ones(n, bool)
+    r = M.chatter_rate(cap, 0.11, 0.0, DT, contact)
+    assert r == pytest.approx(19 / 1.0)
+    assert M.chatter_rate(np.full(n, 0.1), 0.11, 0.0, DT, contact) == 0.0
+
+
+def test_high_frequency_share():
+    t = np.arange(2000) * DT
+    low = np.sin(2 * np.pi * 10 * t)
+    both = low + np.sin(2 * np.pi * 200 * t)
+    c = np.ones_like(t, bool)
+    assert M.high_frequency_share(low, DT, c) < 0.01
+    assert M.high_frequency_share(both, DT, c) == pytest.approx(0.5, abs=0.02)
+
+
+def test_bandwidth_of_an_ideal_and_a_delayed_spring():
+    rng = np.random.default_rng(0)
+    fs = 5000.0
+    th = rng.standard_normal(int(20 * fs))
+    K = 100.0
+    f, H = M.impedance(th, K * th, 1 / fs)
+    assert np.allclose(np.abs(H[1:200]), K, rtol=1e-9)
+    assert M.bandwidth(f, H, K, 1.0, 100.0) == 100.0  # "at least 100 Hz" (seed 000 Table II)
+    d = 12  # samples: 2.4 ms delay -> phase -45 deg at fs / (8 d) = 52 Hz
+    f, H = M.impedance(th, K * np.r_[np.zeros(d), th[:-d]], 1 / fs)
+    assert M.bandwidth(f, H, K, 1.0, 100.0) == pytest.approx(fs / (8 * d), abs=1.5)
+
+
+def test_motor_dissipation_share():
+    w = np.ones(100)
+    assert M.motor_dissipation_share(np.zeros(100), -np.ones(100), w, DT) == 0.0
+    assert M.motor_dissipation_share(-np.ones(100), -np.ones(100), w, DT) == pytest.approx(0.5)
+    assert M.motor_dissipation_share(np.ones(100), -np.ones(100), w, DT) == 0.0  # motor drives
+
+
+def test_motor_only_renders_the_wall_and_brake_only_sticks():
+    env = make_env(preset="rossa_loadcell", virtual={"kind": "wall"})
+    rows, eps = evaluate(make_baseline("motor_only", env), env, episodes=2, seed=3, keep=True)
+    s = summarize(rows)
+    # current-driven motor at 1 kHz: the rendered torque follows tau_d within 1 %
+    assert s["rendering_error"] < 0.01 and s["stuck"] == 0.0 and s["stiction_impulse"] == 0.0
+    # energy metric = the device's copper-loss bookkeeping (one definition)
+    assert eps[0].energy["energy_J"] == pytest.approx(
+        eps[0].energy["motor_copper_J"] + eps[0].energy["brake_copper_J"])
+    rows, _ = evaluate(make_baseline("brake_only", env), env, episodes=2, seed=3)
+    s = summarize(rows)
+    # a brake cannot push the handle out: the users' pull (<= 30 mN·m) is below the stuck
+    # brake's capacity (|tau_d| at the hold), so nobody leaves the wall
+    assert s["stuck"] == 1.0 and s["stiction_impulse"] > 0.0
+    assert s["motor_dissipation"] < 1e-3
+
+
+def test_evaluate_cli(tmp_path, capsys):
+    out = tmp_path / "ev"
+    rc = main(["evaluate", "--policy", "constant_ratio:c=0.5", "--env",
+               "hapticgym/HybridWall-v0", "--episodes", "1", "--out", str(out)])
+    assert rc == 0
+    assert (out / "episodes.csv").exists() and (out / "summary.json").exists()
+    assert "rendering_error" in capsys.readouterr().out
+    assert main(["evaluate", "--policy", "nonsense", "--episodes", "1",
+                 "--out", str(tmp_path / "x")]) == 2
+    assert main(["evaluate", "--policy", "motor_only", "--episodes", "0"]) == 2
+    # the MR device has no load cell: the load-cell baseline cannot run there
+    assert main(["evaluate", "--policy", "loadcell_deltaF", "--env-kwargs",
+                 "{preset: rossa_mr}", "--episodes", "1", "--out", str(tmp_path / "y")]) == 2
+    assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
