@@ -35,7 +35,8 @@ class _Parser(argparse.ArgumentParser):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(prog="hapticgym", description=__doc__.splitlines()[0])
+    parser = _Parser(prog="hapticgym", description="hapticgym: simulate, evaluate, train and "
+                     "calibrate hybrid (brake + motor) haptic torque partitioners.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, modname in COMMANDS.items():
         mod = importlib.import_module(modname, __package__)
