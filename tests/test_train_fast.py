@@ -72,7 +72,8 @@ def test_run_directory_is_self_describing(fast_run):
     acc.Reload()
     tags = set(acc.Tags()["scalars"])
     for t in ("domain/rendering_error", "domain/stiction_impulse", "domain/release_delay",
-              "domain/chatter_rate", "domain/energy", "domain/score", "train_terms/rendering"):
+              "domain/chatter_rate", "domain/energy", "domain/score", "train_terms/rendering",
+              "zwidth/max_stable_k"):
         assert t in tags, t
 
 

@@ -28,4 +28,4 @@ algo_kwargs:
 policy_kwargs: {net_arch: [64, 64], activation_fn: tanh, log_std_init: -1.0}
 wrappers: {action: {mode: brake_fraction, motor: complement}, scale_obs: true, history: 1, action_repeat: 10}
 train: {total_timesteps: 16384, seed: 0, checkpoint_freq: 4096, progress_bar: true}
-eval: {freq: 4096, episodes: 3, seed: 100000}
+eval: {freq: 4096, episodes: 3, seed: 100000, zwidth_freq: 8192, zwidth_stiffness: [5.0, 20.0, 80.0]}
