@@ -52,38 +52,36 @@ def test_registered_ids_and_idempotent_registration():
     assert len(gym.registry) == n
 
 
-def test_make_from_fresh_process_by_module_prefix_and_import_cost():
-    """A fresh interpreter: ``gym.make("hapticgym.envs:...")`` works, ``import hapticgym.envs``
-    takes < 0.5 s, and stepping never imports torch, SB3 or matplotlib."""
+def test_make_from_fresh_process_by_module_prefix_and_import_cost(tmp_path):
+    """A fresh interpreter in another folder (a third-party project): ``gym.make(
+    "hapticgym.envs:...")`` works, ``import hapticgym.envs`` takes < 0.5 s, and stepping never
+    imports torch, SB3 or matplotlib."""
     code = """
-import json, sys, time
+import json, sys
 import gymnasium as gym
-t0 = time.perf_counter()
-import hapticgym.envs
-t_import = time.perf_counter() - t0
+assert "hapticgym.envs" not in sys.modules
+env = gym.make("hapticgym.envs:hapticgym/HybridWall-v0")  # imports hapticgym.envs itself
 heavy0 = [m for m in ("torch", "stable_baselines3", "matplotlib") if m in sys.modules]
-env = gym.make("hapticgym.envs:hapticgym/HybridWall-v0")
 env.reset(seed=0)
 for _ in range(50):
     env.step(env.action_space.sample())
 heavy = [m for m in ("torch", "stable_baselines3", "matplotlib") if m in sys.modules]
-print(json.dumps({"t": t_import, "heavy0": heavy0, "heavy": heavy}))
+print(json.dumps({"heavy0": heavy0, "heavy": heavy}))
 """
-    # `import hapticgym.envs` alone, in its own interpreter (gymnasium already imported above
-    # would hide nothing: gymnasium is a dependency the env cannot avoid)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, timeout=120)
+                         check=True, timeout=120, cwd=tmp_path)
     res = json.loads(out.stdout.strip().splitlines()[-1])
     assert res["heavy0"] == [] and res["heavy"] == []
-    t_total = min(_import_time() for _ in range(2))
-    assert t_total < 0.5, f"import hapticgym.envs took {t_total:.3f} s"
+    # `import hapticgym.envs` alone (gymnasium included), best of two fresh interpreters
+    t_import = min(_import_time(tmp_path) for _ in range(2))
+    assert t_import < 0.5, f"import hapticgym.envs took {t_import:.3f} s"
 
 
-def _import_time() -> float:
+def _import_time(cwd) -> float:
     code = "import time; t0 = time.perf_counter(); import hapticgym.envs; " \
            "print(time.perf_counter() - t0)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, timeout=120)
+                         check=True, timeout=120, cwd=cwd)
     return float(out.stdout.strip())
 
 
