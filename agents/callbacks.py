@@ -43,7 +43,18 @@ def evaluate_agent(policy, env, episodes: int, seed: int) -> list[dict]:
     from hapticgym.envs.evaluation import evaluate
 
     rec = gym.wrappers.RecordEpisodeStatistics(env, buffer_length=episodes)
-    rows, _ = evaluate(policy, rec, episodes=episodes, seed=seed)
+    if not hasattr(env.unwrapped, "user_params"):  # not a hapticgym env: the return only
+        rows = []
+        for k in range(episodes):
+            obs, _ = rec.reset(seed=seed + k)
+            policy.reset()
+            done = False
+            while not done:
+                obs, _, term, trunc, _ = rec.step(policy.predict(obs, deterministic=True)[0])
+                done = term or trunc
+            rows.append({"seed": seed + k})
+    else:
+        rows, _ = evaluate(policy, rec, episodes=episodes, seed=seed)
     for r, ret in zip(rows, list(rec.return_queue)[-episodes:]):
         r["return"] = float(ret)
     return rows

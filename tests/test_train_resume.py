@@ -90,3 +90,17 @@ def test_other_algorithms_train_checkpoint_and_resume(tmp_path, algo):
     assert main(["train", "--resume", "--run-dir", str(run), "--total-timesteps", "256",
                  "--no-progress"]) == 0
     assert json.loads((run / "state.json").read_text())["num_timesteps"] == 256
+
+
+def test_any_registered_gymnasium_env_trains(tmp_path):
+    cfg = tmp_path / "pendulum.yaml"
+    cfg.write_text("algo: ppo\nenv: {id: Pendulum-v1}\nalgo_kwargs: {n_steps: 128, batch_size: 64}"
+                   "\nwrappers: {scale_obs: false}\ntrain: {total_timesteps: 256, "
+                   "checkpoint_freq: 128}\neval: {freq: 128, episodes: 1}\n")
+    run = tmp_path / "run"
+    assert main(["train", "--config", str(cfg), "--run-dir", str(run), "--no-progress"]) == 0
+    assert (run / "best_model.zip").exists() and (run / "final_model.zip").exists()
+    # hapticgym-only wrappers on a foreign env: one clear error, nothing written
+    cfg.write_text("algo: ppo\nenv: {id: Pendulum-v1}\nwrappers: {action: {mode: brake_fraction}}\n")
+    assert main(["train", "--config", str(cfg), "--run-dir", str(tmp_path / "r2")]) == 2
+    assert not (tmp_path / "r2").exists()
