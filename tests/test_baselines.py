@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-
 from hapticgym.baselines import BASELINES, make_baseline, supports
 from hapticgym.baselines.dills_model_based import StiffnessLS
 from hapticgym.baselines.loadcell_deltaF import DeltaFDetector

@@ -4,7 +4,6 @@ import math
 
 import numpy as np
 import pytest
-
 from hapticgym.agents.cli import main
 from hapticgym.baselines import make_baseline
 from hapticgym.envs import metrics as M

@@ -4,11 +4,11 @@ Every test prints its measured numbers next to the paper's (``pytest -s``); the 
 them. Short versions run by default; ``HAPTICGYM_FULL=1`` runs finer grids and more users.
 """
 
+import itertools
 import os
 
 import numpy as np
 import pytest
-
 from hapticgym.baselines import make_baseline
 from hapticgym.baselines.loadcell_deltaF import DeltaFDetector
 from hapticgym.envs.device.device import HybridDevice
@@ -138,8 +138,8 @@ def test_seed001_deltaF_snr_and_delay_grow_with_window():
     print("\n[seed 001] dF vs window t0 " + ", ".join(
         f"t0={t * 1e3:.0f} ms: SNR {s:.0f}, delay {d * 1e3:.0f} ms"
         for t, s, d in zip(windows, snr, delay)) + " (paper Fig. 5: both rise with t0)")
-    assert all(b > a for a, b in zip(snr, snr[1:]))
-    assert all(b > a for a, b in zip(delay, delay[1:]))
+    assert all(b > a for a, b in itertools.pairwise(snr))
+    assert all(b > a for a, b in itertools.pairwise(delay))
 
 
 def test_seed001_brake_released_before_the_force_changes_sign():

@@ -6,12 +6,18 @@ import math
 
 import numpy as np
 import pytest
-
 from hapticgym.agents.cli import main
 from hapticgym.baselines import make_baseline
 from hapticgym.envs.presets import load_preset
-from hapticgym.envs.zwidth import (colgate_bound, grid_jobs, max_stable_k, oscillation,
-                                   quantization_bound, run_jobs, stability_map)
+from hapticgym.envs.zwidth import (
+    colgate_bound,
+    grid_jobs,
+    max_stable_k,
+    oscillation,
+    quantization_bound,
+    run_jobs,
+    stability_map,
+)
 
 DILLS = load_preset("dills_particle")
 
