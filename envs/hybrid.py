@@ -266,7 +266,6 @@ class HybridEnv(gym.Env):
         self._trace = None
         self._episode_stiffness = self.interaction.virtual.stiffness
         self._needs_reset = True
-        self._last_info: dict[str, Any] = {}
 
     # ------------------------------------------------------------------ configuration
     @staticmethod
@@ -384,6 +383,9 @@ class HybridEnv(gym.Env):
                         math.isfinite(k) and k >= 0):
                     raise ConfigError(f"reset options: stiffness: must be a number in [0, inf) "
                                       f"N·m/rad, got {k!r}")
+                if self.virtual_params.kind not in (*_STIFFNESS_KINDS, "unknown_stiffness"):
+                    raise ConfigError(f"reset options: stiffness: the virtual "
+                                      f"{self.virtual_params.kind!r} has no stiffness")
                 stiffness = float(k)
             if options.get("user"):
                 user_params = self._build_user(options["user"], "reset options: user",
@@ -411,8 +413,6 @@ class HybridEnv(gym.Env):
         info = {"stiffness": self._episode_stiffness, "phase": it.user.phase,
                 "max_duration": it.user.max_duration, "press_torque": it.user.press,
                 "tau_d": it.tau_d}
-        self._last_info = info
-        self._last_cmd = (0.0, 0.0)
         return self._observation(-1.0, 0.0), dict(info)
 
     def _observation(self, a_b: float, a_m: float) -> np.ndarray:
@@ -503,7 +503,6 @@ class HybridEnv(gym.Env):
             self._needs_reset = True
         if self._trace is not None:
             self._trace.record(it, brake_cmd, motor_cmd, tau_d)
-        self._last_info = info
         return self._observation(a_b, a_m), reward, terminated, truncated, info
 
     # ------------------------------------------------------------------ rendering

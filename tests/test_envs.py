@@ -335,6 +335,10 @@ def test_invalid_reset_options_raise():
         env.reset(seed=0, options={"stifness": 1.0})
     with pytest.raises(ConfigError, match="stiffness"):
         env.reset(seed=0, options={"stiffness": -1.0})
+    with pytest.raises(ConfigError, match="has no stiffness"):
+        gym.make("hapticgym/HybridButton-v0").reset(seed=0, options={"stiffness": 1.0})
+    with pytest.raises(ConfigError, match="user: unknown key"):
+        env.reset(seed=0, options={"user": {"press": 1.0}})
 
 
 def test_control_rate_and_substeps_overrides():
