@@ -120,3 +120,27 @@ def test_evaluate_cli(tmp_path, capsys):
     assert main(["evaluate", "--policy", "loadcell_deltaF", "--env-kwargs",
                  "{preset: rossa_mr}", "--episodes", "1", "--out", str(tmp_path / "y")]) == 2
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
+
+
+def test_leaderboard_cli_small(tmp_path, capsys):
+    sc = tmp_path / "tiny.yaml"
+    sc.write_text("name: tiny\npresets: [rossa_loadcell, rossa_mr]\n"
+                  "users: {seeds: [1000], quick: 1}\n"
+                  "scenarios:\n  wall: {virtual: {kind: wall}, user: {protocol: press_hold_release}}\n"
+                  "  free_space: {virtual: {kind: free}, user: {protocol: free_space, duration: 0.5}}\n")
+    out = tmp_path / "lb"
+    rc = main(["leaderboard", "--scenarios", str(sc), "--baselines",
+               "motor_only,loadcell_deltaF", "--out", str(out)])
+    assert rc == 0
+    md = (out / "leaderboard.md").read_text()
+    assert "## rossa_loadcell" in md and "## rossa_mr" in md and "**" in md
+    # the MR device has no load cell: that row is all dashes there
+    mr = md.split("## rossa_mr")[1]
+    row = next(line for line in mr.splitlines() if line.startswith("| loadcell_deltaF"))
+    assert set(c.strip() for c in row.strip("|").split("|")[1:]) == {"—"}
+    assert (out / "leaderboard.csv").exists() and (out / "leaderboard_bars.png").exists()
+    assert (out / "leaderboard_release_rossa_loadcell.png").exists()
+    assert main(["leaderboard", "--scenarios", "nonexistent", "--out", str(tmp_path / "z")]) == 2
+    assert main(["leaderboard", "--include-agents", str(tmp_path / "norun"),
+                 "--out", str(tmp_path / "z")]) == 2
+    assert not (tmp_path / "z").exists()
