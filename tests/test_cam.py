@@ -104,16 +104,38 @@ def test_pymunk_penetration_matches_exact_geometry(cam):
         assert cam.depth(math.radians(deg)) == pytest.approx(exact, abs=0.01), deg
 
 
-def test_contact_torque_is_the_virtual_work_of_the_normal_force():
-    """With μ = 0 the contact is conservative: τ = −d(½ k δ²)/dα = −k δ dδ/dα."""
+def test_frictionless_contact_conserves_energy_and_torque_is_smooth():
+    """With μ = 0 the tissue is a conservative spring: a cam spun through the contact by pymunk
+    with only the contact torque keeps ½Jω² + ½kδ² (the torque is consistent with the force),
+    and the torque along the angle has no facet steps."""
     cam = CamForearm(CamParams(friction=0.0))
-    for deg in (50.0, 65.0, 80.0):
-        a, h = math.radians(deg), 1e-4
-        cam.set_angle(a)
-        tau = cam.contact(a, 0.0, 1e-3)[0]
-        d, dp, dm = cam.depth(a), cam.depth(a + h), cam.depth(a - h)
-        expect = -cam.k * d * (dp - dm) / (2 * h) * 1e-3  # N·mm -> N·m
-        assert tau == pytest.approx(expect, rel=0.02), deg
+    body = cam.body
+    cam.set_angle(math.radians(36.0))
+    body.angular_velocity = 4.0  # rad/s: ½Jω² = 3.2 mJ, enough for δ ≈ 0.77 mm
+    J, h = body.moment, 2e-4
+
+    def energy():
+        d = cam.query()[0]
+        return 0.5 * J * body.angular_velocity ** 2 + 0.5 * cam.k * d * d * 1e-3
+
+    e0, e_min, e_max, d_max = energy(), math.inf, -math.inf, 0.0
+    for _ in range(4000):
+        a = body.angle - cam.offset
+        body.torque = cam.contact(a, body.angular_velocity, 1e-3)[0]
+        cam.space.step(h)
+        e = energy()
+        e_min, e_max = min(e_min, e), max(e_max, e)
+        d_max = max(d_max, cam.query()[0])
+    assert d_max > 0.5  # mm: the cam really went into the tissue (and came back out)
+    assert body.angular_velocity < 0
+    assert (e_max - e_min) / e0 < 0.01
+    deg = np.arange(40.0, 140.0, 0.02)
+    tau = []
+    for d in deg:
+        cam.set_angle(math.radians(d))
+        tau.append(cam.contact(math.radians(d), 0.0, 1e-3)[0])
+    tau = np.array(tau)
+    assert np.max(np.abs(np.diff(tau))) < 0.01 * np.max(np.abs(tau))
 
 
 def test_reaction_torque_loads_the_motor():

@@ -30,8 +30,10 @@ shape is a pymunk *sensor* (no collision response); every physics substep a
 ``space.shape_query`` of the cam shapes gives the penetration depth δ = l_θ − l₀, the contact
 point and normal, and the penalty force F_N = k δ with k = E·A/L (eq. 3). Coulomb friction
 μ F_N (μ = 0.25) opposes the cam surface's slip along the skin, regularised over
-``slip_velocity``; when sliding, |F| = sqrt(1 + μ²) F_N (eq. 4). The reaction torque
-r × F acts on the cam body, so the contact loads the motor.
+``slip_velocity``; when sliding, |F| = sqrt(1 + μ²) F_N (eq. 4). The reaction torque acts on
+the cam body, so the contact loads the motor: the normal part as the virtual work of the penalty
+energy ½ k δ² (−k δ dδ/dα, dδ/dα from pymunk depths at α ± 2 mrad on a kinematic probe copy of
+the shapes), the friction part as μ F_N times the contact radius.
 
 Units: pymunk coordinates are in millimetres (chipmunk's collision tolerances are absolute, so
 millimetre-sized numbers keep them negligible); forces in N, torques returned in N·m.
@@ -199,6 +201,16 @@ class CamForearm:
         self.forearm.sensor = True
         space.add(self.short_lobe, self.long_lobe, self.base_circle, self.forearm)
         self.space, self.body = space, body
+        # probe: a kinematic copy of the short lobe and the forearm in a second space, posed at
+        # any angle without touching the dynamic body (virtual-work derivative, static curve)
+        probe = pymunk.Space()
+        self._probe_body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        self._probe_lobe = pymunk.Poly(self._probe_body, self.short_lobe.get_vertices())
+        self._probe_forearm = pymunk.Poly(probe.static_body, self.forearm.get_vertices())
+        self._probe_lobe.sensor = self._probe_forearm.sensor = True
+        probe.add(self._probe_body, self._probe_lobe, self._probe_forearm)
+        self._probe_space = probe
+        self.fd_step = 2e-3  # [rad] central difference of the depth (virtual work)
         self.tip_mm = p.parabola_q * s
         self.offset = 0.0
         self.offset = self._mounting_offset()
@@ -212,12 +224,13 @@ class CamForearm:
         self.body.angular_velocity = 0.0
         self.space.reindex_shapes_for_body(self.body)
 
-    def query(self) -> tuple[float, float, float, float, float]:
+    def query(self, lobe=None) -> tuple[float, float, float, float, float]:
         """Deepest penetration of the short end into the forearm at the current pose:
         (depth [mm], contact x, y [mm] w.r.t. the cam axis, normal nx, ny pointing into the arm)."""
+        lobe = self.short_lobe if lobe is None else lobe
         best = (0.0, 0.0, 0.0, 0.0, 1.0)
-        for info in self.space.shape_query(self.short_lobe):
-            if info.shape is not self.forearm:
+        for info in lobe.space.shape_query(lobe):
+            if info.shape is not self.forearm and info.shape is not self._probe_forearm:
                 continue
             cps = info.contact_point_set
             for c in cps.points:
@@ -227,10 +240,15 @@ class CamForearm:
                             cps.normal.x, cps.normal.y)
         return best
 
+    def depth_at_body_angle(self, beta: float) -> float:
+        """Penetration [mm] of the short end with the cam body at angle beta [rad] (probe)."""
+        self._probe_body.angle = beta
+        self._probe_space.reindex_shapes_for_body(self._probe_body)
+        return self.query(self._probe_lobe)[0]
+
     def depth(self, alpha: float) -> float:
         """Penetration l_θ − l₀ [mm] of the short end at servo angle alpha [rad]."""
-        self.set_angle(alpha)
-        return self.query()[0]
+        return self.depth_at_body_angle(alpha + self.offset)
 
     def _mounting_offset(self) -> float:
         """Body angle at alpha = 0 such that first contact happens at ``first_contact_deg``:
@@ -240,9 +258,7 @@ class CamForearm:
         lo, hi = 0.5 * math.pi, math.pi
 
         def touching(beta: float) -> bool:
-            self.body.angle = beta
-            self.space.reindex_shapes_for_body(self.body)
-            return self.query()[0] > 1e-9
+            return self.depth_at_body_angle(beta) > 1e-9
 
         if touching(lo):
             raise ConfigError("cam: the short end touches the arm with its tip horizontal; "
@@ -277,11 +293,16 @@ class CamForearm:
 
     # ----------------------------------------------------------------- dynamics
     def contact(self, alpha: float, omega: float, slip_velocity: float):
-        """Contact at the pose already set in the space (``body.angle``).
+        """Contact at the pose of the dynamic body (``body.angle``; pymunk updates its shapes
+        when it steps, :meth:`set_angle` when placed by hand).
 
         Returns (torque on the cam [N·m], normal force [N], force on the arm fx, fy [N], depth
-        [mm]). Friction on the cam opposes the slip velocity ω × r of its surface along the
-        skin, μ F_N · tanh(v_t / slip_velocity)."""
+        [mm]). The normal force is the penalty F_N = k δ; its torque on the cam is the virtual
+        work of the penalty energy ½ k δ², τ_N = −k δ dδ/dα, with dδ/dα a central difference of
+        pymunk depths (the depth of polygons is smooth in α, whereas their contact point jumps
+        from vertex to vertex: ~7 % torque steps for c × n with 121 + 720 vertices). Friction
+        μ F_N tanh(v_t / slip_velocity) acts along the skin against the slip v_t = ω (c·n) of
+        the cam surface; its lever c·n (≈ the contact radius) is insensitive to the facets."""
         lo, hi = self.window
         if alpha < lo or alpha > hi:
             return 0.0, 0.0, 0.0, 0.0, 0.0
@@ -289,15 +310,16 @@ class CamForearm:
         if d <= 0.0:
             return 0.0, 0.0, 0.0, 0.0, 0.0
         fn = self.k * d
-        tx, ty = -ny, nx
-        v_t = omega * (-cy * tx + cx * ty) * 1e-3  # slip speed along t [m/s]
-        ff = self.mu * fn * math.tanh(v_t / slip_velocity)
-        fx = fn * nx + ff * tx  # on the arm: normal push + friction dragged along the slip
-        fy = fn * ny + ff * ty
-        tau = -(cx * fy - cy * fx) * 1e-3  # reaction on the cam [N·m]
+        beta, h = self.body.angle, self.fd_step
+        ddelta = (self.depth_at_body_angle(beta + h) - self.depth_at_body_angle(beta - h)) / (2 * h)
+        lever_f = cx * nx + cy * ny  # c × t with t = (−ny, nx) [mm]
+        ff = self.mu * fn * math.tanh(omega * lever_f * 1e-3 / slip_velocity)
+        tau = (-fn * ddelta - ff * lever_f) * 1e-3  # on the cam [N·m]
+        fx = fn * nx - ff * ny  # on the arm: normal push + friction dragged along the slip
+        fy = fn * ny + ff * nx
         return tau, fn, fx, fy, d
 
-    def stiffness_at(self, alpha: float, h: float = 1e-3) -> float:
+    def stiffness_at(self, alpha: float, h: float = 1e-2) -> float:
         """Linearised contact stiffness k_θ = −dτ_N/dα [N·m/rad] of the normal force (the k_θ
         of seed 003 eq. 7 is this, evaluated at the operating point; zero in free space)."""
         def tau(a):
