@@ -137,7 +137,7 @@ def test_leaderboard_cli_small(tmp_path, capsys):
     # the MR device has no load cell: that row is all dashes there
     mr = md.split("## rossa_mr")[1]
     row = next(line for line in mr.splitlines() if line.startswith("| loadcell_deltaF"))
-    assert set(c.strip() for c in row.strip("|").split("|")[1:]) == {"—"}
+    assert {c.strip() for c in row.strip("|").split("|")[1:]} == {"—"}
     assert (out / "leaderboard.csv").exists() and (out / "leaderboard_bars.png").exists()
     assert (out / "leaderboard_release_rossa_loadcell.png").exists()
     assert main(["leaderboard", "--scenarios", "nonexistent", "--out", str(tmp_path / "z")]) == 2
