@@ -19,7 +19,8 @@ Interface the wrapped env must offer (``env.unwrapped``) — nothing else is use
 | ``servo_angle_range`` (optional) | (lo, hi) [rad] that the target action [-1, 1] spans; default ``angle_range`` kwarg |
 | ``angle_for_force(F)``, ``force_range`` (only for ``target="force"``) | the device's force-to-angle model inversion (seed 003 §3.2) |
 
-The wrapper's action: ``[target]`` for a motor-only env, ``[brake, target]`` for a hybrid env
+Put ``ServoDualLoop`` directly on the env (observation wrappers such as NormalizeObservation
+outside it): it reads SI measurements. The wrapper's action: ``[target]`` for a motor-only env, ``[brake, target]`` for a hybrid env
 (the brake entry passes through unchanged). ``target`` in [-1, 1] spans the angle (or force)
 range linearly.
 """

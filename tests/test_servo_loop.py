@@ -33,6 +33,27 @@ def steps():
     return {m: servo_step_response(free_env(), 1.0, mode=m) for m in ("position", "dual")}
 
 
+def test_motor_constants_match_the_sg90_not_the_printed_600x_pair():
+    """Seed 003 prints Ce = 1.2 V·s/rad and Cm = 0.2 N·cm/A (600× apart; an ideal DC motor has
+    Ce = Cm in SI). The preset's Ce = Cm = 0.023 reproduce the SG90 datasheet at 4.8 V with the
+    paper's R = 10 Ω, N = 20, η = 0.8: stall torque 1.8 kgf·cm = 0.177 N·m and no-load speed
+    60°/0.1 s = 10.5 rad/s, each within 10 %; the printed pair misses both by > 10×."""
+    m = CamForearmEnv().preset.motor
+    v = m.max_voltage
+
+    def stall(cm):
+        return cm * m.ratio * m.efficiency * v / m.resistance
+
+    def no_load(ce):
+        return v / (ce * m.ratio)
+
+    assert m.back_emf_constant == m.torque_constant
+    assert stall(m.torque_constant) == pytest.approx(1.8 * 9.81e-2, rel=0.10)
+    assert no_load(m.back_emf_constant) == pytest.approx(math.radians(60) / 0.1, rel=0.10)
+    assert stall(0.002) < 0.1 * 1.8 * 9.81e-2
+    assert no_load(1.2) < 0.1 * math.radians(60) / 0.1
+
+
 def test_step_metrics_on_a_known_response():
     t = np.linspace(0, 1, 1001)
     y = 1 - np.exp(-t / 0.1)  # first order, no overshoot, 2 % at 0.391 s
