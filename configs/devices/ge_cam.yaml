@@ -71,7 +71,7 @@ cam:                        # seed 003 §2.2.2, eq. 1-5; read by envs/device/cam
   first_contact_deg: 38.0   # seed 003 §2.2.2: first contact of the short end at 38 deg
   long_end_length: 0.028    # seed 003 eq. 5: L = 0.028 m
   arc_points: 121           # numerical: polygon vertices per parabolic arc
-  ellipse_points: 720       # numerical: polygon vertices of the forearm
+  ellipse_points: 360       # numerical: polygon vertices on the lower half of the forearm (0.5 deg)
   tissue_modulus: 1.2e+5    # seed 003 eq. 3: E = 0.12 MPa
   tissue_area: 1.0e-4       # seed 003 eq. 3: A = 100 mm²
   tissue_thickness: 1.1e-3  # seed 003 eq. 3: L = 1.1 mm (k = E A / L = 10.9 N/mm; the paper prints 11.2)

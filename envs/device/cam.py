@@ -82,7 +82,9 @@ class CamParams:
     long_end_length: float = param(0.028, "m", 0.0, 1.0, "long-end tip radius (seed 003 eq. 5 L)",
                                    lo_open=True)
     arc_points: int = param(121, "", 8, 5000, "polygon vertices on each parabolic arc")
-    ellipse_points: int = param(720, "", 16, 20000, "polygon vertices of the forearm ellipse")
+    ellipse_points: int = param(360, "", 16, 20000,
+                                "polygon vertices on the lower half of the forearm ellipse "
+                                "(the side the cam touches; the upper half gets 16)")
     tissue_modulus: float = param(0.12e6, "Pa", 0.0, 1e9, "E (seed 003 eq. 3)", lo_open=True)
     tissue_area: float = param(100e-6, "m²", 0.0, 1.0, "A (seed 003 eq. 3)", lo_open=True)
     tissue_thickness: float = param(1.1e-3, "m", 0.0, 1.0, "L (seed 003 eq. 3)", lo_open=True)
@@ -191,14 +193,19 @@ class CamForearm:
         self.long_lobe = pymunk.Poly(body, _lobe_vertices(p.parabola_p, q_long, s, self.r_base,
                                                           p.arc_points, -1.0))
         self.base_circle = pymunk.Circle(body, self.r_base)
+        cam_filter = pymunk.ShapeFilter(categories=0b01, mask=0b10)  # cam shapes see the arm only
         for sh in (self.short_lobe, self.long_lobe, self.base_circle):
             sh.sensor = True
+            sh.filter = cam_filter
         a_mm, b_mm = p.ellipse_a * s, p.ellipse_b * s
         self.forearm_center = (0.0, self.r_base + b_mm)
-        t = np.linspace(0.0, 2.0 * math.pi, p.ellipse_points, endpoint=False)
+        t = np.concatenate([np.linspace(math.pi, 2.0 * math.pi, p.ellipse_points,
+                                        endpoint=False), np.linspace(0.0, math.pi, 16,
+                                                                     endpoint=False)])
         self.forearm = pymunk.Poly(space.static_body, [
             (a_mm * math.cos(u), self.forearm_center[1] + b_mm * math.sin(u)) for u in t])
         self.forearm.sensor = True
+        self.forearm.filter = pymunk.ShapeFilter(categories=0b10, mask=0b01)
         space.add(self.short_lobe, self.long_lobe, self.base_circle, self.forearm)
         self.space, self.body = space, body
         # probe: a kinematic copy of the short lobe and the forearm in a second space, posed at
@@ -208,6 +215,7 @@ class CamForearm:
         self._probe_lobe = pymunk.Poly(self._probe_body, self.short_lobe.get_vertices())
         self._probe_forearm = pymunk.Poly(probe.static_body, self.forearm.get_vertices())
         self._probe_lobe.sensor = self._probe_forearm.sensor = True
+        self._probe_lobe.filter, self._probe_forearm.filter = cam_filter, self.forearm.filter
         probe.add(self._probe_body, self._probe_lobe, self._probe_forearm)
         self._probe_space = probe
         self.fd_step = 2e-3  # [rad] central difference of the depth (virtual work)
