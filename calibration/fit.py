@@ -109,8 +109,11 @@ def param_spec(key: str, s: Scales) -> ParamSpec:
     if key == "brake.magnetic_hysteresis_width":
         return ParamSpec(key, False, 0.0, 0.45, (0.02, 0.08), 0.01, 0.005)
     if key == "brake.backlash":
-        return ParamSpec(key, False, 0.0, 0.3, tuple(sorted({2 * q, 5 * q, 20 * q, 0.01, 0.03})),
-                         q, 2 * q, smooth=False)
+        # dense grid: the SSE is a sum of steps in the dead band (each reversal switches late)
+        hi = 0.06
+        n = int(math.ceil(math.log(hi / (2 * q)) / math.log(1.2))) + 1
+        return ParamSpec(key, False, 0.0, 0.3, geom(2 * q, hi, max(n, 2)), q, 2 * q,
+                         smooth=False)
     if key == "brake.transport_delay":
         return ParamSpec(key, False, 0.0, min(0.3, s.duration / 10),
                          (1, 2, 3, 5, 8, 12, 18, 27, 40, 60, 90, 135, 200), dt, 0.99 * dt,
@@ -220,7 +223,8 @@ class Fitter:
             return self.residual(effects, vals)[self.train]
 
         res = least_squares(fun, u0, bounds=(lo, hi), method="trf", diff_step=0.02,
-                            x_scale=1.0, max_nfev=max_nfev or self.max_nfev)
+                            x_scale=1.0, max_nfev=max_nfev or self.max_nfev, ftol=1e-4,
+                            xtol=1e-4)
         out = dict(values)
         for sp, k, x in zip(specs, keys, res.x):
             out[k] = self._to_v(sp, x)
@@ -272,11 +276,24 @@ class Fitter:
                     best, best_v = e, v
         return {**values, key: best_v}
 
-    def fit(self, effects, values: dict, free: list[str], new: list[str] = ()) -> Fit:
-        """Fit ``free`` parameters; the ``new`` ones (just switched on) get a grid start."""
+    def fit(self, effects, values: dict, free: list[str], new: list[str] = (),
+            alt_start: dict | None = None) -> Fit:
+        """Fit ``free`` parameters; the ``new`` ones (just switched on) get a grid start.
+
+        ``alt_start`` (values overriding ``values``) is a second start for the grid search: the
+        base model's effect parameters may have absorbed the missing effect (a sensor lowpass
+        smoothing late switches at reversals, say) and hide it from a search started there."""
         values = dict(values)
-        for k in new:
-            values = self._search_1d(effects, values, k)
+        if new:
+            best = None
+            for start in ([values] + ([{**values, **alt_start}] if alt_start else [])):
+                v = start
+                for k in new:
+                    v = self._search_1d(effects, v, k)
+                e = self.sse(effects, v)
+                if best is None or e < best[0]:
+                    best = (e, v)
+            values = best[1]
         smooth = [k for k in free if self.spec(k).smooth]
         rough = [k for k in free if not self.spec(k).smooth]
         nf0 = self.nsim

@@ -127,8 +127,8 @@ def initial_quasistatic(model, base: set, T: float) -> dict[str, float]:
 
 
 def _job(args):
-    fitter, effects, values, free, new = args
-    return fitter.fit(effects, values, free, new)
+    fitter, effects, values, free, new, alt = args
+    return fitter.fit(effects, values, free, new, alt)
 
 
 class Calibration:
@@ -212,6 +212,7 @@ class Calibration:
     def fit_base(self) -> Fit:
         values = preset_values(self.preset)
         values.update(initial_quasistatic(self.model, self.base, self.T))
+        self.init_values = dict(values)
         free = list(QS_KEYS) + _effect_keys(self.base)
         return self.fitter.fit(self.base, values, free)
 
@@ -221,7 +222,9 @@ class Calibration:
         for c in cands:
             new = list(EFFECT_PARAMS.get(c, ()))
             eff = set(cur.effects) | {c}
-            jobs.append((self.fitter, eff, cur.values, list(cur.free) + new, new))
+            alt = {k: v for k, v in self.init_values.items()
+                   if k in cur.free and k not in QS_KEYS}
+            jobs.append((self.fitter, eff, cur.values, list(cur.free) + new, new, alt))
         fits: list[Fit] = []
         nsim0 = self.fitter.nsim
         if self.workers > 1 and len(jobs) > 1:

@@ -1,0 +1,234 @@
+"""Proof of the workflow: hide effects from the base model in simulated recordings and count
+what the workflow names (confusion matrix hidden effect x named effect).
+
+``python -m hapticgym.calibration.confusion --out results/confusion [--seeds 5] [--duration 20]
+[--rig brake|device|both] [--workers 2]`` writes ``confusion.json``, ``confusion.md`` (the
+matrix as a Markdown table, rows: hidden, columns: first named effect or ``none``) and
+``cases.csv`` (one row per case, resumable: finished cases are read back and skipped).
+
+Cases: every library effect hidden alone, nothing hidden, and pairs hidden together, over
+``--seeds`` seeds; each seed draws the hidden effect's size, the base model's parameters
+(torque level, quasi-static curve shape, sensor bandwidth, noise) and the excitation's jitter.
+The hidden effects' *forms* also differ from the fitting model where the simulator allows it:
+Dahl's shape parameter alpha is drawn in [0.6, 1.6] (the fit uses alpha = 1), the magnetic
+hysteresis transition width in [0.05, 0.25] (the fit uses the preset's), and the data are
+generated with 4 substeps per sample (the fit uses 1). Sizes are ASSUMPTIONS chosen to be
+visible above the drawn noise (gap before >= ~2x the noise floor), e.g. a drag of 3-10 % of the
+rated torque, a backlash of 2-6 mrad (at least 6 encoder counts), a delay of 5-30 ms.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hapticgym.envs.presets import DevicePreset, load_preset
+
+from .excitation import simulate_brake_measurement, simulate_device_measurement
+from .workflow import LIBRARY, UNOBSERVABLE, Calibration
+
+BRAKE_BASE = ("torque_saturation", "sensor_lowpass")
+DEVICE_BASE = ("torque_saturation",)
+PAIRS = (("coulomb_drag", "dahl_hysteresis"), ("electrical_lag", "sensor_offset"),
+         ("viscous_damping", "backlash"), ("magnetic_hysteresis", "transport_delay"))
+
+
+def _lu(rng, lo, hi):
+    return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+
+
+def case_values(preset: DevicePreset, hidden, rng: np.random.Generator, rig: str) -> dict:
+    """Drawn parameter values of the generator (true model) for one case."""
+    T = preset.brake.rated_torque * rng.uniform(0.8, 1.2)
+    shape = [(1.0, 0.0, 0.0), (0.3, 1.2, -0.5), (0.6, 0.6, -0.2)][int(rng.integers(3))]
+    cpr = preset.sensors.counts_per_rev
+    q = 2 * math.pi / cpr
+    v = {"brake.rated_torque": T, "brake.qs_a1": shape[0], "brake.qs_a2": shape[1],
+         "sensors.torque_sensor_bandwidth": _lu(rng, 80.0, 300.0),
+         "brake.coil_time_constant": 0.0, "brake.drag_torque": 0.0,
+         "mechanics.viscous_damping": 0.0, "brake.backlash": 0.0, "brake.transport_delay": 0.0,
+         "sensors.torque_sensor_offset": 0.0, "brake.magnetic_hysteresis_width": 0.0}
+    v["brake.dahl_stiffness"] = preset.brake.dahl_stiffness
+    extra: dict = {}
+    for h in hidden:
+        if h == "coulomb_drag":
+            v["brake.drag_torque"] = T * rng.uniform(0.03, 0.1)
+        elif h == "viscous_damping":
+            v["mechanics.viscous_damping"] = T / 15.0 * rng.uniform(0.08, 0.2)
+        elif h == "dahl_hysteresis":
+            v["brake.dahl_stiffness"] = T / _lu(rng, 0.003, 0.012)
+            extra["dahl_alpha"] = float(rng.uniform(0.6, 1.6))
+        elif h == "electrical_lag":
+            v["brake.coil_time_constant"] = _lu(rng, 0.01, 0.08)
+        elif h == "magnetic_hysteresis":
+            v["brake.magnetic_hysteresis_width"] = rng.uniform(0.05, 0.1)
+            extra["magnetic_hysteresis_current_width"] = float(rng.uniform(0.05, 0.25))
+        elif h == "backlash":
+            v["brake.backlash"] = max(6 * q, 2e-3) * rng.uniform(1.0, 3.0)
+        elif h == "transport_delay":
+            v["brake.transport_delay"] = int(rng.integers(5, 31)) * preset.dt
+        elif h == "sensor_offset":
+            v["sensors.torque_sensor_offset"] = T * rng.uniform(0.02, 0.06) * rng.choice([-1, 1])
+    if rig == "device":  # a heavier drag on the device rig: the angle integrates the torques
+        v["mechanics.viscous_damping"] *= 3.0
+    v["_extra"] = extra
+    return v
+
+
+def make_case(rig: str, hidden, seed: int, duration: float, preset_name: str | None = None):
+    """(recording, generator preset, base effects, true values) of one simulated case."""
+    rng = np.random.default_rng(seed * 7919 + sum(map(ord, "|".join(hidden))))
+    name = preset_name or ("rossa_loadcell" if seed % 2 == 0 else "dills_particle")
+    preset = load_preset(name)
+    # ASSUMPTION: the rig logs at 1 kHz whatever the device's own control rate
+    preset = dataclasses.replace(preset, control_rate=1000.0, substeps=2)
+    vals = case_values(preset, hidden, rng, rig)
+    extra = vals.pop("_extra")
+    gen = dataclasses.replace(preset, brake=dataclasses.replace(preset.brake, **extra))
+    noise = preset.brake.rated_torque * float(rng.uniform(0.005, 0.015))
+    if rig == "brake":
+        base = BRAKE_BASE
+        rec = simulate_brake_measurement(gen, base + tuple(hidden), vals, duration=duration,
+                                         seed=seed, noise=noise)
+    else:
+        base = DEVICE_BASE
+        rec = simulate_device_measurement(gen, base + tuple(hidden), vals, duration=duration,
+                                          seed=seed)
+    return rec, preset, base, vals
+
+
+def run_case(rig: str, hidden, seed: int, duration: float, workers: int = 1,
+             preset_name: str | None = None) -> dict:
+    t0 = time.perf_counter()
+    rec, preset, base, _ = make_case(rig, hidden, seed, duration, preset_name)
+    cal = Calibration(rec, preset, base_effects=base, workers=workers, progress=False)
+    rep = cal.run()
+    return {"rig": rig, "preset": preset.name, "hidden": "+".join(hidden) or "none",
+            "seed": seed, "named": "+".join(rep["missing_effects"]) or "none",
+            "gap_before": rep["gap_before"], "gap_after": rep["gap_after"],
+            "noise_floor": rep["noise_floor"], "seconds": time.perf_counter() - t0}
+
+
+def cases(rig: str, seeds: int) -> list[tuple]:
+    lib = [e for e in LIBRARY if e not in UNOBSERVABLE[rig]]
+    hidden = [()] + [(e,) for e in lib] + [p for p in PAIRS
+                                            if not set(p) & UNOBSERVABLE[rig]]
+    return [(rig, h, s) for h in hidden for s in range(seeds)]
+
+
+def correct(row: dict) -> bool:
+    """Right answer: the named set equals the hidden set (order free)."""
+    return set(row["named"].split("+")) == set(row["hidden"].split("+"))
+
+
+def matrix_md(rows: list[dict], rig: str) -> str:
+    rows = [r for r in rows if r["rig"] == rig]
+    hid = list(dict.fromkeys(r["hidden"] for r in rows))
+    named_cols = ["none"] + [e for e in LIBRARY + ("sensor_lowpass",)
+                             if any(e in r["named"].split("+") for r in rows)]
+    head = "| hidden \\ named | " + " | ".join(named_cols) + " | correct |"
+    out = [f"{rig} rig ({len(rows)} cases):", "", head,
+           "|---" * (len(named_cols) + 2) + "|"]
+    for h in hid:
+        rs = [r for r in rows if r["hidden"] == h]
+        cnt = []
+        for c in named_cols:
+            if c == "none":
+                k = sum(r["named"] == "none" for r in rs)
+            else:
+                k = sum(c in r["named"].split("+") for r in rs)
+            cnt.append(str(k) if k else "·")
+        ok = sum(correct(r) for r in rs)
+        out.append(f"| {h} | " + " | ".join(cnt) + f" | {ok}/{len(rs)} |")
+    return "\n".join(out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m hapticgym.calibration.confusion",
+                                 description=__doc__.splitlines()[0])
+    ap.add_argument("--out", default="results/confusion")
+    ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--rig", choices=("brake", "device", "both"), default="both")
+    ap.add_argument("--workers", type=int, default=2, help="cases run in parallel processes")
+    a = ap.parse_args(argv)
+    from concurrent.futures import ProcessPoolExecutor
+
+    from tqdm import tqdm
+
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / "cases.csv"
+    done: list[dict] = []
+    if path.exists():
+        with open(path) as fh:
+            done = [dict(r) for r in csv.DictReader(fh)]
+        for r in done:
+            for k in ("gap_before", "gap_after", "noise_floor", "seconds"):
+                r[k] = float(r[k])
+            r["seed"] = int(r["seed"])
+    key = {(r["rig"], r["hidden"], r["seed"]) for r in done}
+    rigs = ("brake", "device") if a.rig == "both" else (a.rig,)
+    todo = [c for rg in rigs for c in cases(rg, a.seeds)
+            if (c[0], "+".join(c[1]) or "none", c[2]) not in key]
+    fields = ["rig", "preset", "hidden", "seed", "named", "gap_before", "gap_after",
+              "noise_floor", "seconds"]
+    new = not path.exists()
+    with open(path, "a", newline="") as fh, ProcessPoolExecutor(a.workers) as ex:
+        w = csv.DictWriter(fh, fieldnames=fields)
+        if new:
+            w.writeheader()
+        futs = [ex.submit(run_case, rg, h, s, a.duration, 1) for rg, h, s in todo]
+        for f in tqdm(futs, desc="confusion", file=sys.stderr):
+            row = f.result()
+            w.writerow(row)
+            fh.flush()
+            done.append(row)
+    rows = [r for r in done if r["rig"] in rigs]
+    summary = {}
+    for rg in rigs:
+        rs = [r for r in rows if r["rig"] == rg]
+        single = [r for r in rs if "+" not in r["hidden"] and r["hidden"] != "none"]
+        none = [r for r in rs if r["hidden"] == "none"]
+        pairs = [r for r in rs if "+" in r["hidden"]]
+        summary[rg] = {
+            "cases": len(rs),
+            "single_correct": sum(map(correct, single)) / max(len(single), 1),
+            "none_correct": sum(map(correct, none)) / max(len(none), 1),
+            "pairs_correct": sum(map(correct, pairs)) / max(len(pairs), 1),
+            "gap_halved": float(np.mean([r["gap_after"] <= 0.5 * r["gap_before"]
+                                         for r in rs if r["hidden"] != "none"] or [0])),
+            "gap_after_over_floor_median": float(np.median(
+                [r["gap_after"] / r["noise_floor"] for r in rs])),
+            "seconds_mean": float(np.mean([r["seconds"] for r in rs])),
+        }
+    md = ["# Calibration confusion matrix", "",
+          f"`python -m hapticgym.calibration.confusion --out {a.out} --seeds {a.seeds} "
+          f"--duration {a.duration:g} --rig {a.rig}`", ""]
+    for rg in rigs:
+        s = summary[rg]
+        md += [matrix_md(rows, rg), "",
+               f"single effect named correctly: {100 * s['single_correct']:.0f} %; nothing "
+               f"hidden -> none: {100 * s['none_correct']:.0f} %; pairs both found: "
+               f"{100 * s['pairs_correct']:.0f} %; gap halved: {100 * s['gap_halved']:.0f} %; "
+               f"median gap after / noise floor: {s['gap_after_over_floor_median']:.2f}; "
+               f"{s['seconds_mean']:.1f} s per case (1 process each, {a.workers} in "
+               "parallel).", ""]
+    (out / "confusion.md").write_text("\n".join(md))
+    (out / "confusion.json").write_text(json.dumps({"summary": summary, "cases": rows},
+                                                   indent=2))
+    print("\n".join(md))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,185 @@
+"""Writing a calibration's results: ``report.json``, ``report.md`` and PNG plots (atomically:
+every file is written to a temporary name and renamed, so a failed run leaves nothing half
+written). matplotlib is imported inside the plotting function."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+UNITS = {
+    "brake.rated_torque": "N·m", "brake.qs_a1": "", "brake.qs_a2": "",
+    "brake.drag_torque": "N·m", "brake.dahl_stiffness": "N·m/rad",
+    "brake.coil_time_constant": "s", "brake.magnetic_hysteresis_width": "of rated torque",
+    "brake.backlash": "rad", "brake.transport_delay": "s",
+    "mechanics.viscous_damping": "N·m·s/rad", "sensors.torque_sensor_offset": "N·m",
+    "sensors.torque_sensor_bandwidth": "Hz",
+}
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    tmp = path.with_name("." + path.name + ".tmp")
+    tmp.write_bytes(data)
+    os.replace(tmp, path)
+
+
+def _jsonable(x):
+    if isinstance(x, dict):
+        return {str(k): _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    if isinstance(x, (np.floating, np.integer)):
+        return x.item()
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def summary(rep: dict) -> str:
+    found = ", ".join(rep["missing_effects"]) or "no missing effect"
+    lines = [f"calibrate ({rep['rig']} rig, preset {rep['preset']}, {rep['samples']} samples): "
+             f"{found}",
+             f"  held-out NRMSE {rep['gap_before']:.4f} -> {rep['gap_after']:.4f} "
+             f"(noise floor ~{rep['noise_floor']:.4f}); largest residual excess near "
+             f"{rep['regions']['blamed']}"]
+    for s in rep["steps"]:
+        ps = ", ".join(f"{k.split('.', 1)[1]}={v['value']:.4g}" for k, v in
+                       s["significance"].items())
+        lines.append(f"  + {s['effect']}: {s['gap_before']:.4f} -> {s['gap_after']:.4f}, "
+                     f"dBIC {s['delta_bic']:.0f} (N_eff {s['n_eff']:.0f}), {ps}")
+    return "\n".join(lines)
+
+
+def markdown(rep: dict) -> str:
+    out = [f"# Calibration report — {rep['rig']} rig, preset `{rep['preset']}`", "",
+           f"Data: `{rep['data']}` ({rep['samples']} samples, dt = {rep['dt']:g} s). "
+           f"Base effects: {', '.join(rep['base_effects']) or '(none: ideal Coulomb brake)'}. "
+           f"Candidates: {', '.join(rep['candidates'])}.", "",
+           "## Result", "",
+           f"**Missing effects (in the order found): "
+           f"{', '.join(rep['missing_effects']) or 'none'}**", "",
+           f"Held-out NRMSE: {rep['gap_before']:.4f} before, {rep['gap_after']:.4f} after "
+           f"(noise floor estimate {rep['noise_floor']:.4f}); held out: "
+           f"{rep['heldout']['rule']} ({100 * rep['heldout']['fraction']:.0f} %).", ""]
+    if rep["steps"]:
+        out += ["| step | effect | NRMSE before | NRMSE after | dBIC | N_eff | parameter | t |",
+                "|---|---|---|---|---|---|---|---|"]
+        for i, s in enumerate(rep["steps"], 1):
+            for k, v in s["significance"].items():
+                out.append(f"| {i} | {s['effect']} | {s['gap_before']:.4f} | "
+                           f"{s['gap_after']:.4f} | {s['delta_bic']:.0f} | {s['n_eff']:.0f} | "
+                           f"{k} = {v['value']:.4g} {UNITS.get(k, '')} | {v['t']:.1f} |")
+        out.append("")
+    out += ["## Fitted parameters", "", "| parameter | base fit | final fit | unit |",
+            "|---|---|---|---|"]
+    for k, v in rep["parameters"].items():
+        b = rep["parameters_base"].get(k)
+        out.append(f"| {k} | {'' if b is None else f'{b:.5g}'} | {v:.5g} | {UNITS.get(k, '')} |")
+    out += ["", "## Where the base model disagrees", "",
+            "| regime | time share | residual-energy share | excess | after: share |",
+            "|---|---|---|---|---|"]
+    for name, r in rep["regions"]["regions"].items():
+        a = rep["regions_after"]["regions"][name]
+        out.append(f"| {name} | {r['time_share']:.3f} | {r['energy_share']:.3f} | "
+                   f"{r['excess']:.2f} | {a['energy_share']:.3f} |")
+    g = rep["regions"]
+    out += ["", f"Blamed regime (largest excess): **{g['blamed']}**. Residual lag-1 "
+            f"autocorrelation {g['autocorr_lag1']:.3f}, integrated autocorrelation time "
+            f"{g['tau_int_samples']:.1f} samples, correlation time {g['corr_time_s']:.4f} s.", "",
+            "| input | peak cross-correlation with residual | lag [s] |", "|---|---|---|"]
+    for k, v in g["cross_correlation"].items():
+        out.append(f"| {k} | {v['peak']:.3f} | {v['lag_s']:.3f} |")
+    c = rep["criteria"]
+    out += ["", "## Candidates tried", "",
+            f"A candidate is accepted when the held-out MSE falls by >= "
+            f"{100 * c['heldout_margin']:.0f} %, dBIC < -{c['bic_threshold']:g} with the "
+            f"effective sample size N_eff = N / tau_int, and its parameter is >= "
+            f"{c['t_min']:g} standard errors from zero and above the data's resolution floor.",
+            ""]
+    for i, rnd in enumerate(rep["rounds"], 1):
+        out += [f"Round {i}:", "", "| candidate | held-out NRMSE | MSE drop | dBIC | t | "
+                "size / floor | accepted |", "|---|---|---|---|---|---|---|"]
+        for t in rnd:
+            sig = list(t["significance"].values())
+            ts = ", ".join(f"{s['t']:.1f}" for s in sig)
+            sz = ", ".join(f"{s['size']:.3g}/{s['floor']:.3g}" for s in sig)
+            out.append(f"| {t['effect']} | {t['gap']:.4f} | {100 * t['heldout_mse_drop']:.1f} % "
+                       f"| {t['delta_bic']:.0f} | {ts} | {sz} | "
+                       f"{'yes' if t['accepted'] else 'no'} |")
+        out.append("")
+    out += ["## Pairs that are hard to tell apart", ""]
+    for h in rep["hard_pairs"]:
+        out.append(f"- **{h['pair'][0]} vs {h['pair'][1]}**: {h['why']}.")
+    out += ["", "Record with `hapticgym excitation` (reversals at several amplitudes, current "
+            "steps up and down, a current triangle, a speed sweep, rests) so that every pair is "
+            "separated. Slow (sine-like) reversals are dated by an encoder only to within their "
+            "flat top; prefer crisp reversals.", "",
+            "Plots: `fit_before_after.png` (measured vs simulated, before/after), "
+            "`residual.png` (residual against time, blamed regime shaded).", ""]
+    return "\n".join(out)
+
+
+def plot(path_dir: Path, rep: dict, t, measured, before, after, blamed_mask) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ylabel = "tau_brake [N·m]" if rep["rig"] == "brake" else "theta [rad]"
+    files = []
+    fig, ax = plt.subplots(2, 1, figsize=(11, 6), sharex=True)
+    ax[0].plot(t, measured, lw=0.8, label="measured")
+    ax[0].plot(t, before, lw=0.8, label="simulated, base model")
+    ax[0].set_ylabel(ylabel)
+    ax[0].legend(loc="upper right", fontsize=8)
+    ax[0].set_title(f"before: held-out NRMSE {rep['gap_before']:.4f}")
+    ax[1].plot(t, measured, lw=0.8, label="measured")
+    name = " + ".join(rep["missing_effects"]) or "no effect added"
+    ax[1].plot(t, after, lw=0.8, label=f"simulated, + {name}")
+    ax[1].set_ylabel(ylabel)
+    ax[1].set_xlabel("t [s]")
+    ax[1].legend(loc="upper right", fontsize=8)
+    ax[1].set_title(f"after: held-out NRMSE {rep['gap_after']:.4f}")
+    fig.tight_layout()
+    files.append(_save(fig, path_dir / "fit_before_after.png"))
+    plt.close(fig)
+    fig, ax = plt.subplots(figsize=(11, 3.5))
+    ax.plot(t, before - measured, lw=0.6, label="residual, base model")
+    ax.plot(t, after - measured, lw=0.6, label="residual, final model")
+    ylo, yhi = ax.get_ylim()
+    ax.fill_between(t, ylo, yhi, where=blamed_mask, color="orange", alpha=0.25, lw=0,
+                    label=f"blamed regime: {rep['regions']['blamed']}")
+    ax.set_ylim(ylo, yhi)
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel("simulated - measured")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    files.append(_save(fig, path_dir / "residual.png"))
+    plt.close(fig)
+    return files
+
+
+def _save(fig, path: Path) -> Path:
+    tmp = path.with_name("." + path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=90)
+    os.replace(tmp, path)
+    return path
+
+
+def write(out_dir: str | Path, rep: dict, cal=None) -> list[Path]:
+    """Write report.json, report.md and (with the :class:`Calibration` object) the PNGs."""
+    d = Path(out_dir)
+    d.mkdir(parents=True, exist_ok=True)
+    files = []
+    if cal is not None:
+        y, before, after = cal.predictions()
+        blamed = cal.masks[rep["regions"]["blamed"]]
+        files += plot(d, rep, cal.rec["t"], y, before, after, blamed)
+    _atomic_write(d / "report.md", markdown(rep).encode())
+    files.append(d / "report.md")
+    _atomic_write(d / "report.json", json.dumps(_jsonable(rep), indent=2).encode())
+    files.append(d / "report.json")
+    return files
