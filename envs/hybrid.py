@@ -173,11 +173,11 @@ class HybridEnv(gym.Env):
 
     | kwarg             | default            | meaning                                        |
     |-------------------|--------------------|------------------------------------------------|
-    | `preset`          | `"rossa_loadcell"` | preset name, YAML path or `DevicePreset`       |
-    | `virtual`         | `{"kind": "wall"}` | `VirtualParams` mapping: kind (wall, spring,   |
+    | `preset`          | per env id (*)     | preset name, YAML path or `DevicePreset`       |
+    | `virtual`         | per env id (*)     | `VirtualParams` mapping: kind (wall, spring,   |
     |                   |                    | damper, button, unknown_stiffness, free),      |
     |                   |                    | stiffness, damping, position, button_*, ...    |
-    | `user`            | `{}`               | `UserParams` mapping: protocol, ranges         |
+    | `user`            | per env id (*)     | `UserParams` mapping: protocol, ranges         |
     | `sensors`         | `"device"`         | `"device"` or `"light"` (encoder + currents)   |
     | `sensor_noise`    | `True`             | `False` zeroes the torque-sensor noise         |
     | `control_rate`    | preset             | controller rate override [Hz]                  |
@@ -187,6 +187,9 @@ class HybridEnv(gym.Env):
     | `record_trace`    | `False`            | per-tick trace for `unwrapped.save_trace(png)` |
     | `render_mode`     | `None`             | `"rgb_array"`: handle, wall and torque bars    |
 
+    (*) Each env id is a subclass with its own `DEFAULT_PRESET`, `DEFAULT_VIRTUAL` and
+    `DEFAULT_USER`; the `virtual` and `user` kwargs are merged over them key by key (so
+    `gym.make("hapticgym/HybridButton-v0", virtual={"damping": 0.01})` is still a button).
     Invalid kwargs raise one `ConfigError` (a `ValueError`) naming the key and allowed range.
 
     ```python
@@ -206,8 +209,11 @@ class HybridEnv(gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+    DEFAULT_PRESET: str = "rossa_loadcell"
+    DEFAULT_VIRTUAL: Mapping[str, Any] = {"kind": "wall"}
+    DEFAULT_USER: Mapping[str, Any] = {}
 
-    def __init__(self, preset: str | DevicePreset = "rossa_loadcell",
+    def __init__(self, preset: str | DevicePreset | None = None,
                  virtual: Mapping[str, Any] | None = None, user: Mapping[str, Any] | None = None,
                  sensors: str = "device", sensor_noise: bool = True,
                  control_rate: float | None = None, substeps: int | None = None,
@@ -227,12 +233,16 @@ class HybridEnv(gym.Env):
             if not isinstance(flag, bool):
                 raise ConfigError(f"HybridEnv: {name}: expected true or false, got {flag!r}")
         self.render_mode = render_mode
-        self.preset = self._build_preset(preset, sensor_noise, control_rate, substeps)
+        self.preset = self._build_preset(self.DEFAULT_PRESET if preset is None else preset,
+                                         sensor_noise, control_rate, substeps)
         if not isinstance(virtual, (Mapping, type(None))):
             raise ConfigError(f"HybridEnv: virtual: expected a mapping, got {virtual!r}")
-        vmap = dict(virtual) if virtual is not None else {"kind": "wall"}
+        if not isinstance(user, (Mapping, type(None))):
+            raise ConfigError(f"HybridEnv: user: expected a mapping, got {user!r}")
+        vmap = {**self.DEFAULT_VIRTUAL, **(virtual or {})}
         vparams = build(VirtualParams, vmap, "HybridEnv: virtual")
-        self.user_params = self._build_user(user, "HybridEnv: user")
+        self.user_params = self._build_user({**self.DEFAULT_USER, **(user or {})},
+                                            "HybridEnv: user")
         self.interaction: Interaction = make_interaction(self.preset, vparams, self.user_params)
         self.virtual_params = self.interaction.virtual_params
         kind = self.virtual_params.kind
@@ -527,3 +537,45 @@ class HybridEnv(gym.Env):
         """Stiffness [N·m/rad] of the virtual object in this episode."""
         return self._episode_stiffness
 
+
+class HybridWallEnv(HybridEnv):
+    """``hapticgym/HybridWall-v0``: a unilateral virtual wall on the rossa_loadcell device
+    (seed 001: 110 mN·m particle brake, DC motor, drum load cell, 1 kHz), stiffness
+    log-uniform in the paper's walls 0.4-0.8 N·m/rad. Spaces, reward, episode: :class:`HybridEnv`.
+    """
+
+
+class HybridSpringEnv(HybridEnv):
+    """``hapticgym/HybridSpring-v0``: a bilateral spring about ``virtual.position`` on the
+    rossa_loadcell device; the motor must pull back where the brake cannot (it only resists).
+    Spaces, reward, episode: :class:`HybridEnv`."""
+
+    DEFAULT_VIRTUAL = {"kind": "spring"}
+
+
+class HybridButtonEnv(HybridEnv):
+    """``hapticgym/HybridButton-v0``: the button of seed 000 Fig. 10 (K1 = 2 N/mm, click at
+    2 mm, Fr = 0.1, K2 = 40 N/mm bottoming at 3 mm) on that paper's dills_particle device (5 kHz,
+    Dahl particle brake, brake-torque sensor, 3.5 in moment arm). Spaces, reward, episode:
+    :class:`HybridEnv`."""
+
+    DEFAULT_PRESET = "dills_particle"
+    DEFAULT_VIRTUAL = {"kind": "button"}
+
+
+class HybridUnknownStiffnessEnv(HybridEnv):
+    """``hapticgym/HybridUnknownStiffness-v0``: a wall whose stiffness the controller is not told
+    (log-uniform in ``virtual.stiffness_range``, default 0.2-2.0 N·m/rad; the setting of seed
+    000 appendix B's online estimate). ``info["stiffness"]`` at reset is privileged. Spaces,
+    reward, episode: :class:`HybridEnv`."""
+
+    DEFAULT_VIRTUAL = {"kind": "unknown_stiffness"}
+
+
+class HybridFreeSpaceEnv(HybridEnv):
+    """``hapticgym/HybridFreeSpace-v0``: no virtual object (tau_d = 0), the user moves the handle
+    sinusoidally (``free_space`` protocol, 2 s): every brake or motor torque is felt drag
+    (transparency, DESIGN §4). Spaces, reward, episode: :class:`HybridEnv`."""
+
+    DEFAULT_VIRTUAL = {"kind": "free"}
+    DEFAULT_USER = {"protocol": "free_space"}

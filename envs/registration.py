@@ -20,25 +20,14 @@ from __future__ import annotations
 
 from gymnasium.envs.registration import register, registry
 
-HYBRID_ENTRY = "hapticgym.envs.hybrid:HybridEnv"
+_HYBRID = "hapticgym.envs.hybrid:"
 
 ENVS: dict[str, dict] = {
-    "hapticgym/HybridWall-v0": {"entry_point": HYBRID_ENTRY,
-                                "kwargs": {"preset": "rossa_loadcell",
-                                           "virtual": {"kind": "wall"}}},
-    "hapticgym/HybridSpring-v0": {"entry_point": HYBRID_ENTRY,
-                                  "kwargs": {"preset": "rossa_loadcell",
-                                             "virtual": {"kind": "spring"}}},
-    "hapticgym/HybridButton-v0": {"entry_point": HYBRID_ENTRY,
-                                  "kwargs": {"preset": "dills_particle",
-                                             "virtual": {"kind": "button"}}},
-    "hapticgym/HybridUnknownStiffness-v0": {"entry_point": HYBRID_ENTRY,
-                                            "kwargs": {"preset": "rossa_loadcell",
-                                                       "virtual": {"kind": "unknown_stiffness"}}},
-    "hapticgym/HybridFreeSpace-v0": {"entry_point": HYBRID_ENTRY,
-                                     "kwargs": {"preset": "rossa_loadcell",
-                                                "virtual": {"kind": "free"},
-                                                "user": {"protocol": "free_space"}}},
+    "hapticgym/HybridWall-v0": {"entry_point": _HYBRID + "HybridWallEnv"},
+    "hapticgym/HybridSpring-v0": {"entry_point": _HYBRID + "HybridSpringEnv"},
+    "hapticgym/HybridButton-v0": {"entry_point": _HYBRID + "HybridButtonEnv"},
+    "hapticgym/HybridUnknownStiffness-v0": {"entry_point": _HYBRID + "HybridUnknownStiffnessEnv"},
+    "hapticgym/HybridFreeSpace-v0": {"entry_point": _HYBRID + "HybridFreeSpaceEnv"},
 }
 
 # --- wearable cam device (seed 003; envs/cam_forearm.py, issue 5) -------------------------

@@ -341,6 +341,16 @@ def test_invalid_reset_options_raise():
         env.reset(seed=0, options={"user": {"press": 1.0}})
 
 
+def test_virtual_and_user_kwargs_merge_over_the_env_id_defaults():
+    button = gym.make("hapticgym/HybridButton-v0", virtual={"damping": 0.01}).unwrapped
+    assert button.virtual_params.kind == "button" and button.virtual_params.damping == 0.01
+    assert button.preset.name == "dills_particle"
+    free = gym.make("hapticgym/HybridFreeSpace-v0", user={"duration": 0.5}).unwrapped
+    assert free.user_params.protocol == "free_space" and free.user_params.duration == 0.5
+    spring = gym.make("hapticgym/HybridSpring-v0", preset="rossa_mr").unwrapped
+    assert spring.virtual_params.kind == "spring" and spring.preset.name == "rossa_mr"
+
+
 def test_control_rate_and_substeps_overrides():
     env = gym.make(WALL, control_rate=2000.0, substeps=3)
     u = env.unwrapped
