@@ -162,6 +162,7 @@ class CamForearmEnv(gym.Env):
     | start_noise | 0.0 | uniform noise on the start angle [rad] |
     | tail | 0.3 | time after the last collision [s] |
     | duration | None | fixed episode length [s] instead (e.g. servo step tests) |
+    | render_mode | None | ``"rgb_array"``: forearm, cam and force bars as uint8 frames |
 
     ``gym.make("hapticgym/CamForearm-v0", scenario={"n_collisions": 5})``; ``reset(options=
     {"schedule": [...]})`` fixes one episode's collisions.
@@ -171,7 +172,7 @@ class CamForearmEnv(gym.Env):
     * v0: initial version (seed 003 geometry, tangent-blend scale, k = E·A/L = 10.9 N/mm).
     """
 
-    metadata: ClassVar[dict] = {"render_modes": [], "render_fps": 50}
+    metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 50}
     with_brake = False
 
     def __init__(self, preset: str | DevicePreset = "ge_cam", cam: dict | None = None,
@@ -180,8 +181,9 @@ class CamForearmEnv(gym.Env):
                  load_torque: float = 0.0, substeps: int | None = None,
                  start_noise: float = 0.0, tail: float = 0.3, duration: float | None = None,
                  render_mode: str | None = None):
-        if render_mode is not None:
-            raise ConfigError(f"render_mode: this env has no renderer, got {render_mode!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise ConfigError(f"render_mode: must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
         self.preset = preset if isinstance(preset, DevicePreset) else load_preset(preset)
         name = self.preset.name
         base = load_cam_params("ge_cam") if name == "ge_cam" else CamParams()
@@ -382,6 +384,13 @@ class CamForearmEnv(gym.Env):
             info["termination"] = reason
         return self._obs(), reward, terminated, truncated, info
 
+    def render(self):
+        """uint8 RGB frame: forearm cross-section (skin), the cam at its angle (grey, short lobe
+        dark), and bars of the target (black) and rendered (blue) force."""
+        if self.render_mode != "rgb_array":
+            return None
+        return draw_cam_frame(self)
+
     # --------------------------------------------------------------- helpers
     def _obs(self) -> np.ndarray:
         dev = self.device
@@ -435,6 +444,50 @@ class CamForearmHybridEnv(CamForearmEnv):
     """
 
     with_brake = True
+
+
+_FRAME = 200  # px
+_VIEW = (-32.0, 32.0, -30.0, 42.0)  # mm: x0, x1, y0, y1
+
+
+def _convex_mask(px, py, verts) -> np.ndarray:
+    """Pixels inside a convex polygon given counter-clockwise (x, y) vertices."""
+    inside = np.ones(px.shape, dtype=bool)
+    n = len(verts)
+    for i in range(n):
+        (x0, y0), (x1, y1) = verts[i], verts[(i + 1) % n]
+        inside &= (x1 - x0) * (py - y0) - (y1 - y0) * (px - x0) >= 0.0
+    return inside
+
+
+def draw_cam_frame(env: CamForearmEnv) -> np.ndarray:
+    """One frame of :class:`CamForearmEnv` (numpy only)."""
+    g = env.device.geom
+    x0, x1, y0, y1 = _VIEW
+    w = _FRAME
+    hgt = round(w * (y1 - y0) / (x1 - x0))
+    xs = np.linspace(x0, x1, w)
+    ys = np.linspace(y1, y0, hgt)
+    px, py = np.meshgrid(xs, ys)
+    img = np.full((hgt + 24, w, 3), 255, dtype=np.uint8)
+    frame = img[:hgt]
+    a_mm, b_mm = g.p.ellipse_a * g.p.scale, g.p.ellipse_b * g.p.scale
+    cy = g.forearm_center[1]
+    frame[(px / a_mm) ** 2 + ((py - cy) / b_mm) ** 2 <= 1.0] = (236, 188, 160)
+    beta = g.body.angle
+    c, s = math.cos(beta), math.sin(beta)
+    for shape, color in ((g.long_lobe, (150, 150, 150)), (g.short_lobe, (70, 70, 70))):
+        vs = shape.get_vertices()
+        vs = [*vs[::6], vs[-1]]  # a subset of a convex polygon's vertices is convex
+        verts = [(c * v.x - s * v.y, s * v.x + c * v.y) for v in vs]
+        frame[_convex_mask(px, py, verts)] = color
+    frame[px * px + py * py <= g.r_base ** 2] = (150, 150, 150)
+    scale = max(env.peak_force, 1e-9)
+    for row, value, color in ((hgt + 4, env.force_d, (0, 0, 0)),
+                              (hgt + 14, env.device.force, (30, 90, 220))):
+        n = round(min(max(value / scale, 0.0), 1.0) * (w - 1))
+        img[row:row + 6, :n] = color
+    return img
 
 
 def register_cam_envs() -> None:

@@ -195,7 +195,7 @@ def test_checkers_pass_without_warnings(env_id):
     from gymnasium.utils.env_checker import check_env
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-    env = gym.make(env_id)
+    env = gym.make(env_id, render_mode="rgb_array")
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(env.unwrapped)
@@ -261,11 +261,34 @@ def test_hybrid_brake_holds_a_press_with_the_motor_off():
     ({"schedule": [{"side": "front", "start": -1}]}, "start"),
     ({"load_torque": -1.0}, "load_torque"),
     ({"preset": "rossa_loadcell"}, "motor.drive"),
+    ({"render_mode": "human"}, "render_mode"),
 ])
 def test_bad_kwargs_raise_one_line_config_error(kwargs, match):
     with pytest.raises(ConfigError, match=match) as exc:
         CamForearmEnv(**kwargs)
     assert "\n" not in str(exc.value)
+
+
+def test_render_frames_show_the_press():
+    env = CamForearmEnv(render_mode="rgb_array",
+                        schedule=[{"side": "front", "intensity": 1.0, "start": 0.0, "hold": 1.0}])
+    env.reset(seed=0)
+    f0 = env.render()
+    assert f0.dtype == np.uint8 and f0.ndim == 3 and f0.shape[2] == 3
+    for _ in range(600):
+        env.step(np.array([0.4], dtype=np.float32))
+    f1 = env.render()
+    assert f1.shape == f0.shape and np.any(f1 != f0)  # the cam turned, the force bar grew
+    assert CamForearmEnv().render() is None
+
+
+def test_sb3_ppo_runs_on_the_cam_envs():
+    from stable_baselines3 import PPO
+
+    for env_id in ("hapticgym/CamForearm-v0", "hapticgym/CamForearmHybrid-v0"):
+        model = PPO("MlpPolicy", gym.make(env_id), n_steps=256, batch_size=64, n_epochs=1,
+                    seed=0, device="cpu")
+        model.learn(512)
 
 
 def test_cam_curve_cli_writes_outputs(tmp_path):
