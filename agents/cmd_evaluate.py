@@ -89,6 +89,11 @@ def load_policy(spec: str, env):
         return make_baseline(name, env, **params)
     path = Path(spec)
     if path.is_dir() or path.suffix == ".zip":
+        import torch
+
+        # one sample per control tick: a single intra-op thread is ~20x faster than the
+        # default pool on a shared 2-core machine (measured 0.6 vs 11 ms per predict)
+        torch.set_num_threads(1)
         run_dir = path if path.is_dir() else path.parent
         if (run_dir / "config.yaml").exists():
             from .train import load_agent

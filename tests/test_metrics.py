@@ -144,3 +144,27 @@ def test_leaderboard_cli_small(tmp_path, capsys):
     assert main(["leaderboard", "--include-agents", str(tmp_path / "norun"),
                  "--out", str(tmp_path / "z")]) == 2
     assert not (tmp_path / "z").exists()
+
+
+def test_light_imports_and_sb3_zip_policy(tmp_path):
+    """envs/baselines import no torch/SB3/matplotlib; evaluate loads a bare SB3 .zip lazily and
+    finds its algorithm class by trying (no sidecar)."""
+    import subprocess
+    import sys
+
+    code = ("import sys, hapticgym.baselines, hapticgym.envs.evaluation, hapticgym.envs.zwidth, "
+            "hapticgym.envs.metrics, hapticgym.agents.cmd_evaluate, hapticgym.agents.cmd_zwidth, "
+            "hapticgym.agents.cmd_leaderboard; "
+            "bad = [m for m in ('torch', 'stable_baselines3', 'matplotlib') if m in sys.modules]; "
+            "print(bad); sys.exit(1 if bad else 0)")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    from stable_baselines3 import SAC
+
+    env = make_env("hapticgym/HybridWall-v0")
+    SAC("MlpPolicy", env, learning_starts=10, buffer_size=100, seed=0).save(tmp_path / "m.zip")
+    out = tmp_path / "ev"
+    assert main(["evaluate", "--policy", str(tmp_path / "m.zip"), "--episodes", "1",
+                 "--env-kwargs", "{user: {protocol: hold, duration: 0.3}}",
+                 "--out", str(out)]) == 0
+    assert (out / "summary.json").exists()

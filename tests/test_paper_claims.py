@@ -89,6 +89,23 @@ def test_dills_free_space_transparency():
     assert hyb <= off / 3.0
 
 
+def test_dills_rendering_bandwidth_of_a_stiff_spring():
+    """Seed 000 §III.B, Fig. 8, Table II: a 60 N/mm virtual spring is rendered "up to at least
+    100 Hz with minimal magnitude or phase distortion" (chirp 0.1-100 Hz, Welch, Hann, 50 %).
+    Checked: the rendered impedance -tau_r/theta stays within 3 dB and 45 deg of K over the whole
+    chirp band, 1-100 Hz (chirp torque 5 % of the rated brake torque, ASSUMPTION)."""
+    a = 0.05 * DILLS.brake.rated_torque
+    env = make_env(preset="dills_particle",
+                   virtual={"kind": "spring", "position": 0.0, "stiffness": 60e3 * R2},
+                   user={"protocol": "chirp", "duration": 4.0, "chirp_f0": 0.5,
+                         "chirp_f1": 100.0, "amplitude": (a, a)})
+    rows, _ = evaluate(make_baseline("dills_model_based", env), env, episodes=1, seed=1000)
+    print(f"\n[seed 000] 60 N/mm spring: rendering bandwidth >= {rows[0]['bandwidth']:.0f} Hz "
+          f"(paper: at least 100 Hz; the chirp ends at 100 Hz)")
+    assert rows[0]["unstable"] == 0.0
+    assert rows[0]["bandwidth"] >= 100.0
+
+
 # ------------------------------------------------------------------- seed 001 (drum load cell)
 def test_seed001_deltaF_removes_the_release_stiction_of_power_flow():
     """Seed 001 §I-II: power-flow partitioning cannot tell at zero velocity that the user wants
