@@ -157,7 +157,7 @@ def test_light_imports_and_sb3_zip_policy(tmp_path):
             "hapticgym.agents.cmd_leaderboard; "
             "bad = [m for m in ('torch', 'stable_baselines3', 'matplotlib') if m in sys.modules]; "
             "print(bad); sys.exit(1 if bad else 0)")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert r.returncode == 0, r.stdout + r.stderr
     from stable_baselines3 import SAC
 
