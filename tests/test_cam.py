@@ -224,6 +224,20 @@ def test_episode_schedule_reward_and_determinism():
     assert trace == trace2
 
 
+def test_same_seed_same_episode_across_processes():
+    import subprocess
+    import sys
+
+    code = ("import numpy as np, gymnasium as gym, hapticgym.envs\n"
+            "e = gym.make('hapticgym/CamForearmHybrid-v0'); e.reset(seed=11)\n"
+            "r = np.random.default_rng(1).uniform(-1, 1, (600, 2)).astype(np.float32)\n"
+            "r[:, 0] = -0.9 + 0.1 * r[:, 0]; r[:, 1] = 0.35 + 0.3 * r[:, 1]\n"  # light brake, press
+            "print(repr(sum(e.step(a)[4]['force'] for a in r)))\n")
+    outs = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           check=True).stdout for _ in range(2)}
+    assert len(outs) == 1 and float(outs.pop()) > 0.0
+
+
 def test_target_force_follows_the_schedule():
     env = CamForearmEnv(schedule=[{"side": "front", "intensity": 1.0, "start": 0.1, "hold": 0.2}])
     env.reset(seed=0)
