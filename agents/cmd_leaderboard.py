@@ -346,9 +346,9 @@ def _agent_info(run_dir: str) -> tuple[str, str, dict]:
     spec_kwargs = dict(env.spec.kwargs) if env.spec is not None else {}
     env.close()
     merged = {**spec_kwargs, **kw}
-    merged.pop("preset", None)
-    merged.pop("virtual", None)
-    merged.pop("user", None)
+    # the agent sees the same scenario env as the baselines (same noise, users, objects);
+    # only the observation-field selection it was trained with is kept
+    merged = {k: v for k, v in merged.items() if k in ("sensors",)}
     return f"agent:{d}", preset, merged
 
 
