@@ -100,6 +100,13 @@ class CamForearmEnv(gym.Env):
     substep; the contact's reaction torque loads the motor (eq. 6-7). An episode is a
     virtual-training scenario (§3.2, Fig. 27): a scripted schedule of collisions on the inner,
     outer or front side of the arm, each asking the device to render a target force for a while.
+    The long end of the cam acts on the side of the arm through the strap (eq. 5); it has no
+    geometric contact here, and its eq. 5 force for the applied voltage is reported in ``info``.
+
+    Measured against the paper (``hapticgym cam-curve``): first contact at 38° as stated; the
+    force at 59.4° / 60.1° / 90.7° is 8.1 / 8.5 / 21.2 N against the paper's 11.57 / 11.86 /
+    32.37 N (the shape matches, the magnitude is ~30 % lower: the lobe tip reaches only
+    1.89 mm past the 11 mm base circle in this geometry; see :mod:`~hapticgym.envs.device.cam`).
 
     ## Action Space
 

@@ -312,7 +312,7 @@ class CamForearm:
         μ F_N tanh(v_t / slip_velocity) acts along the skin against the slip v_t = ω (c·n) of
         the cam surface; its lever c·n (≈ the contact radius) is insensitive to the facets."""
         lo, hi = self.window
-        if alpha < lo or alpha > hi:
+        if (alpha - lo) % (2.0 * math.pi) > hi - lo:  # short end away from the arm (any turn)
             return 0.0, 0.0, 0.0, 0.0, 0.0
         d, cx, cy, nx, ny = self.query()
         if d <= 0.0:
