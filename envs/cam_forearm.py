@@ -152,7 +152,7 @@ class CamForearmEnv(gym.Env):
 
     Truncation when the collision schedule is over (``episode_length`` [s] after the last
     release). Termination if the simulation leaves its valid range (|θ| > max_angle, |ω| >
-    max_speed, non-finite state), reason in ``info["termination"]``.
+    max_speed, non-finite state), reason in ``info["termination_reason"]`` (None otherwise).
 
     ## Arguments
 
@@ -192,8 +192,7 @@ class CamForearmEnv(gym.Env):
             raise ConfigError(f"render_mode: must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode
         self.preset = preset if isinstance(preset, DevicePreset) else load_preset(preset)
-        name = self.preset.name
-        base = load_cam_params("ge_cam") if name == "ge_cam" else CamParams()
+        base = self._preset_cam_params(preset)
         if cam:
             from .validation import as_mapping
             merged = as_mapping(base)
@@ -244,6 +243,22 @@ class CamForearmEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (len(self.action_fields),), dtype=np.float32)
         self.schedule: list[Collision] = []
         self.last_action = np.zeros(len(self.action_fields))
+
+    @staticmethod
+    def _preset_cam_params(preset) -> CamParams:
+        """The ``cam:`` section of the preset's YAML (defaults = seed 003 if it has none)."""
+        from pathlib import Path
+
+        from .device.cam import build_cam_params
+        from .presets import PRESET_NAMES, load_yaml
+
+        if isinstance(preset, DevicePreset):
+            name = preset.name
+            return load_cam_params(name) if name in PRESET_NAMES else load_cam_params("ge_cam")
+        if Path(str(preset)).suffix in (".yaml", ".yml"):
+            raw = load_yaml(Path(preset)).get("cam")
+            return build_cam_params(raw, f"{preset}: cam") if raw else load_cam_params("ge_cam")
+        return load_cam_params(str(preset))
 
     # ------------------------------------------------------------- scenario
     def _build_force_table(self) -> None:
@@ -387,8 +402,7 @@ class CamForearmEnv(gym.Env):
         terminated = bool(reason)
         truncated = bool(not terminated and dev.t >= self.t_end - 1e-9)
         info = self._info(terms, clipped)
-        if reason:
-            info["termination"] = reason
+        info["termination_reason"] = reason or None
         return self._obs(), reward, terminated, truncated, info
 
     def render(self):
@@ -420,7 +434,7 @@ class CamForearmEnv(gym.Env):
             "tau_brake": dev.tau_brake,
             "long_end_force_eq5": long_end_force(dev.motor.voltage, self.cam_params.long_end),
             "terms": dict(terms), "episode_terms": dict(self.episode_terms),
-            "action_clipped": clipped,
+            "action_clipped": clipped, "termination_reason": None,
             "energy": {"motor_electrical": dev.motor_electrical,
                        "motor_copper": dev.motor_copper, "brake_copper": dev.brake_copper},
         }

@@ -238,6 +238,17 @@ def test_same_seed_same_episode_across_processes():
     assert len(outs) == 1 and float(outs.pop()) > 0.0
 
 
+def test_termination_on_runaway_with_reason():
+    env = CamForearmEnv(contact=False, duration=5.0)
+    env.reset(seed=0)
+    for _ in range(5000):
+        _, _, term, trunc, info = env.step(np.array([1.0], dtype=np.float32))
+        assert term == (info["termination_reason"] is not None)
+        if term or trunc:
+            break
+    assert term and "max_angle" in info["termination_reason"]  # free cam spun past 6.3 rad
+
+
 def test_target_force_follows_the_schedule():
     env = CamForearmEnv(schedule=[{"side": "front", "intensity": 1.0, "start": 0.1, "hold": 0.2}])
     env.reset(seed=0)

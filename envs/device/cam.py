@@ -144,6 +144,8 @@ def load_cam_params(preset_name: str = "ge_cam") -> CamParams:
     from ..presets import load_raw
 
     raw = load_raw(preset_name)
+    if not raw.get("cam") and preset_name != "ge_cam":  # no cam on this device: seed 003's
+        return load_cam_params("ge_cam")
     return build_cam_params(raw.get("cam"), f"configs/devices/{preset_name}.yaml: cam")
 
 
