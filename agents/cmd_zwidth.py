@@ -46,16 +46,42 @@ def k_grid(preset, k_min: float | None, k_max: float | None, nk: int):
     return [float(k) for k in np.geomspace(lo, hi, nk)] if nk > 1 else [float(lo)]
 
 
+def _key(job) -> str:
+    return json.dumps([job.policy, list(job.params), job.preset, repr(job.stiffness),
+                       repr(job.damping), job.test, job.seed, job.hold_time])
+
+
 def sweep(policy: str, params: dict, preset_name: str, ks, bs, tests, seed: int, hold: float,
-          workers: int | None, desc: str) -> list[dict]:
+          workers: int | None, desc: str, cache: Path | None = None) -> list[dict]:
+    """Run the grid; with ``cache`` (a JSON-lines file) finished tests are appended as they
+    complete and reused by a rerun (resume after an interruption)."""
+    from tqdm import tqdm
+
     from hapticgym.baselines import make_baseline
     from hapticgym.envs.zwidth import grid_jobs, run_jobs
-    from tqdm import tqdm
 
     jobs = grid_jobs(policy, preset_name, ks, bs, tests, seed=seed, params=params,
                      factory=make_baseline, hold_time=hold)
-    with tqdm(total=len(jobs), desc=desc, unit="test") as bar:
-        return run_jobs(jobs, max_workers=workers, progress=bar.update)
+    done: dict[str, dict] = {}
+    if cache is not None and cache.exists():
+        for line in cache.read_text().splitlines():
+            try:
+                rec = json.loads(line)
+                done[rec["key"]] = rec["result"]
+            except (ValueError, KeyError):
+                continue  # a line cut by an interruption
+    todo = [j for j in jobs if _key(j) not in done]
+
+    def save(i: int, r: dict) -> None:
+        done[_key(todo[i])] = r
+        if cache is not None:
+            with open(cache, "a") as f:
+                f.write(json.dumps({"key": _key(todo[i]), "result": r}) + "\n")
+
+    with tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc=desc, unit="test") as bar:
+        if todo:
+            run_jobs(todo, max_workers=workers, progress=bar.update, on_result=save)
+    return [done[_key(j)] for j in jobs]
 
 
 def plot_map(path: Path, preset, results_map: dict, ks, bs, title: str,
@@ -72,9 +98,10 @@ def plot_map(path: Path, preset, results_map: dict, ks, bs, title: str,
     for (k, b), ok in results_map.items():
         ax.scatter(b, k, marker="o" if ok else "x", color="tab:green" if ok else "tab:red",
                    s=40)
-    bb = np.linspace(min(bs), max(bs), 201)
+    low = min(min(ks), colgate_bound(preset, 0.0) or min(ks)) / 3.0
+    bb = np.linspace(min(bs), max(bs), 401)
     kc = np.array([colgate_bound(preset, x) for x in bb])
-    good = kc > 0
+    good = kc >= low
     if good.any():
         ax.plot(bb[good], kc[good], "k--", label="Colgate-Schenkel b > KT/2 + |B| (active)")
     if active_k:
@@ -86,8 +113,7 @@ def plot_map(path: Path, preset, results_map: dict, ks, bs, title: str,
     sec.set_ylabel("K [N/mm at the moment arm]")
     ax.scatter([], [], marker="o", color="tab:green", label="stable")
     ax.scatter([], [], marker="x", color="tab:red", label="unstable")
-    low = min(min(ks), float(kc[good].min())) if good.any() else min(ks)
-    ax.set_ylim(low / 1.5, max(ks) * 1.5)
+    ax.set_ylim(low, max(ks) * 1.5)
     ax.legend(loc="best", fontsize=7)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
@@ -141,21 +167,22 @@ def run(args) -> int:
     bs = [float(b) for b in np.linspace(-bmax, bmax, args.nb)] if args.nb > 1 else [0.0]
     if args.nb % 2 == 1:
         bs[args.nb // 2] = 0.0
+    tag = args.policy.replace(":", "_").replace(",", "_").replace("=", "")
+    out = Path(args.out) if args.out else Path("results/zwidth") / f"{tag}__{preset.name}"
+    out.mkdir(parents=True, exist_ok=True)
+    cache = out / "tests.jsonl"  # finished tests; a rerun resumes from here
     results = sweep(name, params, preset.name, ks, bs, tests, args.seed, args.hold, args.workers,
-                    f"zwidth {name} on {preset.name}")
+                    f"zwidth {name} on {preset.name}", cache)
     smap = stability_map(results)
     kmax = max_stable_k(smap, 0.0) if 0.0 in bs else float("nan")
     active = None
     if not args.no_active and name != "motor_only":
         ares = sweep("motor_only", {}, preset.name, ks, [0.0], tests, args.seed, args.hold,
-                     args.workers, f"zwidth motor_only on {preset.name} (B = 0)")
+                     args.workers, f"zwidth motor_only on {preset.name} (B = 0)", cache)
         active = max_stable_k(stability_map(ares), 0.0)
     elif name == "motor_only":
         active = kmax
     r2 = preset.moment_arm ** 2
-    tag = args.policy.replace(":", "_").replace(",", "_").replace("=", "")
-    out = Path(args.out) if args.out else Path("results/zwidth") / f"{tag}__{preset.name}"
-    out.mkdir(parents=True, exist_ok=True)
     tmp = out / "map.csv.tmp"
     with open(tmp, "w", newline="") as f:
         w = csv.writer(f)

@@ -155,14 +155,17 @@ def grid_jobs(policy: str, preset: str, stiffness: Iterable[float], damping: Ite
 
 
 def run_jobs(jobs: list[ZWidthJob], executor=None, max_workers: int | None = None,
-             progress: Callable[[int], None] | None = None) -> list[dict]:
+             progress: Callable[[int], None] | None = None,
+             on_result: Callable[[int, dict], None] | None = None) -> list[dict]:
     """Run jobs with ``executor`` (a concurrent.futures Executor; default a ProcessPoolExecutor
     of ``max_workers`` processes; ``max_workers=1`` runs in this process). Results keep the job
-    order; ``progress(n)`` is called as jobs finish."""
+    order; ``progress(n)`` and ``on_result(index, result)`` are called as jobs finish."""
     if max_workers == 1 and executor is None:
         out = []
-        for j in jobs:
+        for i, j in enumerate(jobs):
             out.append(run_job(j))
+            if on_result:
+                on_result(i, out[-1])
             if progress:
                 progress(1)
         return out
@@ -175,6 +178,8 @@ def run_jobs(jobs: list[ZWidthJob], executor=None, max_workers: int | None = Non
         out: list = [None] * len(jobs)
         for f in as_completed(futs):
             out[futs[f]] = f.result()
+            if on_result:
+                on_result(futs[f], out[futs[f]])
             if progress:
                 progress(1)
         return out

@@ -79,6 +79,14 @@ def test_zwidth_cli(tmp_path, capsys):
     s = json.loads((out / "summary.json").read_text())
     assert s["grid_points"] == 2
     assert "max stable K" in capsys.readouterr().out
+    # resume: a rerun reuses the finished tests (nothing recomputed, same map)
+    cached = (out / "tests.jsonl").read_text()
+    assert len(cached.splitlines()) == 2
+    assert main(["zwidth", "--policy", "motor_only", "--preset", "rossa_loadcell", "--nk", "2",
+                 "--nb", "1", "--tests", "press_hold", "--hold", "0.25", "--workers", "1",
+                 "--out", str(out)]) == 0
+    assert (out / "tests.jsonl").read_text() == cached
+    assert (out / "map.csv").read_text().splitlines() == rows
     # bad input: one line, exit code 2, nothing written
     assert main(["zwidth", "--policy", "loadcell_deltaF", "--preset", "rossa_mr",
                  "--out", str(tmp_path / "bad")]) == 2
