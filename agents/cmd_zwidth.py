@@ -55,10 +55,9 @@ def sweep(policy: str, params: dict, preset_name: str, ks, bs, tests, seed: int,
           workers: int | None, desc: str, cache: Path | None = None) -> list[dict]:
     """Run the grid; with ``cache`` (a JSON-lines file) finished tests are appended as they
     complete and reused by a rerun (resume after an interruption)."""
-    from tqdm import tqdm
-
     from hapticgym.baselines import make_baseline
     from hapticgym.envs.zwidth import grid_jobs, run_jobs
+    from tqdm import tqdm
 
     jobs = grid_jobs(policy, preset_name, ks, bs, tests, seed=seed, params=params,
                      factory=make_baseline, hold_time=hold)
