@@ -229,3 +229,28 @@ def test_dills_zwidth_stable_region_with_damping():
     print(f"\n[seed 000] stable K x B grid points (of {len(ks) * len(bs)}, K {grid} N/mm, "
           f"B {bs} N·m·s/rad): {area}")
     assert area["dills_model_based"] > area["motor_only"]
+
+
+def test_dills_online_stiffness_estimate_tracks_unknown_walls():
+    """Seed 000 appendix B: the least-squares restoring-force estimate of an unknown wall's
+    stiffness drives the hybrid transition. Closed loop on dills_particle walls of 5, 25 and
+    40 N/mm: the median estimate in contact is within 2 % of the truth and the brake share
+    w is 0 below and 1 above the 20-21 N/mm transition."""
+    for k_mm, w_expected in ((5.0, 0.0), (25.0, 1.0), (40.0, 1.0)):
+        env = make_env(preset="dills_particle",
+                       virtual={"kind": "wall", "stiffness": k_mm * 1e3 * R2})
+        pol = make_baseline("dills_model_based", env)
+        obs, _ = env.reset(seed=1000)
+        pol.reset()
+        ks, ws = [], []
+        done = False
+        while not done:
+            a, _ = pol.predict(obs)
+            obs, _r, te, tr, info = env.step(a)
+            done = te or tr
+            if info["tau_d"] != 0.0 and info["phase"] in ("hold", "release"):
+                ks.append(n_per_mm(pol.k_est))
+                ws.append(pol.weight)
+        assert ks, "the user must reach the wall"
+        assert np.median(ks) == pytest.approx(k_mm, rel=0.02)
+        assert np.median(ws) == w_expected
