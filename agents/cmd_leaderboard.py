@@ -136,7 +136,7 @@ def scenario_env_kwargs(job: BoardJob) -> dict:
 
 def run_board_job(job: BoardJob) -> dict:
     """Metrics rows of one job, plus the first wall episode's trace (for the release plot)."""
-    from hapticgym.envs.evaluation import episode_metrics, make_env, run_episode
+    from hapticgym.envs.evaluation import chirp_band, episode_metrics, make_env, run_episode
 
     from .cmd_evaluate import load_policy
 
@@ -145,8 +145,7 @@ def run_board_job(job: BoardJob) -> dict:
         else job.partitioner
     policy = load_policy(spec, env)
     base = env.unwrapped
-    up = base.user_params
-    band = (max(up.chirp_f0 * 4, 1.0), up.chirp_f1) if up.protocol == "chirp" else None
+    band = chirp_band(base.user_params)
     rows, trace = [], None
     for s in job.seeds:
         ep = run_episode(env, policy, seed=s)

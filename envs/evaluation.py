@@ -104,6 +104,14 @@ def run_episode(env, policy, seed: int | None = None, options: Mapping | None = 
                    seed=seed, info=dict(info))
 
 
+def chirp_band(user_params) -> tuple[float, float] | None:
+    """Frequency band [Hz] the bandwidth is judged over for a chirp user: from 4x the chirp's
+    start (at least 1 Hz, the Welch resolution of 1 s segments) to its end."""
+    if user_params.protocol != "chirp":
+        return None
+    return max(4.0 * user_params.chirp_f0, 1.0), user_params.chirp_f1
+
+
 def episode_metrics(ep: Episode, preset, chirp_band: tuple[float, float] | None = None
                     ) -> dict[str, float]:
     """The metrics that apply to this episode's protocol (SI units, see :data:`METRICS`)."""
@@ -160,8 +168,7 @@ def evaluate(policy, env, episodes: int = 5, seed: int = 0, options: Mapping | N
     """Run ``episodes`` episodes with seeds ``seed, seed + 1, ...``; returns the per-episode
     metrics (and the recorded episodes when ``keep``)."""
     base = env.unwrapped
-    up = base.user_params
-    band = (max(up.chirp_f0 * 10, 1.0), up.chirp_f1) if up.protocol == "chirp" else None
+    band = chirp_band(base.user_params)
     rows, eps = [], []
     for i in range(episodes):
         ep = run_episode(env, policy, seed=seed + i, options=options)
