@@ -41,7 +41,7 @@ def test_same_seed_same_trajectory_across_processes():
     assert out3 != outs[0]  # the seed matters (sensor noise and the sampled user)
 
 
-TAGS = ("seed", "ASSUMPTION", "SI", "DESIGN", "valid range")
+TAGS = ("seed", "ASSUMPTION", "SI", "DESIGN", "valid range", "numerical")
 
 
 @pytest.mark.parametrize("name", PRESET_NAMES)

@@ -16,7 +16,7 @@ mechanics:
   # so the no-load speed at 4.8 V, Cm*N*eta*(V/R) / (B + 0.017) = 9.9 rad/s = 0.106 s/60 deg,
   # is within 6 % of the SG90 datasheet 0.1 s/60 deg. k_theta of eq. 7 is not a parameter: it
   # is the linearised cam-tissue contact stiffness (envs/device/cam.py, zero in free space).
-  viscous_damping: 1.0e-3
+  viscous_damping: 1.0e-3   # ASSUMPTION: criterion in the comment above
   max_angle: 6.3            # valid range of the simulation (blow-up detection)
   max_speed: 100.0          # valid range of the simulation (blow-up detection)
   effects: [viscous_damping]

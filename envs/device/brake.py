@@ -128,6 +128,8 @@ class Brake:
         x = y
         for _ in range(6):  # Newton on a monotone cubic, started inside [0, 1]
             f = ((a3 * x + a2) * x + a1) * x - y
+            if f == 0.0:  # converged exactly: further iterations cannot change x
+                break
             x -= f / ((3 * a3 * x + 2 * a2) * x + a1)
             x = min(max(x, 0.0), 1.0)
         return x * self.p.rated_current
