@@ -75,16 +75,16 @@ cam:                        # seed 003 §2.2.2, eq. 1-5; read by envs/device/cam
   tissue_modulus: 1.2e+5    # seed 003 eq. 3: E = 0.12 MPa
   tissue_area: 1.0e-4       # seed 003 eq. 3: A = 100 mm²
   tissue_thickness: 1.1e-3  # seed 003 eq. 3: L = 1.1 mm (k = E A / L = 10.9 N/mm; the paper prints 11.2)
-  stiffness_override: 0.0   # 0: use E A / L; 11.2e3 reproduces the paper's printed k
+  stiffness_override: 0.0   # seed 003 eq. 3: 0 uses E A / L; 11.2e3 reproduces the printed k
   friction: 0.25            # seed 003 eq. 4: mu
   slip_velocity: 1.0e-3     # ASSUMPTION: Coulomb friction regularised over 1 mm/s of slip
   nominal_load_torque: 1.5e-3  # seed 003 §2.3: tau_load,nom = 0.15 N·cm
   long_end:                 # seed 003 eq. 5 as printed
-    torque_constant: 0.39
-    gear_ratio: 20.0
-    efficiency: 0.8
-    lever: 0.028
-    resistance: 20.0
+    torque_constant: 0.39   # seed 003 eq. 5: k_t = 0.39 N·m/A
+    gear_ratio: 20.0        # seed 003 eq. 5: N = 20
+    efficiency: 0.8         # seed 003 eq. 5: eta = 0.8
+    lever: 0.028            # seed 003 eq. 5: L = 0.028 m
+    resistance: 20.0        # seed 003 eq. 5: R = 20 Ohm
 published:                  # seed 003 §3
   force_at_90_7_deg_N: 32.37
   force_at_59_4_deg_N: 11.57
