@@ -33,7 +33,7 @@ from .users import UserParams
 from .validation import ConfigError, build
 from .virtual import VirtualEnvironment, VirtualParams
 
-# ASSUMPTION: the default UserParams torques (press 0.05-0.09 N·m, ...) are sized for the
+# ASSUMPTION: the default UserParams torques (press 0.06-0.20 N·m, ...) are sized for the
 # rossa_loadcell device (110 mN·m brake, seed 001 §III); on other presets the scripted user
 # presses with the same share of the brake's rated torque.
 USER_TORQUE_REFERENCE = 0.110  # N·m

@@ -41,7 +41,11 @@ class UserParams:
     protocol: str = param("press_hold_release", choices=("press_hold_release", "free_space",
                                                           "chirp", "hold"))
     approach_torque: tuple[float, ...] = param((0.005, 0.012), "N·m", 0.0, 100.0)
-    press_torque: tuple[float, ...] = param((0.05, 0.09), "N·m", 0.0, 100.0)
+    # press range spans the brake's rated torque (0.11 N·m) and the motor's peak (0.15 N·m) up to
+    # 80 % of their sum: the hybrid case where the brake saturates and the motor adds (seed 001
+    # Fig. 6c; seed 000 Table II: 10 N symmetric, > 20 N combined). Sized for rossa_loadcell;
+    # the envs scale it to other presets' brakes.
+    press_torque: tuple[float, ...] = param((0.06, 0.20), "N·m", 0.0, 100.0)
     pull_torque: tuple[float, ...] = param((0.01, 0.03), "N·m", 0.0, 100.0)
     ramp_time: tuple[float, ...] = param((0.1, 0.3), "s", 0.0, 100.0)
     hold_time: tuple[float, ...] = param((0.2, 0.5), "s", 0.0, 100.0)

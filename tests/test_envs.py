@@ -161,21 +161,27 @@ def test_reward_terms_follow_the_physics():
     assert (e1 - e0) / 0.2 == pytest.approx(p_expect, rel=0.05)
 
 
-def test_motor_rendering_tau_d_scores_better_than_random():
+def test_saturating_split_scores_better_than_random():
+    """A sensible hybrid partition (brake takes what it can while dissipating, seed 001 eq. 3-4
+    without the transient term; the motor the rest) scores O(1) per episode and beats random."""
     env = gym.make(WALL)
     u = env.unwrapped
-    i_td = u.obs_fields.index("tau_d")
-    obs, _ = env.reset(seed=1)
-    ret = 0.0
-    while True:
-        a_m = float(obs[i_td]) / u.preset.motor.max_output_torque
-        obs, r, term, trunc, _ = env.step(np.array([-1.0, a_m], np.float32))
-        ret += r
-        if term or trunc:
-            break
-    _, rewards, _ = run_episode(env, seed=1)
-    assert ret > rewards.sum()
-    assert -5.0 < ret < 0.0  # O(1) per episode for a sensible partitioner
+    i_td, i_w = u.obs_fields.index("tau_d"), u.obs_fields.index("omega")
+    rated, m_max = u.preset.brake.rated_torque, u.preset.motor.max_output_torque
+    for seed in range(3):
+        obs, _ = env.reset(seed=seed)
+        ret = 0.0
+        while True:
+            td, w = float(obs[i_td]), float(obs[i_w])
+            b = min(abs(td), rated) if td * w < 0 else 0.0
+            m = td + b if td < 0 else td - b
+            obs, r, term, trunc, _ = env.step(np.array([2 * b / rated - 1, m / m_max], np.float32))
+            ret += r
+            if term or trunc:
+                break
+        _, rewards, _ = run_episode(env, seed=seed)
+        assert ret > rewards.sum()
+        assert -5.0 < ret < 0.0  # O(1) per episode for a sensible partitioner
 
 
 # ------------------------------------------------------------------------- episode end
