@@ -157,6 +157,8 @@ def main(argv=None) -> int:
                                  description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="results/confusion")
     ap.add_argument("--seeds", type=int, default=5)
+    ap.add_argument("--device-seeds", type=int, default=None,
+                    help="seeds on the device rig (default: --seeds)")
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--rig", choices=("brake", "device", "both"), default="both")
     ap.add_argument("--workers", type=int, default=2, help="cases run in parallel processes")
@@ -178,7 +180,8 @@ def main(argv=None) -> int:
             r["seed"] = int(r["seed"])
     key = {(r["rig"], r["hidden"], r["seed"]) for r in done}
     rigs = ("brake", "device") if a.rig == "both" else (a.rig,)
-    todo = [c for rg in rigs for c in cases(rg, a.seeds)
+    nseeds = {"brake": a.seeds, "device": a.device_seeds or a.seeds}
+    todo = [c for rg in rigs for c in cases(rg, nseeds[rg])
             if (c[0], "+".join(c[1]) or "none", c[2]) not in key]
     fields = ["rig", "preset", "hidden", "seed", "named", "gap_before", "gap_after",
               "noise_floor", "seconds"]
@@ -193,7 +196,7 @@ def main(argv=None) -> int:
             w.writerow(row)
             fh.flush()
             done.append(row)
-    rows = [r for r in done if r["rig"] in rigs]
+    rows = [r for r in done if r["rig"] in rigs and r["seed"] < nseeds[r["rig"]]]
     summary = {}
     for rg in rigs:
         rs = [r for r in rows if r["rig"] == rg]
@@ -213,7 +216,8 @@ def main(argv=None) -> int:
         }
     md = ["# Calibration confusion matrix", "",
           f"`python -m hapticgym.calibration.confusion --out {a.out} --seeds {a.seeds} "
-          f"--duration {a.duration:g} --rig {a.rig}`", ""]
+          f"--duration {a.duration:g} --rig {a.rig}"
+          + (f" --device-seeds {a.device_seeds}" if a.device_seeds else "") + "`", ""]
     for rg in rigs:
         s = summary[rg]
         md += [matrix_md(rows, rg), "",

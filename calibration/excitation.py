@@ -26,13 +26,14 @@ time constants of seed 001's beta = 5 1/s would need longer: the staircase also 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
 from hapticgym.envs.presets import DevicePreset
 
 from .data import Recording, from_arrays
-from .rigs import RIG_HAND, build_preset, replay_device, simulate_brake_rig
+from .rigs import RIG_HAND, build_preset, simulate_brake_rig
 
 
 def brake_excitation(duration: float = 20.0, rate: float = 1000.0, rated_current: float = 0.3,
@@ -163,8 +164,9 @@ def simulate_device_measurement(preset: DevicePreset, effects, values: dict, dur
                                 seed: int = 0, drive_k: float | None = None,
                                 drive_b: float | None = None) -> Recording:
     """A device-rig recording from the simulator: a stiff PD drive (ASSUMPTION: stiffness
-    ``drive_k`` = 20x rated brake torque per rad, the torque it applies is what a force sensor on
-    the drive records) moves the handle; the measured angle is encoder-quantised, the recorded
+    ``drive_k`` = 20x rated brake torque per rad, limited to a natural frequency of 0.25/dt with
+    the rotor inertia, damping ratio 0.7; the torque it applies is what a force sensor on the
+    drive records) moves the handle; the measured angle is encoder-quantised, the recorded
     ``tau_ext`` carries 0.5 % of rated-torque noise (ASSUMPTION: force-sensor class)."""
     from hapticgym.envs.device.device import HybridDevice
 
@@ -174,8 +176,11 @@ def simulate_device_measurement(preset: DevicePreset, effects, values: dict, dur
     p = build_preset(preset, effects, values)
     p = dataclasses.replace(p, hand=RIG_HAND, computational_delay=False)
     T = p.brake.rated_torque
-    k = drive_k if drive_k is not None else 20.0 * T
-    bd = drive_b if drive_b is not None else 0.05 * k
+    J = p.mechanics.inertia
+    dt = 1.0 / rate
+    # stiff but stable under the 1-sample ZOH: natural frequency <= 0.25/dt, damping ratio 0.7
+    k = drive_k if drive_k is not None else min(20.0 * T, (0.25 / dt) ** 2 * J)
+    bd = drive_b if drive_b is not None else 1.4 * math.sqrt(k * J)
     dev = HybridDevice(p, RIG_HAND)
     rng = np.random.default_rng(seed)
     dev.reset(0.0, rng)
@@ -199,4 +204,4 @@ def simulate_device_measurement(preset: DevicePreset, effects, values: dict, dur
 
 
 __all__ = ["brake_excitation", "device_excitation", "simulate_brake_measurement",
-           "simulate_device_measurement", "replay_device"]
+           "simulate_device_measurement"]

@@ -67,6 +67,7 @@ class Scales:
     q: float        # encoder quantum [rad]
     wmax: float     # speed range [rad/s]
     duration: float
+    J: float = 1e-4  # preset rotor inertia [kg·m²] (device rig)
 
     @classmethod
     def from_model(cls, model, T: float) -> "Scales":
@@ -77,7 +78,7 @@ class Scales:
         q = 2 * math.pi / cpr if cpr else (float(np.min(dq)) if dq.size else 1e-4)
         w = np.abs(model.omega)
         return cls(T=T, dt=model.dt, q=q, wmax=max(float(np.percentile(w, 99)), 1e-3),
-                   duration=model.dt * model.rec.n)
+                   duration=model.dt * model.rec.n, J=model.preset.mechanics.inertia)
 
 
 def geom(lo: float, hi: float, n: int) -> tuple:
@@ -93,6 +94,8 @@ def param_spec(key: str, s: Scales) -> ParamSpec:
         return ParamSpec(key, False, -2.0, 4.0, (1.0,), 0.1, 0.0)
     if key == "brake.qs_a2":
         return ParamSpec(key, False, -6.0, 6.0, (0.0,), 0.1, 0.0)
+    if key == "mechanics.inertia":
+        return ParamSpec(key, False, 0.0, 100 * s.J, (s.J,), 0.1 * s.J, 0.0)
     if key == "brake.drag_torque":
         return ParamSpec(key, False, 0.0, 0.5 * T, (0.01 * T, 0.05 * T), 0.01 * T, 0.005 * T)
     if key == "mechanics.viscous_damping":

@@ -7,12 +7,9 @@
   :class:`Sensors` (``sensor_lowpass``, ``sensor_offset``), plus the rotor's viscous term
   ``b·omega`` of :class:`MechanicsParams` when ``viscous_damping`` is on (an in-line torque
   sensor between the drive and the brake sees the bearings too).
-- :class:`DeviceRigModel` (the device driven by a known external torque, seed 000 Fig. 8): the
-  :class:`HybridDevice` is ticked with ``external = tau_ext``, the motor torque command and the
-  brake current command (converted to the torque request whose quasi-static inversion is that
-  current). Open-loop replay of a free rotor drifts, so the simulation is re-initialised to the
-  measured angle and a smoothed velocity at the start of every window of ``window`` seconds
-  (multiple shooting); the prediction error within windows is the residual.
+- :class:`DeviceRigModel` (the device driven by a known external torque, seed 000 Fig. 8):
+  inverse dynamics on the measured motion with the same Brake, the simulator's DCMotor and the
+  MechanicsParams (see the class docstring for why not an open-loop replay).
 
 A model is a preset, a set of named effects and a dict of parameter values keyed
 ``"part.field"`` (``brake.drag_torque``, ``mechanics.viscous_damping``,
@@ -132,7 +129,7 @@ def preset_values(preset: DevicePreset) -> dict[str, float]:
         b.coil_inductance / (b.coil_resistance + b.amp_kp),
         "brake.magnetic_hysteresis_width": b.magnetic_hysteresis_width,
         "brake.backlash": b.backlash, "brake.transport_delay": b.transport_delay,
-        "mechanics.viscous_damping": m.viscous_damping,
+        "mechanics.viscous_damping": m.viscous_damping, "mechanics.inertia": m.inertia,
         "sensors.torque_sensor_offset": s.torque_sensor_offset,
         "sensors.torque_sensor_bandwidth": s.torque_sensor_bandwidth,
     }
@@ -219,59 +216,79 @@ RIG_HAND = HandParams(inertia=1e-9, grip_stiffness=0.0, grip_damping=0.0, arm_da
 
 
 class DeviceRigModel:
-    """Device driven by a known external torque; ``simulate`` -> predicted ``theta`` [rad]."""
+    """Device driven by a known external torque, identified by its inverse dynamics.
+
+    Replaying ``tau_ext`` open loop through :class:`HybridDevice` is ill-conditioned on this
+    rig: a brake that sticks and slips turns a 1 % torque error into an arbitrary angle error.
+    The model therefore predicts the *external torque* the measured motion needs, Newton's law
+    on the shaft ``tau_ext = J alpha + b omega + f_brake - tau_motor``, with ``f_brake`` from
+    :meth:`Brake.prescribed_torque` on the measured angle (as on the brake rig), ``tau_motor``
+    from :class:`DCMotor` with the recorded command (its current loop, saturation, cogging),
+    ``b`` from :class:`MechanicsParams` (``viscous_damping``) and ``J`` (``mechanics.inertia``,
+    fitted). While the shaft is stuck the brake transmits whatever balances the other torques
+    (Karnopp), which says nothing about its parameters, so those samples are excluded
+    (``valid``). The recordings in the tests are generated forward by :class:`HybridDevice`.
+    """
 
     rig = "device"
-    output = "theta"
+    output = "tau_ext"
 
-    def __init__(self, preset: DevicePreset, rec: Recording, window: float = 0.25):
+    def __init__(self, preset: DevicePreset, rec: Recording):
         self.preset = preset
         self.rec = rec
         self.dt = rec.dt
-        self.measured = rec["theta"]
-        self.omega = smooth_velocity(self.measured, rec.dt, half=3)
-        self.window = max(1, int(round(window / rec.dt)))
-        self.rated_current = max(preset.brake.rated_current,
-                                 float(np.max(rec["brake_current_cmd"])))
-        self._cols = [rec[c].tolist() for c in ("tau_ext", "motor_cmd", "brake_current_cmd")]
+        self.theta = dequantize(rec["theta"], rec.dt)
+        self.omega = smooth_velocity(self.theta, rec.dt, half=5)
+        self.alpha = smooth_velocity(self.omega, rec.dt, half=5)
+        self.i_cmd = rec["brake_current_cmd"]
+        self.measured = rec["tau_ext"]
+        self.rated_current = max(preset.brake.rated_current, float(np.max(self.i_cmd)))
+        cpr = preset.sensors.counts_per_rev
+        q = 2 * math.pi / cpr if cpr else 1e-4
+        moving = np.abs(smooth_velocity(rec["theta"], rec.dt, half=10)) > q / 0.02
+        # valid: moving, and not within 20 ms of a stuck phase (breakaway transients)
+        k = max(1, int(round(0.02 / rec.dt)))
+        stuck = ~moving
+        near = np.convolve(stuck.astype(float), np.ones(2 * k + 1), "same") > 0
+        self.valid = ~near
+        self._l = [a.tolist() for a in (self.theta, self.omega, self.alpha, self.i_cmd,
+                                         rec["motor_cmd"])]
 
     def model_preset(self, effects, values) -> DevicePreset:
         p = build_preset(self.preset, effects, values)
         b = dataclasses.replace(p.brake, rated_current=self.rated_current)
-        return dataclasses.replace(p, brake=b, control_rate=1.0 / self.dt, hand=RIG_HAND,
-                                   computational_delay=False)
+        return dataclasses.replace(p, brake=b)
 
-    def simulate(self, effects, values, reinit: bool = True) -> np.ndarray:
-        from hapticgym.envs.device.device import HybridDevice
+    def simulate(self, effects, values) -> np.ndarray:
+        from hapticgym.envs.device.motor import DCMotor
 
         p = self.model_preset(effects, values)
-        dev = HybridDevice(p, RIG_HAND)
-        th0 = float(self.measured[0])
-        dev.reset(th0, np.random.default_rng(0))
-        return replay_device(dev, self._cols, self.measured if reinit else None,
-                             self.omega, self.window)
-
-
-def replay_device(dev, cols, theta_meas=None, omega=None, window: int = 250) -> np.ndarray:
-    """Tick ``dev`` with the recorded inputs; re-initialise the rotor every ``window`` samples
-    to the measured angle/velocity when ``theta_meas`` is given. Returns the true angle."""
-    tau_ext, motor_cmd, i_cmd = cols
-    brake = dev.brake
-    rc = brake.p.rated_current
-    n = len(tau_ext)
-    out = [0.0] * n
-    rotor = dev.mech.rotor
-    for k in range(n):
-        if theta_meas is not None and k % window == 0 and k > 0:
-            th = float(theta_meas[k - 1])
-            brake.theta_b += th - rotor.angle  # move the brake rotor along: no spurious slip
-            rotor.angle = th
-            rotor.angular_velocity = float(omega[k - 1])
-        x = i_cmd[k] / rc
-        x = 1.0 if x > 1.0 else x
-        dev.tick(brake.static_torque(x) if x > 0 else 0.0, motor_cmd[k], external=tau_ext[k])
-        out[k] = rotor.angle
-    return np.asarray(out)
+        brake = Brake(p.brake, self.dt)
+        motor = DCMotor(p.motor)
+        theta, omega, alpha, i_cmd, m_cmd = self._l
+        brake.reset()
+        brake.set_angle(theta[0])
+        motor.reset()
+        J = p.mechanics.inertia
+        b = p.mechanics.viscous_damping if "viscous_damping" in p.mechanics.effects else 0.0
+        dt = self.dt
+        sub = max(1, p.substeps)
+        h = dt / sub
+        n = len(theta)
+        out = [0.0] * n
+        cmd, elec, presc, mt = (brake.command_current, brake.update_electrical,
+                                brake.prescribed_torque, motor.torque)
+        for k in range(n):
+            cmd(i_cmd[k])
+            elec(dt)
+            th, w = theta[k], omega[k]
+            f = presc(th, dt)
+            motor.command(m_cmd[k])
+            tm = 0.0
+            for _ in range(sub):
+                tm += mt(h, w, th)
+            out[k] = J * alpha[k] + b * w + f - tm / sub
+        return np.asarray(out)
 
 
 def torque_scale(rec: Recording) -> float:

@@ -89,16 +89,18 @@ def _effect_keys(effects) -> list[str]:
 
 
 def initial_quasistatic(model, base: set, T: float) -> dict[str, float]:
-    """Linear least-squares start of the quasi-static curve (and of the linear base effects)
-    from steady sliding samples of a brake-rig recording."""
-    if model.rig != "brake":
-        return {}
+    """Linear least-squares start of the quasi-static curve (and of the linear base effects,
+    and on the device rig of the inertia) from steady sliding samples."""
     w = model.omega
     i = model.i_cmd
     dt = model.dt
     x = i / model.rated_current
     masks = regime_masks(w, i, dt, Scales.from_model(model, T).q)
     ok = ~masks["rest"] & ~masks["reversal"] & ~masks["current_step"]
+    y = model.measured
+    if model.rig == "device":
+        ok &= model.valid
+        y = y + model.rec["motor_cmd"]  # tau_ext + tau_motor = J alpha + b omega + f
     if ok.sum() < 20:
         return {}
     s = np.sign(w[ok])
@@ -106,12 +108,14 @@ def initial_quasistatic(model, base: set, T: float) -> dict[str, float]:
     names = ["c1", "c2", "c3"]
     if "coulomb_drag" in base:
         cols.append(s), names.append("drag")
-    if "sensor_offset" in base:
+    if "sensor_offset" in base and model.rig == "brake":
         cols.append(np.ones(ok.sum())), names.append("offset")
     if "viscous_damping" in base:
         cols.append(w[ok]), names.append("b")
+    if model.rig == "device":
+        cols.append(model.alpha[ok]), names.append("J")
     A = np.column_stack(cols)
-    c, *_ = np.linalg.lstsq(A, model.measured[ok], rcond=None)
+    c, *_ = np.linalg.lstsq(A, y[ok], rcond=None)
     d = dict(zip(names, c))
     Tq = d["c1"] + d["c2"] + d["c3"]
     if not Tq > 0:
@@ -123,6 +127,8 @@ def initial_quasistatic(model, base: set, T: float) -> dict[str, float]:
         out["sensors.torque_sensor_offset"] = d["offset"]
     if "b" in d:
         out["mechanics.viscous_damping"] = max(d["b"], 0.0)
+    if "J" in d and d["J"] > 0:
+        out["mechanics.inertia"] = d["J"]
     return out
 
 
@@ -166,8 +172,12 @@ class Calibration:
             self.model = DeviceRigModel(preset, rec)
             self.T = preset.brake.rated_torque
         self.scales = Scales.from_model(self.model, self.T)
-        self.ho = heldout_mask(rec.n, rec.dt, seed)
-        self.train = ~self.ho
+        valid = getattr(self.model, "valid", np.ones(rec.n, bool))
+        if valid.sum() < 100:
+            raise ConfigError(f"{rec.source}: the shaft hardly moves (only {int(valid.sum())} "
+                              "samples of sliding motion); nothing to calibrate")
+        self.ho = heldout_mask(rec.n, rec.dt, seed) & valid
+        self.train = ~heldout_mask(rec.n, rec.dt, seed) & valid
         self.fitter = Fitter(self.model, self.train, self.scales)
         i_cmd = rec["brake_current_cmd"]
         self.masks = regime_masks(self.model.omega, i_cmd, rec.dt, self.scales.q)
@@ -176,12 +186,7 @@ class Calibration:
 
     # -------------------------------------------------------------- measures
     def model_norm(self, mask) -> float:
-        y = self.model.measured
-        if self.rig == "brake":
-            return float(np.std(y[mask])) or 1e-12
-        w = self.model.window
-        start = np.repeat(y[np.maximum(np.arange(0, len(y), w) - 1, 0)], w)[: len(y)]
-        return float(np.sqrt(np.mean((y - start)[mask] ** 2))) or 1e-12
+        return float(np.std(self.model.measured[mask])) or 1e-12
 
     def gap(self, fit: Fit) -> float:
         r = fit.residual[self.ho]
@@ -191,22 +196,21 @@ class Calibration:
         """Held-out NRMSE a perfect model would reach: robust estimate of the white measurement
         noise from first differences (MAD), over the held-out normaliser."""
         y = self.model.measured
-        if self.rig == "brake":
-            d = np.diff(y)
-            sig = 1.4826 * float(np.median(np.abs(d - np.median(d)))) / math.sqrt(2)
-            if sig == 0:  # quantised, nearly noiseless: the ADC step
-                nz = np.abs(d[d != 0])
-                sig = float(nz.min()) / math.sqrt(12) if nz.size else 0.0
-        else:
-            sig = self.scales.q / math.sqrt(12)
+        d = np.diff(y)
+        sig = 1.4826 * float(np.median(np.abs(d - np.median(d)))) / math.sqrt(2)
+        if sig == 0:  # quantised, nearly noiseless: the ADC step
+            nz = np.abs(d[d != 0])
+            sig = float(nz.min()) / math.sqrt(12) if nz.size else 0.0
         return sig / self.norm_ho
 
     def analysis(self, fit: Fit) -> dict:
         rec = self.rec
         inputs = {"brake_current_cmd": rec["brake_current_cmd"], "omega": self.model.omega}
         if self.rig == "device":
-            inputs["tau_ext"] = rec["tau_ext"]
-        return analyse(fit.residual, self.masks, inputs, rec.dt)
+            inputs["motor_cmd"] = rec["motor_cmd"]
+        valid = getattr(self.model, "valid", None)
+        r = fit.residual if valid is None else np.where(valid, fit.residual, 0.0)
+        return analyse(r, self.masks, inputs, rec.dt)
 
     # -------------------------------------------------------------- steps
     def fit_base(self) -> Fit:
@@ -214,6 +218,8 @@ class Calibration:
         values.update(initial_quasistatic(self.model, self.base, self.T))
         self.init_values = dict(values)
         free = list(QS_KEYS) + _effect_keys(self.base)
+        if self.rig == "device":
+            free.append("mechanics.inertia")
         return self.fitter.fit(self.base, values, free)
 
     def try_candidates(self, cur: Fit, pbar=None) -> list[dict]:
@@ -223,7 +229,7 @@ class Calibration:
             new = list(EFFECT_PARAMS.get(c, ()))
             eff = set(cur.effects) | {c}
             alt = {k: v for k, v in self.init_values.items()
-                   if k in cur.free and k not in QS_KEYS}
+                   if k in cur.free and k not in QS_KEYS and k != "mechanics.inertia"}
             jobs.append((self.fitter, eff, cur.values, list(cur.free) + new, new, alt))
         fits: list[Fit] = []
         nsim0 = self.fitter.nsim
