@@ -28,11 +28,13 @@ from .config import ON_POLICY
 
 
 # --------------------------------------------------------------------------- evaluation core
-def domain_score(row: dict) -> float:
+def domain_score(row: dict, vibration_weight: float = 0.0) -> float:
     """Higher is better: the env's own episode return, i.e. minus the DESIGN §4 weighted sum of
     rendering error, stiction, chatter and energy terms with the weights the env is configured
-    with (one definition: :mod:`hapticgym.envs.metrics`, the env's reward)."""
-    return float(row["return"])
+    with (one definition: :mod:`hapticgym.envs.metrics`, the env's reward), minus the
+    configured vibration penalty (``wrappers.vibration_penalty``) when training uses it, so
+    model selection scores the objective that was trained."""
+    return float(row["return"]) - vibration_weight * float(row.get("vibration", 0.0))
 
 
 def evaluate_agent(policy, env, episodes: int, seed: int) -> list[dict]:
@@ -54,7 +56,14 @@ def evaluate_agent(policy, env, episodes: int, seed: int) -> list[dict]:
                 done = term or trunc
             rows.append({"seed": seed + k})
     else:
-        rows, _ = evaluate(policy, rec, episodes=episodes, seed=seed)
+        from .wrappers import vibration_term
+
+        rows, eps = evaluate(policy, rec, episodes=episodes, seed=seed, keep=True)
+        rated = env.unwrapped.preset.brake.rated_torque
+        for r, ep in zip(rows, eps):
+            tau_r = ep.data["tau_brake"] + ep.data["tau_motor"]
+            prev = np.concatenate(([0.0], tau_r[:-1]))
+            r["vibration"] = float(sum(vibration_term(a, b, rated) for a, b in zip(tau_r, prev)))
     for r, ret in zip(rows, list(rec.return_queue)[-episodes:]):
         r["return"] = float(ret)
     return rows
@@ -159,7 +168,7 @@ class DomainEvalCallback(_Periodic):
 
         model = model or self.model
         m = self._evaluate(model)
-        score = domain_score(m)
+        score = domain_score(m, self.cfg.wrappers.vibration_penalty)
         n = int(model.num_timesteps)
         logger = model.logger
         for k, v in m.items():

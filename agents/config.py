@@ -158,9 +158,12 @@ class CurriculumParams:
 
 @dataclass(frozen=True)
 class WrapperParams:
-    """Applied in this fixed order: action -> action_repeat -> scale_obs -> history."""
+    """Applied in this fixed order: action -> vibration_penalty -> curriculum ->
+    action_repeat -> scale_obs -> history."""
 
     action: ActionParams = field(default_factory=ActionParams)
+    vibration_penalty: float = param(0.0, "", 0.0, 1e3, "training-reward weight of the "
+                                     "squared torque increment (0 = off)")
     action_repeat: int = param(1, "ticks", 1, 100, "hold each action for k control ticks")
     scale_obs: bool = param(True, src="divide each SI field by its device scale")
     history: int = param(1, "frames", 1, 64, "stack the last n observations (1 = none)")

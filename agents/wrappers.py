@@ -5,6 +5,7 @@ Applied by :func:`wrap_env` in this fixed order (innermost first), each optional
 | wrapper              | config key                | what it does |
 |----------------------|---------------------------|--------------|
 | `PartitionAction`    | `wrappers.action.mode`    | `brake_fraction`: a0 in [-1, 1] -> f = (a0+1)/2; brake request f·abs(tau_d), motor (1-f)·tau_d (+ a1·residual_scale·max motor torque if `motor: residual`; or tau_d - measured brake torque if `measured_brake`). The device physics still decides what the brake does: a stuck brake at release is stiction the agent must learn to avoid. |
+| `VibrationPenalty`   | `wrappers.vibration_penalty` | training reward only: minus w·((tau_r,t - tau_r,t-1)/rated brake torque)^2 per tick, from the privileged `info` torques; the env's reward has no term for a handle that buzzes against a stiff wall (motor-only scores ~60-130 per episode at K = 15-50 N·m/rad, the load-cell baseline 0.2-40) |
 | `ActionRepeat`       | `wrappers.action_repeat`  | hold each agent action for k control ticks, rewards summed (shorter horizon) |
 | `CurriculumWrapper`  | `wrappers.curriculum`     | draw the episode's wall stiffness from the soft end of the env's `stiffness_range`, widening (in log K) from `start_fraction` of the range to all of it over `steps` env steps |
 | `ScaleObservation`   | `wrappers.scale_obs`      | divide each SI field by its device scale (torques by the larger actuator rating, currents by their limits, omega by 10 rad/s); clip to ±10 |
@@ -126,6 +127,35 @@ class PartitionAction(gym.Wrapper):
         return obs, r, term, trunc, info
 
 
+def vibration_term(tau_r: float, prev_tau_r: float, rated_torque: float) -> float:
+    """Squared torque increment over one tick, normalized by the rated brake torque [-]."""
+    d = (tau_r - prev_tau_r) / rated_torque
+    return d * d
+
+
+class VibrationPenalty(gym.Wrapper):
+    """Reward shaping: r - weight * :func:`vibration_term` each tick (``info["vibration"]``)."""
+
+    def __init__(self, env: gym.Env, weight: float):
+        super().__init__(env)
+        preset, _ = _unwrapped_contract(env, "vibration_penalty")
+        self.weight = float(weight)
+        self.rated = preset.brake.rated_torque
+        self._prev = 0.0
+
+    def reset(self, **kw):
+        self._prev = 0.0
+        return self.env.reset(**kw)
+
+    def step(self, action):
+        obs, r, term, trunc, info = self.env.step(action)
+        tau_r = float(info["tau_brake"]) + float(info["tau_motor"])
+        v = vibration_term(tau_r, self._prev, self.rated)
+        self._prev = tau_r
+        info["vibration"] = v
+        return obs, float(r) - self.weight * v, term, trunc, info
+
+
 class ActionRepeat(gym.Wrapper):
     """Hold each action for ``k`` ticks; the reward is the sum, info the last tick's."""
 
@@ -224,6 +254,8 @@ def wrap_env(env: gym.Env, wp) -> gym.Env:
         env = PartitionAction(env, wp.action)
     elif wp.action.measured_brake or wp.action.motor != "complement":
         raise ConfigError("wrappers: action: motor/measured_brake apply to mode brake_fraction")
+    if wp.vibration_penalty > 0:
+        env = VibrationPenalty(env, wp.vibration_penalty)
     if wp.curriculum.steps > 0:
         env = CurriculumWrapper(env, wp.curriculum)
     if wp.action_repeat > 1:

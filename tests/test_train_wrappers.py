@@ -117,3 +117,25 @@ def test_sensor_light_agent_reads_only_its_fields():
     assert [dev.obs_fields[i] for i in pol.select] == list(light.obs_fields)
     with pytest.raises(ConfigError, match="does not measure"):
         AgentPolicy(None, wp, dev.obs_fields, dev.preset, env_fields=light.obs_fields)
+
+
+def test_vibration_penalty_shapes_only_the_training_reward():
+    from hapticgym.agents.wrappers import VibrationPenalty, vibration_term
+
+    base = gym.make("hapticgym/HybridWall-v0", sensor_noise=False, stiffness_range=[40.0, 40.0])
+    shaped = VibrationPenalty(gym.make("hapticgym/HybridWall-v0", sensor_noise=False,
+                                       stiffness_range=[40.0, 40.0]), 0.5)
+    base.reset(seed=1)
+    obs, _ = shaped.reset(seed=1)
+    rated = base.unwrapped.preset.brake.rated_torque
+    prev, total = 0.0, 0.0
+    for k in range(400):
+        a = np.array([-1.0, float(np.clip(obs[2] / 0.15, -1, 1))], dtype=np.float32)  # motor only
+        _, r0, *_ = base.step(a)
+        obs, r1, _, _, info = shaped.step(a)
+        tau_r = info["tau_brake"] + info["tau_motor"]
+        v = vibration_term(tau_r, prev, rated)
+        prev = tau_r
+        assert r1 == pytest.approx(r0 - 0.5 * v, abs=1e-12)
+        total += v
+    assert total > 0.0  # the motor-only wall at K = 40 N·m/rad does buzz

@@ -1,0 +1,44 @@
+# Variant of ppo_wall_full.yaml with the brake-torque feedback of seed 000 §I.B (Dills'
+# model-based partitioner): the motor renders tau_d minus the MEASURED brake torque (drum load
+# cell) plus the agent's residual, so brake lag and brake stiction are compensated by the motor
+# and the agent only decides the brake's share f of |tau_d|. Same env, hyperparameters,
+# training distribution and held-out set as ppo_wall_full.yaml.
+# Hyperparameters, and why:
+#  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (seed 001 beta = 5),
+#    so a decision matters for ~40 decisions; gamma 0.99 gives a ~0.5 s horizon at this rate.
+#  - history 4 (20 ms): the force drop that announces a release (seed 001 δF) is a change
+#    over time, not visible in one sample.
+#  - n_steps 2048, batch 256, 10 epochs, lr 3e-4: SB3/rl-zoo defaults for continuous control;
+#    2048 decisions = ~7 episodes per rollout, enough to average over users.
+#  - log_std_init -1: exploration noise on the torque command is itself penalized.
+#  - net_arch [128, 128] tanh: 4 x 8 inputs; twice SB3's default width for the history.
+algo: ppo
+description: PPO + measured-brake feedback, brake fraction + residual motor, stiff walls, held-out users
+env:
+  id: hapticgym/HybridWall-v0
+  kwargs:
+    preset: rossa_loadcell
+    stiffness_range: [15.0, 50.0]
+    user: {press_torque: [0.05, 0.08], release_time: [0.15, 0.4], hand_scale: [0.85, 1.15]}
+algo_kwargs:
+  learning_rate: 3.0e-4
+  n_steps: 2048
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.0
+policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -1.0}
+wrappers:
+  action: {mode: brake_fraction, motor: residual, residual_scale: 0.2, measured_brake: true}
+  action_repeat: 5
+  scale_obs: true
+  history: 4
+train: {total_timesteps: 600000, seed: 0, checkpoint_freq: 50000, progress_bar: true}
+eval: {freq: 50000, episodes: 10, seed: 100000}
+heldout:
+  episodes: 30
+  seed: 900000
+  env_kwargs:
+    stiffness_range: [50.0, 80.0]
+    user: {press_torque: [0.08, 0.10], release_time: [0.08, 0.15], hand_scale: [1.15, 1.3]}
