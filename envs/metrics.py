@@ -216,10 +216,10 @@ def bandwidth(f, H, stiffness: float, f_lo: float, f_hi: float, tol_db: float = 
               tol_deg: float = 45.0) -> float:
     """Rendering bandwidth against the ideal virtual spring [Hz]: the highest frequency in
     [f_lo, f_hi] up to which |H|/K stays within ±tol_db and the phase within ±tol_deg (f_hi
-    when the whole band passes, i.e. "at least f_hi")."""
+    when the whole band passes, i.e. "at least f_hi"; 0 when already f_lo fails)."""
     f = _np.asarray(f)
     sel = (f >= f_lo) & (f <= f_hi)
-    last = float(f_lo)
+    last = 0.0
     for fi, h in zip(f[sel], _np.asarray(H)[sel]):
         mag = 20.0 * _math.log10(max(abs(h), 1e-300) / stiffness)
         ph = _math.degrees(_math.atan2(h.imag, h.real))

@@ -168,3 +168,9 @@ def test_light_imports_and_sb3_zip_policy(tmp_path):
                  "--env-kwargs", "{user: {protocol: hold, duration: 0.3}}",
                  "--out", str(out)]) == 0
     assert (out / "summary.json").exists()
+
+
+def test_bandwidth_is_zero_when_the_lowest_frequency_fails():
+    f = np.arange(0.0, 101.0)
+    H = np.full(f.shape, 3.0 + 0j)  # +9.5 dB everywhere
+    assert M.bandwidth(f, H, 1.0, 1.0, 100.0) == 0.0
