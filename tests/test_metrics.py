@@ -90,7 +90,9 @@ def test_motor_dissipation_share():
 
 
 def test_motor_only_renders_the_wall_and_brake_only_sticks():
-    env = make_env(preset="rossa_loadcell", virtual={"kind": "wall"})
+    # users pressing within the 150 mN·m motor peak and the 110 mN·m brake (seed 001 §III)
+    env = make_env(preset="rossa_loadcell", virtual={"kind": "wall"},
+                   user={"press_torque": (0.05, 0.09), "pull_torque": (0.01, 0.03)})
     rows, eps = evaluate(make_baseline("motor_only", env), env, episodes=2, seed=3, keep=True)
     s = summarize(rows)
     # current-driven motor at 1 kHz: the rendered torque follows tau_d within 1 %

@@ -22,6 +22,15 @@ R2 = DILLS.moment_arm ** 2
 USERS = list(range(1000, 1012 if FULL else 1006))
 
 
+def users(preset_name: str) -> dict:
+    """The scripted users of these checks, fixed here (independent of the env's defaults):
+    press 50-90 mN·m on the 110 mN·m brake of seed 001 (inside its rating, as in seed 001
+    Fig. 6a), pull 10-30 mN·m, scaled to other presets by their rated brake torque."""
+    s = load_preset(preset_name).brake.rated_torque / 0.110
+    return {"protocol": "press_hold_release", "approach_torque": (0.005 * s, 0.012 * s),
+            "press_torque": (0.05 * s, 0.09 * s), "pull_torque": (0.01 * s, 0.03 * s)}
+
+
 def n_per_mm(k_rot: float) -> float:
     return k_rot / R2 / 1e3
 
@@ -56,7 +65,8 @@ def test_dills_stiffness_transition_removes_the_sticky_wall_at_low_stiffness():
     rendering actively below the 20-21 N/mm transition removes them. Checked on a 2 N/mm wall:
     with the transition the brake's torque against tau_d (stiction peak) is at most half of the
     always-hybrid controller's, and the brake does not chatter."""
-    env = make_env(preset="dills_particle", virtual={"kind": "wall", "stiffness": 2e3 * R2})
+    env = make_env(preset="dills_particle", virtual={"kind": "wall", "stiffness": 2e3 * R2},
+                   user=users("dills_particle"))
     res = {}
     for tag, kw in (("transition", {}), ("always_hybrid", {"transition": (0.0, 1e-3)})):
         rows = [episode_metrics(run_episode(env, make_baseline("dills_model_based", env, **kw),
@@ -112,7 +122,7 @@ def test_seed001_deltaF_removes_the_release_stiction_of_power_flow():
     out (stiction); dF detection releases the brake. Checked on rossa_loadcell walls with the
     same users: power flow leaves users stuck or releases later; dF leaves nobody stuck and
     releases sooner on average."""
-    env = make_env(preset="rossa_loadcell", virtual={"kind": "wall"})
+    env = make_env(preset="rossa_loadcell", virtual={"kind": "wall"}, user=users("rossa_loadcell"))
     res = {n: summarize(evaluate(make_baseline(n, env), env, episodes=len(USERS),
                                  seed=USERS[0])[0]) for n in ("power_flow", "loadcell_deltaF")}
     pf, df = res["power_flow"], res["loadcell_deltaF"]
@@ -123,7 +133,8 @@ def test_seed001_deltaF_removes_the_release_stiction_of_power_flow():
           f"chatter {pf['chatter_rate']:.2f} vs {df['chatter_rate']:.2f} 1/s")
     assert df["stuck"] == 0.0
     assert pf["stuck"] > 0.0 or pf["chatter_rate"] > 2.0 * df["chatter_rate"]
-    assert df["release_delay"] < pf["release_delay"]
+    pf_delay = pf["release_delay"] if np.isfinite(pf["release_delay"]) else np.inf  # all stuck
+    assert df["release_delay"] < pf_delay
 
 
 def test_seed001_deltaF_snr_and_delay_grow_with_window():
@@ -164,7 +175,8 @@ def test_seed001_brake_released_before_the_force_changes_sign():
     input force changes sign". Checked for every user on both walls."""
     lines = []
     for K in (0.4, 0.8):
-        env = make_env(preset="rossa_loadcell", virtual={"kind": "wall", "stiffness": K})
+        env = make_env(preset="rossa_loadcell", virtual={"kind": "wall", "stiffness": K},
+                       user=users("rossa_loadcell"))
         pol = make_baseline("loadcell_deltaF", env)
         lead, early = [], 0
         for s in USERS:
@@ -187,7 +199,7 @@ def test_seed002_torque_detection_releases_later_than_measurement():
     """Seed 002 §4: torque detection "imposes an inherent delay in the transition brake/motor"
     compared with torque measurement (§3). Paired users on the rossa_mr spring: the final
     brake->motor transition comes later with detection, on average and for most users."""
-    env = make_env(preset="rossa_mr", virtual={"kind": "spring"})
+    env = make_env(preset="rossa_mr", virtual={"kind": "spring"}, user=users("rossa_mr"))
     t = {}
     for n in ("power_flow_measurement", "power_flow_detection"):
         pol = make_baseline(n, env)
@@ -206,7 +218,7 @@ def test_seed002_motor_rarely_dissipates_under_power_flow():
     the motor absorbs < 5 % of the energy the actuators absorb (motor only: all of it)."""
     out = {}
     for kind in ("spring", "wall"):
-        env = make_env(preset="rossa_mr", virtual={"kind": kind})
+        env = make_env(preset="rossa_mr", virtual={"kind": kind}, user=users("rossa_mr"))
         out[kind] = summarize(evaluate(make_baseline("power_flow", env), env, episodes=4,
                                        seed=USERS[0])[0])["motor_dissipation"]
     print(f"\n[seed 002] motor share of the dissipated energy under power flow: spring "
@@ -238,7 +250,8 @@ def test_dills_online_stiffness_estimate_tracks_unknown_walls():
     w is 0 below and 1 above the 20-21 N/mm transition."""
     for k_mm, w_expected in ((5.0, 0.0), (25.0, 1.0), (40.0, 1.0)):
         env = make_env(preset="dills_particle",
-                       virtual={"kind": "wall", "stiffness": k_mm * 1e3 * R2})
+                       virtual={"kind": "wall", "stiffness": k_mm * 1e3 * R2},
+                       user=users("dills_particle"))
         pol = make_baseline("dills_model_based", env)
         obs, _ = env.reset(seed=1000)
         pol.reset()
