@@ -9,7 +9,6 @@ STAMP  := $(VENV)/.installed
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
-	$(PIP) install --quiet --upgrade pip
 
 # Reinstall when the dependency declaration or the constraints change.
 $(STAMP): $(PY) pyproject.toml constraints.txt
