@@ -65,7 +65,7 @@ def case_values(preset: DevicePreset, hidden, rng: np.random.Generator, rig: str
         elif h == "viscous_damping":
             v["mechanics.viscous_damping"] = T / 15.0 * rng.uniform(0.08, 0.2)
         elif h == "dahl_hysteresis":
-            v["brake.dahl_stiffness"] = T / _lu(rng, 0.003, 0.012)
+            v["brake.dahl_stiffness"] = T / _lu(rng, 0.004, 0.015)
             extra["dahl_alpha"] = float(rng.uniform(0.6, 1.6))
         elif h == "electrical_lag":
             v["brake.coil_time_constant"] = _lu(rng, 0.01, 0.08)
@@ -103,19 +103,30 @@ def make_case(rig: str, hidden, seed: int, duration: float, preset_name: str | N
         base = DEVICE_BASE
         rec = simulate_device_measurement(gen, base + tuple(hidden), vals, duration=duration,
                                           seed=seed)
-    return rec, preset, base, vals
+    return rec, preset, base, vals, gen
+
+
+def oracle_gap(cal: Calibration, gen: DevicePreset, effects, vals: dict) -> float:
+    """Held-out NRMSE of the *true* model through the fitting path (same inputs, same
+    dequantised angle, one step per sample): the floor a perfect fit reaches on this recording,
+    noise plus what encoder quantisation and sampling leave."""
+    m = type(cal.model)(gen, cal.rec)
+    r = m.simulate(effects, vals) - m.measured
+    return float(np.sqrt(np.mean(r[cal.ho] ** 2)) / cal.norm_ho)
 
 
 def run_case(rig: str, hidden, seed: int, duration: float, workers: int = 1,
              preset_name: str | None = None) -> dict:
     t0 = time.perf_counter()
-    rec, preset, base, _ = make_case(rig, hidden, seed, duration, preset_name)
+    rec, preset, base, vals, gen = make_case(rig, hidden, seed, duration, preset_name)
     cal = Calibration(rec, preset, base_effects=base, workers=workers, progress=False)
     rep = cal.run()
+    floor = oracle_gap(cal, gen, tuple(base) + tuple(hidden), vals)
     return {"rig": rig, "preset": preset.name, "hidden": "+".join(hidden) or "none",
             "seed": seed, "named": "+".join(rep["missing_effects"]) or "none",
             "gap_before": rep["gap_before"], "gap_after": rep["gap_after"],
-            "noise_floor": rep["noise_floor"], "seconds": time.perf_counter() - t0}
+            "noise_floor": rep["noise_floor"], "oracle_gap": floor,
+            "seconds": time.perf_counter() - t0}
 
 
 def cases(rig: str, seeds: int) -> list[tuple]:
@@ -175,8 +186,8 @@ def main(argv=None) -> int:
         with open(path) as fh:
             done = [dict(r) for r in csv.DictReader(fh)]
         for r in done:
-            for k in ("gap_before", "gap_after", "noise_floor", "seconds"):
-                r[k] = float(r[k])
+            for k in ("gap_before", "gap_after", "noise_floor", "oracle_gap", "seconds"):
+                r[k] = float(r[k]) if r.get(k) not in (None, "") else float("nan")
             r["seed"] = int(r["seed"])
     key = {(r["rig"], r["hidden"], r["seed"]) for r in done}
     rigs = ("brake", "device") if a.rig == "both" else (a.rig,)
@@ -184,7 +195,7 @@ def main(argv=None) -> int:
     todo = [c for rg in rigs for c in cases(rg, nseeds[rg])
             if (c[0], "+".join(c[1]) or "none", c[2]) not in key]
     fields = ["rig", "preset", "hidden", "seed", "named", "gap_before", "gap_after",
-              "noise_floor", "seconds"]
+              "noise_floor", "oracle_gap", "seconds"]
     new = not path.exists()
     with open(path, "a", newline="") as fh, ProcessPoolExecutor(a.workers) as ex:
         w = csv.DictWriter(fh, fieldnames=fields)
@@ -212,6 +223,8 @@ def main(argv=None) -> int:
                                          for r in rs if r["hidden"] != "none"] or [0])),
             "gap_after_over_floor_median": float(np.median(
                 [r["gap_after"] / r["noise_floor"] for r in rs])),
+            "gap_after_over_oracle_median": float(np.nanmedian(
+                [r["gap_after"] / r["oracle_gap"] for r in rs] or [np.nan])),
             "seconds_mean": float(np.mean([r["seconds"] for r in rs])),
         }
     md = ["# Calibration confusion matrix", "",
@@ -224,7 +237,8 @@ def main(argv=None) -> int:
                f"single effect named correctly: {100 * s['single_correct']:.0f} %; nothing "
                f"hidden -> none: {100 * s['none_correct']:.0f} %; pairs both found: "
                f"{100 * s['pairs_correct']:.0f} %; gap halved: {100 * s['gap_halved']:.0f} %; "
-               f"median gap after / noise floor: {s['gap_after_over_floor_median']:.2f}; "
+               f"median gap after / noise floor: {s['gap_after_over_floor_median']:.2f}, "
+               f"/ true-model gap: {s['gap_after_over_oracle_median']:.2f}; "
                f"{s['seconds_mean']:.1f} s per case (1 process each, {a.workers} in "
                "parallel).", ""]
     (out / "confusion.md").write_text("\n".join(md))

@@ -117,8 +117,9 @@ def load_csv(path: str | Path, rig: str) -> Recording:
     try:
         text = path.read_text()
     except (OSError, UnicodeDecodeError) as exc:
-        why = exc.strerror if isinstance(exc, OSError) else "not a text file"
-        raise ConfigError(f"{path}: cannot read: {why}") from None
+        if isinstance(exc, UnicodeDecodeError):
+            raise ConfigError(f"{path}: not a CSV (not a text file)") from None
+        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
     lines = text.splitlines()
     if not lines or not lines[0].strip():
         raise ConfigError(f"{path}: empty file, expected a CSV with a header row")

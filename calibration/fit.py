@@ -22,7 +22,7 @@ from scipy.optimize import least_squares
 EFFECT_PARAMS: dict[str, tuple[str, ...]] = {
     "coulomb_drag": ("brake.drag_torque",),
     "viscous_damping": ("mechanics.viscous_damping",),
-    "dahl_hysteresis": ("brake.dahl_stiffness",),
+    "dahl_hysteresis": ("brake.dahl_stiffness", "brake.dahl_alpha"),  # size first, then shape
     "electrical_lag": ("brake.coil_time_constant",),
     "magnetic_hysteresis": ("brake.magnetic_hysteresis_width",),
     "backlash": ("brake.backlash",),
@@ -106,6 +106,8 @@ def param_spec(key: str, s: Scales) -> ParamSpec:
         lens = geom(max(q, 1e-5), 0.1, 6)
         return ParamSpec(key, True, T / 0.3, T / (0.1 * q), tuple(T / x for x in lens), 1.0,
                          2 * q)
+    if key == "brake.dahl_alpha":  # shape only: no significance floor of its own
+        return ParamSpec(key, True, 0.3, 4.0, (1.0,), 1.0, 0.0)
     if key == "brake.coil_time_constant":
         return ParamSpec(key, True, dt / 4, max(3.0, s.duration / 5), geom(2 * dt, 0.5, 6), 1.0,
                          dt)

@@ -12,7 +12,8 @@ import numpy as np
 
 UNITS = {
     "brake.rated_torque": "N·m", "brake.qs_a1": "", "brake.qs_a2": "",
-    "brake.drag_torque": "N·m", "brake.dahl_stiffness": "N·m/rad",
+    "brake.drag_torque": "N·m", "brake.dahl_stiffness": "N·m/rad", "brake.dahl_alpha": "",
+    "mechanics.inertia": "kg·m²",
     "brake.coil_time_constant": "s", "brake.magnetic_hysteresis_width": "of rated torque",
     "brake.backlash": "rad", "brake.transport_delay": "s",
     "mechanics.viscous_damping": "N·m·s/rad", "sensors.torque_sensor_offset": "N·m",

@@ -124,7 +124,7 @@ def preset_values(preset: DevicePreset) -> dict[str, float]:
     return {
         "brake.rated_torque": b.rated_torque, "brake.qs_a1": b.qs_poly[0],
         "brake.qs_a2": b.qs_poly[1], "brake.drag_torque": b.drag_torque,
-        "brake.dahl_stiffness": b.dahl_stiffness, "brake.coil_time_constant":
+        "brake.dahl_stiffness": b.dahl_stiffness, "brake.dahl_alpha": b.dahl_alpha, "brake.coil_time_constant":
         b.coil_time_constant if b.coil_model == "first_order" else
         b.coil_inductance / (b.coil_resistance + b.amp_kp),
         "brake.magnetic_hysteresis_width": b.magnetic_hysteresis_width,
@@ -221,7 +221,8 @@ class DeviceRigModel:
     Replaying ``tau_ext`` open loop through :class:`HybridDevice` is ill-conditioned on this
     rig: a brake that sticks and slips turns a 1 % torque error into an arbitrary angle error.
     The model therefore predicts the *external torque* the measured motion needs, Newton's law
-    on the shaft ``tau_ext = J alpha + b omega + f_brake - tau_motor``, with ``f_brake`` from
+    on the shaft ``tau_ext = J alpha + b omega + f_brake - tau_motor`` (both sides through
+    the zero-phase kernel that smooths ``alpha``), with ``f_brake`` from
     :meth:`Brake.prescribed_torque` on the measured angle (as on the brake rig), ``tau_motor``
     from :class:`DCMotor` with the recorded command (its current loop, saturation, cogging),
     ``b`` from :class:`MechanicsParams` (``viscous_damping``) and ``J`` (``mechanics.inertia``,
@@ -241,7 +242,12 @@ class DeviceRigModel:
         self.omega = smooth_velocity(self.theta, rec.dt, half=5)
         self.alpha = smooth_velocity(self.omega, rec.dt, half=5)
         self.i_cmd = rec["brake_current_cmd"]
-        self.measured = rec["tau_ext"]
+        # alpha is a doubly smoothed second difference: compare the whole Newton balance
+        # through the same (triangular, zero-phase) smoothing kernel K
+        self.kernel = np.convolve(np.ones(11), np.ones(11)) / 121.0
+        self.noise_gain = float(np.sqrt(np.sum(self.kernel ** 2)))
+        self.raw_measured = rec["tau_ext"]
+        self.measured = self.smooth(rec["tau_ext"])
         self.rated_current = max(preset.brake.rated_current, float(np.max(self.i_cmd)))
         cpr = preset.sensors.counts_per_rev
         q = 2 * math.pi / cpr if cpr else 1e-4
@@ -287,8 +293,11 @@ class DeviceRigModel:
             tm = 0.0
             for _ in range(sub):
                 tm += mt(h, w, th)
-            out[k] = J * alpha[k] + b * w + f - tm / sub
-        return np.asarray(out)
+            out[k] = b * w + f - tm / sub
+        return J * self.alpha + self.smooth(np.asarray(out))
+
+    def smooth(self, x: np.ndarray) -> np.ndarray:
+        return np.convolve(x, self.kernel, mode="same")
 
 
 def torque_scale(rec: Recording) -> float:

@@ -195,13 +195,13 @@ class Calibration:
     def noise_floor(self) -> float:
         """Held-out NRMSE a perfect model would reach: robust estimate of the white measurement
         noise from first differences (MAD), over the held-out normaliser."""
-        y = self.model.measured
+        y = getattr(self.model, "raw_measured", self.model.measured)
         d = np.diff(y)
         sig = 1.4826 * float(np.median(np.abs(d - np.median(d)))) / math.sqrt(2)
         if sig == 0:  # quantised, nearly noiseless: the ADC step
             nz = np.abs(d[d != 0])
             sig = float(nz.min()) / math.sqrt(12) if nz.size else 0.0
-        return sig / self.norm_ho
+        return sig * getattr(self.model, "noise_gain", 1.0) / self.norm_ho
 
     def analysis(self, fit: Fit) -> dict:
         rec = self.rec
@@ -260,7 +260,7 @@ class Calibration:
         ratio = new.sse_train / cur.sse_train if cur.sse_train > 0 else 1.0
         dbic = ne * math.log(max(ratio, 1e-300)) + dk * math.log(ne)
         sig = {}
-        for k in EFFECT_PARAMS.get(name, ()):
+        for k in EFFECT_PARAMS.get(name, ())[:1]:  # the effect's size (shape params follow)
             sp = param_spec(k, self.scales)
             mag = sp.magnitude(new.values[k], self.T)
             t = new.t_stats.get(k, 0.0)

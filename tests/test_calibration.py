@@ -1,0 +1,232 @@
+"""Calibration workflow (issue 7): data validation, the CLI, and the proof on simulated data with
+hidden effects.
+
+The proof runs short recordings (8 s) by default: one case per library effect on the brake rig,
+nothing hidden, one two-effect case and one device-rig case. With ``HAPTICGYM_FULL=1`` the slow
+tests run several seeds per effect on both rigs and check the >= 90 % rates of the issue (the
+published matrix comes from ``python -m hapticgym.calibration.confusion``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from hapticgym.agents.cli import main as cli_main
+from hapticgym.calibration.confusion import correct, run_case
+from hapticgym.calibration.data import COLUMNS, from_arrays, load_csv, write_csv
+from hapticgym.calibration.rigs import BrakeRigModel, dequantize
+from hapticgym.calibration.workflow import LIBRARY
+from hapticgym.envs.device.brake import Brake, BrakeParams
+from hapticgym.envs.presets import load_preset
+from hapticgym.envs.validation import ConfigError
+
+FULL = bool(os.environ.get("HAPTICGYM_FULL"))
+SHORT = 8.0  # s of recording in the default proof
+
+
+# ------------------------------------------------------------------ data format
+def _brake_csv(path, n=1000, **override):
+    t = np.arange(n) * 1e-3
+    cols = {"t": t, "theta": np.sin(t), "brake_current_cmd": np.full(n, 0.1),
+            "tau_brake": np.full(n, 0.01)}
+    cols.update(override)
+    names = list(cols)
+    with open(path, "w") as fh:
+        fh.write(",".join(names) + "\n")
+        for row in zip(*(cols[c] for c in names)):
+            fh.write(",".join(repr(float(x)) for x in row) + "\n")
+    return path
+
+
+def test_csv_round_trip(tmp_path):
+    p = _brake_csv(tmp_path / "a.csv", extra=np.ones(1000))
+    rec = load_csv(p, "brake")
+    assert rec.n == 1000 and abs(rec.dt - 1e-3) < 1e-12
+    write_csv(tmp_path / "b.csv", rec)
+    back = load_csv(tmp_path / "b.csv", "brake")
+    for c in COLUMNS["brake"]:
+        np.testing.assert_allclose(back[c], rec[c], rtol=1e-8, atol=1e-12)
+
+
+@pytest.mark.parametrize("case, needle", [
+    ("missing", "missing column 'tau_brake'"),
+    ("nan", "row 12: column 'theta' is NaN"),
+    ("time", "row 7: time t does not increase"),
+    ("few", "too few samples"),
+    ("binary", "not a CSV"),
+    ("text", "row 4: column 'tau_brake': not a number"),
+])
+def test_bad_data_exit_2_one_line_nothing_written(tmp_path, capsys, case, needle):
+    p = tmp_path / "bad.csv"
+    n = 1000
+    if case == "missing":
+        t = np.arange(n) * 1e-3
+        p.write_text("t,theta,brake_current_cmd\n" + "".join(f"{x},0,0\n" for x in t))
+    elif case == "nan":
+        th = np.zeros(n)
+        th[10] = np.nan
+        _brake_csv(p, theta=th)
+    elif case == "time":
+        t = np.arange(n) * 1e-3
+        t[5] = t[4]
+        _brake_csv(p, t=t)
+    elif case == "few":
+        _brake_csv(p, n=50)
+    elif case == "binary":
+        p.write_bytes(b"\x89PNG\r\n\x1a\n\x00\x00\x00")
+    elif case == "text":
+        _brake_csv(p)
+        lines = p.read_text().splitlines()
+        lines[3] = ",".join(lines[3].split(",")[:3] + ["abc"])
+        p.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "out"
+    rc = cli_main(["calibrate", "--data", str(p), "--rig", "brake", "--preset",
+                   "rossa_loadcell", "--out", str(out), "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2
+    assert len(err) == 1 and needle in err[0], err
+    assert not out.exists()
+
+
+def test_unknown_effect_and_unobservable_candidate(tmp_path):
+    rec = from_arrays("device", t=np.arange(1000) * 1e-3, tau_ext=np.zeros(1000),
+                      motor_cmd=np.zeros(1000), brake_current_cmd=np.zeros(1000),
+                      theta=np.zeros(1000))
+    from hapticgym.calibration.workflow import Calibration
+    p = load_preset("rossa_loadcell")
+    with pytest.raises(ConfigError, match="unknown effect 'stickiness'"):
+        Calibration(rec, p, base_effects=["stickiness"])
+    with pytest.raises(ConfigError, match="does not show in device-rig data"):
+        Calibration(rec, p, candidates=["sensor_offset"])
+
+
+# ------------------------------------------------------------------ physics reuse
+def test_command_current_is_the_delay_queue_of_command():
+    """Brake.command(torque) == command_current(current_for_torque(torque)), delay included."""
+    p = BrakeParams(transport_delay=0.003, effects=("transport_delay",))
+    a, b = Brake(p, 1e-3), Brake(p, 1e-3)
+    seq = [0.0, 0.05, 0.11, 0.02, 0.07, 0.0, 0.09]
+    got_a, got_b = [], []
+    for x in seq:
+        a.command(x)
+        b.command_current(b.current_for_torque(x))
+        got_a.append(a.current_cmd)
+        got_b.append(b.current_cmd)
+    assert got_a == got_b
+    # three ticks late: tick k carries the command of tick k - 3
+    assert got_a[:4] == [0.0] * 4
+    assert got_a[4] == pytest.approx(a.current_for_torque(seq[1]))
+
+
+def test_ideal_coulomb_base_model_opposes_motion_and_holds_when_stuck():
+    """No effect on: |tau| = quasi-static level of the current, sign opposing the motion, last
+    value (clipped to capacity) held while the shaft is at rest."""
+    n = 3000
+    t = np.arange(n) * 1e-3
+    w = np.where(t < 1.0, 1.0, np.where(t < 2.0, 0.0, -1.0))
+    theta = np.concatenate([[0.0], np.cumsum(w[:-1]) * 1e-3])
+    i = np.where((t > 1.3) & (t < 2.0), 0.1, 0.2)  # current lowered while stuck
+    rec = from_arrays("brake", t=t, theta=theta, brake_current_cmd=i, tau_brake=np.zeros(n))
+    p = load_preset("rossa_loadcell")
+    m = BrakeRigModel(p, rec)
+    y = m.simulate((), {"brake.rated_torque": 0.1, "brake.qs_a1": 1.0, "brake.qs_a2": 0.0})
+    x = i / m.rated_current
+    level = 0.1 * x
+    assert np.allclose(y[100:950], level[100:950])          # sliding +: +level
+    assert np.allclose(y[1050:1250], y[1000])               # stuck: held
+    assert np.allclose(y[1400:1950], 0.1 * 0.1 / m.rated_current)  # clipped to the capacity
+    assert np.allclose(y[2100:], -level[2100:])             # sliding -: -level
+
+
+def test_dequantize_dates_a_crisp_reversal_within_a_count_period():
+    dt, v, q = 1e-3, 0.3, 2 * np.pi / 8192
+    t = np.arange(400) * dt
+    true = v * np.minimum(t, 0.2) - v * np.maximum(t - 0.2, 0)
+    meas = np.round(true / q) * q
+    est = dequantize(meas, dt)
+    k_true = 200
+    k_est = int(np.argmax(est))
+    assert abs(k_est - k_true) <= int(np.ceil(q / v / dt)) + 1
+    assert np.max(np.abs(est - true)) <= q
+
+
+# ------------------------------------------------------------------ the proof
+def _check(row, hidden):
+    assert correct(row), f"hidden {hidden}, named {row['named']}"
+    if hidden:
+        assert row["gap_after"] <= 0.5 * row["gap_before"], row
+    # close to the floor: within 20 % of the true model's own held-out gap (noise + what the
+    # encoder quantisation leaves), and never above twice the white-noise floor + that
+    assert row["gap_after"] <= 1.2 * row["oracle_gap"] + 0.1 * row["noise_floor"], row
+
+
+@pytest.mark.parametrize("effect", LIBRARY)
+def test_brake_rig_names_the_hidden_effect(effect):
+    row = run_case("brake", (effect,), seed=0, duration=SHORT)
+    _check(row, (effect,))
+
+
+def test_brake_rig_nothing_hidden_reports_none():
+    row = run_case("brake", (), seed=1, duration=SHORT)
+    _check(row, ())
+    assert row["named"] == "none"
+
+
+def test_brake_rig_two_hidden_effects_found_in_turn():
+    row = run_case("brake", ("electrical_lag", "sensor_offset"), seed=0, duration=SHORT)
+    _check(row, ("electrical_lag", "sensor_offset"))
+
+
+def test_device_rig_names_the_hidden_effect():
+    row = run_case("device", ("coulomb_drag",), seed=0, duration=SHORT)
+    _check(row, ("coulomb_drag",))
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not FULL, reason="full matrix: set HAPTICGYM_FULL=1")
+@pytest.mark.parametrize("rig", ["brake", "device"])
+def test_full_rates(rig):
+    """>= 90 % right per effect, >= 90 % 'none' with nothing hidden, over 10 seeds."""
+    from hapticgym.calibration.confusion import cases
+
+    rows = [run_case(r, h, s, 20.0) for r, h, s in cases(rig, 10)]
+    by = {}
+    for r in rows:
+        by.setdefault(r["hidden"], []).append(correct(r))
+    for h, oks in by.items():
+        assert np.mean(oks) >= 0.9, (h, oks)
+
+
+# ------------------------------------------------------------------ the command
+def test_cli_excitation_then_calibrate_writes_the_report(tmp_path):
+    csv_path = tmp_path / "rig.csv"
+    r = subprocess.run([sys.executable, "-m", "hapticgym.agents", "excitation", "--duration",
+                        "6", "--simulate", "--effects",
+                        "torque_saturation,sensor_lowpass,sensor_offset",
+                        "--out", str(csv_path), "--seed", "2"],
+                       capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    out = tmp_path / "cal"
+    r = subprocess.run([sys.executable, "-m", "hapticgym.agents", "calibrate", "--data",
+                        str(csv_path), "--rig", "brake", "--preset", "rossa_loadcell",
+                        "--base-effects", "torque_saturation,sensor_lowpass", "--candidates",
+                        "coulomb_drag,sensor_offset", "--out", str(out), "--workers", "1"],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert "sensor_offset" in r.stdout
+    rep = json.loads((out / "report.json").read_text())
+    for key in ("missing_effects", "parameters", "gap_before", "gap_after", "regions"):
+        assert key in rep
+    assert rep["missing_effects"] == ["sensor_offset"]
+    # the preset's pretension is 0.004 N·m (configs/devices/rossa_loadcell.yaml)
+    assert abs(rep["parameters"]["sensors.torque_sensor_offset"] - 0.004) < 0.001
+    assert rep["gap_after"] < 0.5 * rep["gap_before"]
+    assert (out / "report.md").read_text().startswith("# Calibration report")
+    for png in ("fit_before_after.png", "residual.png"):
+        assert (out / png).stat().st_size > 1000
