@@ -139,11 +139,13 @@ class PolicyParams:
 class ActionParams:
     """Action parameterization (see :class:`hapticgym.agents.wrappers.PartitionAction`)."""
 
-    mode: str = param("raw", choices=("raw", "brake_fraction"),
-                      src="raw: env action; brake_fraction: a0 -> share of |tau_d| to the brake")
+    mode: str = param("raw", choices=("raw", "brake_fraction", "baseline_residual"),
+                      src="raw: env action; brake_fraction: a0 -> share of |tau_d| to the "
+                      "brake; baseline_residual: baseline's action + residual_scale * a")
+    baseline: str = param("loadcell_deltaF", src="baseline_residual: the published partitioner")
     motor: str = param("complement", choices=("complement", "residual"),
                        src="brake_fraction: motor = (1-f) tau_d (+ a1 * residual_scale)")
-    residual_scale: float = param(0.2, "", 0.0, 1.0, "residual motor share of max torque")
+    residual_scale: float = param(0.2, "", 0.0, 2.0, "residual share of the action range")
     measured_brake: bool = param(False, src="motor = tau_d - measured brake torque (needs the "
                                  "brake torque sensor in the observation)")
 

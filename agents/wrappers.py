@@ -6,6 +6,7 @@ Applied by :func:`wrap_env` in this fixed order (innermost first), each optional
 |----------------------|---------------------------|--------------|
 | `PartitionAction`    | `wrappers.action.mode`    | `brake_fraction`: a0 in [-1, 1] -> f = (a0+1)/2; brake request f·abs(tau_d), motor (1-f)·tau_d (+ a1·residual_scale·max motor torque if `motor: residual`; or tau_d - measured brake torque if `measured_brake`). The device physics still decides what the brake does: a stuck brake at release is stiction the agent must learn to avoid. |
 | `VibrationPenalty`   | `wrappers.vibration_penalty` | training reward only: minus w·((tau_r,t - tau_r,t-1)/rated brake torque)^2 per tick, from the privileged `info` torques; the env's reward has no term for a handle that buzzes against a stiff wall (motor-only scores ~60-130 per episode at K = 15-50 N·m/rad, the load-cell baseline 0.2-40) |
+| `PartitionAction`    | `wrappers.action.mode: baseline_residual` | residual RL on a published partitioner (`action.baseline`, e.g. `loadcell_deltaF`): env action = the baseline's action + `residual_scale`·a, clipped; a = 0 is the baseline |
 | `ActionRepeat`       | `wrappers.action_repeat`  | hold each agent action for k control ticks, rewards summed (shorter horizon) |
 | `CurriculumWrapper`  | `wrappers.curriculum`     | draw the episode's wall stiffness from the soft end of the env's `stiffness_range`, widening (in log K) from `start_fraction` of the range to all of it over `steps` env steps |
 | `ScaleObservation`   | `wrappers.scale_obs`      | divide each SI field by its device scale (torques by the larger actuator rating, currents by their limits, omega by 10 rad/s); clip to ±10 |
@@ -62,6 +63,9 @@ class Partition:
         self.to_action = commands_to_action
         self.tm = preset.motor.max_output_torque
 
+    def reset(self) -> None:
+        pass
+
     def __call__(self, a: np.ndarray, raw_obs: np.ndarray) -> np.ndarray:
         a = np.clip(np.asarray(a, dtype=np.float64).reshape(-1), -1.0, 1.0)
         tau_d = float(raw_obs[self.i_tau])
@@ -75,6 +79,36 @@ class Partition:
             motor += float(a[1]) * self.p.residual_scale * self.tm
         ab, am = self.to_action(brake, motor, self.preset)
         return np.array([ab, am], dtype=np.float32)
+
+
+class BaselineResidual:
+    """Agent action -> env action as a residual on a published partitioner: the baseline's own
+    env action (with its internal state, e.g. the delta-F window) plus ``residual_scale`` x
+    the agent's action, clipped to [-1, 1]. A zero agent action is the baseline itself."""
+
+    def __init__(self, fields: tuple[str, ...], preset, params):
+        from hapticgym.baselines import baseline_class
+
+        self.base = baseline_class(params.baseline)(preset, fields)
+        self.scale = params.residual_scale
+
+    def reset(self) -> None:
+        self.base.reset()
+
+    def __call__(self, a: np.ndarray, raw_obs: np.ndarray) -> np.ndarray:
+        a = np.clip(np.asarray(a, dtype=np.float64).reshape(-1), -1.0, 1.0)
+        b, _ = self.base.predict(np.asarray(raw_obs))
+        out = np.clip(np.asarray(b, dtype=np.float64) + self.scale * a, -1.0, 1.0)
+        return out.astype(np.float32)
+
+
+def make_partition(fields: tuple[str, ...], preset, params):
+    """The action transform of ``wrappers.action`` (None for raw actions)."""
+    if params.mode == "brake_fraction":
+        return Partition(fields, preset, params)
+    if params.mode == "baseline_residual":
+        return BaselineResidual(fields, preset, params)
+    return None
 
 
 def obs_scales(fields: tuple[str, ...], preset) -> np.ndarray:
@@ -107,17 +141,19 @@ class History:
 
 # ----------------------------------------------------------------------------------- wrappers
 class PartitionAction(gym.Wrapper):
-    """Brake-fraction action parameterization (see module table). Action: Box[-1, 1]^2."""
+    """Brake-fraction or baseline-residual action parameterization (see module table).
+    Action: Box[-1, 1]^2."""
 
     def __init__(self, env: gym.Env, params):
         super().__init__(env)
         preset, fields = _unwrapped_contract(env, "action")
-        self.partition = Partition(fields, preset, params)
+        self.partition = make_partition(fields, preset, params)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
         self._obs = None
 
     def reset(self, **kw):
         obs, info = self.env.reset(**kw)
+        self.partition.reset()
         self._obs = obs
         return obs, info
 
@@ -250,7 +286,7 @@ class CurriculumWrapper(gym.Wrapper):
 
 def wrap_env(env: gym.Env, wp) -> gym.Env:
     """Apply the configured wrappers (``WrapperParams``) in the documented order."""
-    if wp.action.mode == "brake_fraction":
+    if wp.action.mode in ("brake_fraction", "baseline_residual"):
         env = PartitionAction(env, wp.action)
     elif wp.action.measured_brake or wp.action.motor != "complement":
         raise ConfigError("wrappers: action: motor/measured_brake apply to mode brake_fraction")
@@ -290,14 +326,15 @@ class AgentPolicy:
                 raise ConfigError(f"{name}: the env does not measure {', '.join(missing)} "
                                   f"(trained on {', '.join(fields)})")
             self.select = np.array([list(env_fields).index(f) for f in fields])
-        self.partition = Partition(fields, preset, wp.action) \
-            if wp.action.mode == "brake_fraction" else None
+        self.partition = make_partition(fields, preset, wp.action)
         self.scale = obs_scales(fields, preset) if wp.scale_obs else None
         self.hist = History(wp.history) if wp.history > 1 else None
         self.recurrent = hasattr(model, "policy") and "Recurrent" in type(model.policy).__name__
         self.reset()
 
     def reset(self) -> None:
+        if self.partition is not None:
+            self.partition.reset()
         self._started = False
         self._tick = 0
         self._agent_action = None

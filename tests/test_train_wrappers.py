@@ -34,6 +34,8 @@ class _Record(gym.Wrapper):
      "history": 4},
     {"action": {"mode": "raw"}, "history": 3},
     {"action": {"mode": "brake_fraction", "measured_brake": True}, "action_repeat": 2},
+    {"action": {"mode": "baseline_residual", "baseline": "loadcell_deltaF"}, "history": 2,
+     "action_repeat": 3, "vibration_penalty": 0.01},
 ])
 def test_agent_policy_on_bare_env_matches_wrapped_env(wrappers):
     cfg = config_from_mapping({"algo": "ppo", "env": {"id": "hapticgym/HybridWall-v0",
@@ -139,3 +141,22 @@ def test_vibration_penalty_shapes_only_the_training_reward():
         assert r1 == pytest.approx(r0 - 0.5 * v, abs=1e-12)
         total += v
     assert total > 0.0  # the motor-only wall at K = 40 N·m/rad does buzz
+
+
+def test_zero_residual_is_the_baseline():
+    from hapticgym.agents.wrappers import BaselineResidual
+    from hapticgym.baselines import make_baseline
+
+    env = gym.make("hapticgym/HybridWall-v0", stiffness_range=[40.0, 40.0])
+    u = env.unwrapped
+    res = BaselineResidual(u.obs_fields, u.preset, ActionParams(mode="baseline_residual",
+                                                                residual_scale=0.3))
+    ref = make_baseline("loadcell_deltaF", env)
+    obs, _ = env.reset(seed=2)
+    res.reset()
+    ref.reset()
+    for _ in range(600):
+        a = res(np.zeros(2), obs)
+        np.testing.assert_array_equal(a, ref.predict(obs)[0])
+        obs, *_ = env.step(a)
+    assert res(np.array([1.0, -1.0]), obs)[1] <= ref.predict(obs)[0][1]
