@@ -24,13 +24,11 @@ import csv
 import dataclasses
 import json
 import math
-import os
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
-
 from hapticgym.envs.presets import DevicePreset, load_preset
 
 from .excitation import simulate_brake_measurement, simulate_device_measurement

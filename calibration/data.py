@@ -41,7 +41,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-
 from hapticgym.envs.validation import ConfigError
 
 COLUMNS: dict[str, tuple[str, ...]] = {
@@ -130,7 +129,7 @@ def load_csv(path: str | Path, rig: str) -> Recording:
     missing = [c for c in need if c not in header]
     if missing:
         raise ConfigError(f"{path}: missing column {missing[0]!r} (rig {rig} needs "
-                          + ", ".join(need) + f"; header has " + ", ".join(header[:8]) + ")")
+                          + ", ".join(need) + "; header has " + ", ".join(header[:8]) + ")")
     idx = {c: header.index(c) for c in need}
     rows = [r for r in csv.reader(lines[1:])]
     out = {c: np.empty(len(rows)) for c in need}

@@ -29,7 +29,6 @@ import dataclasses
 import math
 
 import numpy as np
-
 from hapticgym.envs.presets import DevicePreset
 
 from .data import Recording, from_arrays
@@ -45,13 +44,13 @@ def brake_excitation(duration: float = 20.0, rate: float = 1000.0, rated_current
     rng = np.random.default_rng(seed)
     dt = 1.0 / rate
     I = rated_current
-    j = lambda lo=0.85, hi=1.15: float(rng.uniform(lo, hi))  # noqa: E731
+    j = lambda lo=0.85, hi=1.15: float(rng.uniform(lo, hi))
     w_parts: list[np.ndarray] = []  # angular velocity per sample
     i_parts: list[np.ndarray] = []
     scale = duration / 20.0
 
     def seg(T, w, i):
-        n = max(1, int(round(T * scale / dt)))
+        n = max(1, round(T * scale / dt))
         w_parts.append(np.broadcast_to(w, n).astype(float) if np.ndim(w) == 0 else w)
         i_parts.append(np.broadcast_to(i, n).astype(float) if np.ndim(i) == 0 else i)
 
@@ -61,7 +60,7 @@ def brake_excitation(duration: float = 20.0, rate: float = 1000.0, rated_current
         per = T_total / len(amps)
         for A in amps:
             v = float(np.clip(8.0 * A, 0.3, 2.0))
-            n = max(4, int(round(per * scale / dt)))
+            n = max(4, round(per * scale / dt))
             tt = np.arange(n) * dt
             ph = (tt * v / A + 1.0) % 4.0  # position along the triangle, in units of A
             w_parts.append(np.where(ph < 2.0, v, -v))
@@ -78,12 +77,12 @@ def brake_excitation(duration: float = 20.0, rate: float = 1000.0, rated_current
     for k, lv in enumerate(levels):
         seg(0.35 if k % 3 else 0.6, w1 if k < 5 else -w1, lv * I * j(0.95, 1.05))
     # slow current triangle at constant speed
-    n = int(round(2.5 * scale / dt))
+    n = round(2.5 * scale / dt)
     tri = np.concatenate([np.linspace(0, I, n // 2), np.linspace(I, 0, n - n // 2)])
     seg(2.5, np.full(n, -0.6 * j()), tri)
     # speed sweep at a constant and at zero current
     for lv, T in ((0.5 * I * j(0.9, 1.1), 3.0), (0.0, 1.5)):
-        n = int(round(T * scale / dt))
+        n = round(T * scale / dt)
         s = np.sin(np.linspace(0, 2 * np.pi, n))
         seg(T, max_speed * j(0.7, 1.0) * s, np.full(n, lv))
     # rest with current steps (stuck: the friction holds its value)
@@ -143,7 +142,7 @@ def device_excitation(duration: float = 20.0, rate: float = 1000.0, rated_curren
     :func:`simulate_device_measurement`)."""
     rng = np.random.default_rng(seed)
     dt = 1.0 / rate
-    n = int(round(duration / dt))
+    n = round(duration / dt)
     t = np.arange(n) * dt
     f = np.array([0.3, 0.7, 1.3, 2.9]) * rng.uniform(0.9, 1.1, 4)
     a = np.array([0.6, 0.2, 0.06, 0.02])

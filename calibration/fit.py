@@ -70,7 +70,7 @@ class Scales:
     J: float = 1e-4  # preset rotor inertia [kg·m²] (device rig)
 
     @classmethod
-    def from_model(cls, model, T: float) -> "Scales":
+    def from_model(cls, model, T: float) -> Scales:
         cpr = model.preset.sensors.counts_per_rev
         th = model.rec["theta"]
         dq = np.abs(np.diff(th))
@@ -116,7 +116,7 @@ def param_spec(key: str, s: Scales) -> ParamSpec:
     if key == "brake.backlash":
         # dense grid: the SSE is a sum of steps in the dead band (each reversal switches late)
         hi = 0.06
-        n = int(math.ceil(math.log(hi / (2 * q)) / math.log(1.2))) + 1
+        n = math.ceil(math.log(hi / (2 * q)) / math.log(1.2)) + 1
         return ParamSpec(key, False, 0.0, 0.3, geom(2 * q, hi, max(n, 2)), q, 2 * q,
                          smooth=False)
     if key == "brake.transport_delay":
@@ -138,7 +138,7 @@ def tau_int(r: np.ndarray, max_lag: int = 2000) -> float:
     n = len(r)
     if n < 4 or not np.any(r):
         return 1.0
-    m = 1 << int(math.ceil(math.log2(2 * n)))
+    m = 1 << math.ceil(math.log2(2 * n))
     f = np.fft.rfft(r, m)
     ac = np.fft.irfft(f * np.conj(f), m)[: min(n, max_lag)]
     ac /= ac[0]
@@ -246,7 +246,7 @@ class Fitter:
             if e < best:
                 best_v, best = g, e
         if sp.ticks:  # integer ticks: walk to the best neighbour
-            d = int(round(best_v / sp.ticks))
+            d = round(best_v / sp.ticks)
             seen = {d: best}
             while True:
                 moved = False
@@ -258,7 +258,7 @@ class Fitter:
                         best, best_v, moved = seen[nb], nb * sp.ticks, True
                 if not moved:
                     break
-                d = int(round(best_v / sp.ticks))
+                d = round(best_v / sp.ticks)
         elif not sp.smooth:  # golden-section on the bracket around the best grid point
             i = grid.index(best_v)
             a = grid[i - 1] if i > 0 else sp.lo

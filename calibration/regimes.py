@@ -51,7 +51,7 @@ def regime_masks(omega: np.ndarray, i_cmd: np.ndarray, dt: float, q: float) -> d
     span = max(float(np.ptp(i_cmd)), 1e-12)
     step = np.zeros(n, bool)
     step[1:] = np.abs(np.diff(i_cmd)) > 0.05 * span
-    k50 = max(1, int(round(0.05 / dt)))
+    k50 = max(1, round(0.05 / dt))
     slope = np.zeros(n)
     slope[k50:] = i_cmd[k50:] - i_cmd[:-k50]
     w99 = float(np.percentile(np.abs(w), 99)) or 1.0
@@ -102,7 +102,7 @@ def analyse(residual: np.ndarray, masks: dict, inputs: dict, dt: float) -> dict:
     ac = ac / ac[0] if ac[0] > 0 else ac
     below = np.flatnonzero(ac < np.exp(-1))
     corr_time = float((below[0] if below.size else len(r)) * dt)
-    max_lag = int(round(0.3 / dt))
+    max_lag = round(0.3 / dt)
     xc = {}
     for name, u in inputs.items():
         c, lag = xcorr_peak(residual, u, max_lag)

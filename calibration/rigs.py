@@ -29,7 +29,6 @@ import dataclasses
 import math
 
 import numpy as np
-
 from hapticgym.envs.device.brake import Brake
 from hapticgym.envs.device.sensors import Sensors
 from hapticgym.envs.presets import DevicePreset
@@ -253,7 +252,7 @@ class DeviceRigModel:
         q = 2 * math.pi / cpr if cpr else 1e-4
         moving = np.abs(smooth_velocity(rec["theta"], rec.dt, half=10)) > q / 0.02
         # valid: moving, and not within 20 ms of a stuck phase (breakaway transients)
-        k = max(1, int(round(0.02 / rec.dt)))
+        k = max(1, round(0.02 / rec.dt))
         stuck = ~moving
         near = np.convolve(stuck.astype(float), np.ones(2 * k + 1), "same") > 0
         self.valid = ~near
@@ -271,7 +270,7 @@ class DeviceRigModel:
         p = self.model_preset(effects, values)
         brake = Brake(p.brake, self.dt)
         motor = DCMotor(p.motor)
-        theta, omega, alpha, i_cmd, m_cmd = self._l
+        theta, omega, _, i_cmd, m_cmd = self._l
         brake.reset()
         brake.set_angle(theta[0])
         motor.reset()

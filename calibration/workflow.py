@@ -30,7 +30,6 @@ from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
-
 from hapticgym.envs.effects import check_effects
 from hapticgym.envs.presets import DevicePreset
 from hapticgym.envs.validation import ConfigError
@@ -79,7 +78,7 @@ class Criteria:
 
 
 def heldout_mask(n: int, dt: float, seed: int = 0) -> np.ndarray:
-    block = max(int(round(0.5 / dt)), n // 40, 1)
+    block = max(round(0.5 / dt), n // 40, 1)
     b = np.arange(n) // block
     return (b % 4) == (1 + seed) % 4
 

@@ -1,10 +1,11 @@
 """Calibration workflow (issue 7): data validation, the CLI, and the proof on simulated data with
 hidden effects.
 
-The proof runs short recordings (8 s) by default: one case per library effect on the brake rig,
-nothing hidden, one two-effect case and one device-rig case. With ``HAPTICGYM_FULL=1`` the slow
-tests run several seeds per effect on both rigs and check the >= 90 % rates of the issue (the
-published matrix comes from ``python -m hapticgym.calibration.confusion``).
+The proof (marked slow) runs short recordings (8 s, one seed) by default: one case per library
+effect on the brake rig, nothing hidden, one two-effect case and one device-rig case. With
+``HAPTICGYM_FULL=1`` the same tests run 20 s recordings over 10 seeds, every effect on both rigs
+and three pairs, and check the >= 90 % rates of the issue (the published matrix comes from
+``python -m hapticgym.calibration.confusion``).
 """
 
 from __future__ import annotations
@@ -16,12 +17,11 @@ import sys
 
 import numpy as np
 import pytest
-
 from hapticgym.agents.cli import main as cli_main
 from hapticgym.calibration.confusion import correct, run_case
 from hapticgym.calibration.data import COLUMNS, from_arrays, load_csv, write_csv
 from hapticgym.calibration.rigs import BrakeRigModel, dequantize
-from hapticgym.calibration.workflow import LIBRARY
+from hapticgym.calibration.workflow import LIBRARY, UNOBSERVABLE
 from hapticgym.envs.device.brake import Brake, BrakeParams
 from hapticgym.envs.presets import load_preset
 from hapticgym.envs.validation import ConfigError
@@ -39,8 +39,7 @@ def _brake_csv(path, n=1000, **override):
     names = list(cols)
     with open(path, "w") as fh:
         fh.write(",".join(names) + "\n")
-        for row in zip(*(cols[c] for c in names)):
-            fh.write(",".join(repr(float(x)) for x in row) + "\n")
+        fh.writelines(",".join(repr(float(x)) for x in row) + "\n" for row in zip(*(cols[c] for c in names)))
     return path
 
 
@@ -157,50 +156,50 @@ def test_dequantize_dates_a_crisp_reversal_within_a_count_period():
 
 
 # ------------------------------------------------------------------ the proof
-def _check(row, hidden):
-    assert correct(row), f"hidden {hidden}, named {row['named']}"
-    if hidden:
-        assert row["gap_after"] <= 0.5 * row["gap_before"], row
-    # close to the floor: within 20 % of the true model's own held-out gap (noise + what the
-    # encoder quantisation leaves), and never above twice the white-noise floor + that
-    assert row["gap_after"] <= 1.2 * row["oracle_gap"] + 0.1 * row["noise_floor"], row
+SEEDS = range(10) if FULL else range(1)
+DURATION = 20.0 if FULL else SHORT
+DEVICE_LIB = [e for e in LIBRARY if e not in UNOBSERVABLE["device"]]
 
 
-@pytest.mark.parametrize("effect", LIBRARY)
-def test_brake_rig_names_the_hidden_effect(effect):
-    row = run_case("brake", (effect,), seed=0, duration=SHORT)
-    _check(row, (effect,))
-
-
-def test_brake_rig_nothing_hidden_reports_none():
-    row = run_case("brake", (), seed=1, duration=SHORT)
-    _check(row, ())
-    assert row["named"] == "none"
-
-
-def test_brake_rig_two_hidden_effects_found_in_turn():
-    row = run_case("brake", ("electrical_lag", "sensor_offset"), seed=0, duration=SHORT)
-    _check(row, ("electrical_lag", "sensor_offset"))
-
-
-def test_device_rig_names_the_hidden_effect():
-    row = run_case("device", ("coulomb_drag",), seed=0, duration=SHORT)
-    _check(row, ("coulomb_drag",))
+def _proof(rig: str, hidden: tuple, seeds=SEEDS) -> None:
+    """The workflow names exactly the hidden set in >= 90 % of the seeds; the held-out gap
+    after is at most half the gap before and close to the floor (within 20 % of the true
+    model's own held-out gap through the fitting path: noise plus what encoder quantisation
+    leaves) in >= 90 % of them."""
+    rows = [run_case(rig, hidden, s, DURATION) for s in seeds]
+    ok = [correct(r) for r in rows]
+    assert np.mean(ok) >= 0.9, [(r["seed"], r["named"]) for r in rows]
+    good = []
+    for r in rows:
+        halved = not hidden or r["gap_after"] <= 0.5 * r["gap_before"]
+        close = r["gap_after"] <= 1.2 * r["oracle_gap"] + 0.1 * r["noise_floor"]
+        good.append(halved and close)
+    assert np.mean(good) >= 0.9, rows
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not FULL, reason="full matrix: set HAPTICGYM_FULL=1")
-@pytest.mark.parametrize("rig", ["brake", "device"])
-def test_full_rates(rig):
-    """>= 90 % right per effect, >= 90 % 'none' with nothing hidden, over 10 seeds."""
-    from hapticgym.calibration.confusion import cases
+@pytest.mark.parametrize("effect", LIBRARY)
+def test_brake_rig_names_the_hidden_effect(effect):
+    _proof("brake", (effect,))
 
-    rows = [run_case(r, h, s, 20.0) for r, h, s in cases(rig, 10)]
-    by = {}
-    for r in rows:
-        by.setdefault(r["hidden"], []).append(correct(r))
-    for h, oks in by.items():
-        assert np.mean(oks) >= 0.9, (h, oks)
+
+@pytest.mark.slow
+def test_brake_rig_nothing_hidden_reports_none():
+    _proof("brake", (), seeds=range(10) if FULL else range(1, 2))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("pair", [("electrical_lag", "sensor_offset")]
+                         + ([("coulomb_drag", "dahl_hysteresis"), ("viscous_damping", "backlash")]
+                            if FULL else []))
+def test_brake_rig_two_hidden_effects_found_in_turn(pair):
+    _proof("brake", pair)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("effect", DEVICE_LIB if FULL else ["coulomb_drag"])
+def test_device_rig_names_the_hidden_effect(effect):
+    _proof("device", (effect,))
 
 
 # ------------------------------------------------------------------ the command
