@@ -4,6 +4,7 @@ path equivalence (HybridDevice.tick vs its readable specification), rendering, w
 from __future__ import annotations
 
 import json
+import functools
 import math
 import subprocess
 import sys
@@ -408,11 +409,14 @@ def test_fast_tick_is_bit_identical_to_reference(name, variant):
                             rng.uniform(-1.1, 1.1, 1500) * preset.motor.max_output_torque])
     cmds = [(float(b), float(m)) for b, m in cmds]
     states = []
-    for which in ("tick", "tick_reference"):
+    from tick_reference import tick_reference
+
+    for which in ("tick", "reference"):
         dev = HybridDevice(preset)
         user = User(UserParams(), preset.hand, np.random.default_rng(1), 0.1)
         dev.reset(user.start_angle, np.random.default_rng(2), hand=user.hand)
-        states.append(_drive(dev, getattr(dev, which), user, cmds))
+        step = dev.tick if which == "tick" else functools.partial(tick_reference, dev)
+        states.append(_drive(dev, step, user, cmds))
     assert states[0] == states[1]
     assert all(isinstance(v, float) and math.isfinite(v) for v in states[0])
 
