@@ -7,6 +7,10 @@ the same functions.
 
 from __future__ import annotations
 
+import math as _math
+
+import numpy as _np
+
 # ----------------------------------------------------------------------------- per-tick terms
 ENGAGE_FRACTION = 0.05  # brake counts as engaged when its capacity exceeds 5 % of rated torque
 
@@ -82,9 +86,6 @@ def episode_sums(steps) -> dict[str, float]:
 # ============================================================================= episode metrics
 # (issue 4: evaluation, leaderboard, paper claims.) Built from the per-tick terms above; each
 # takes per-tick arrays of one episode (SI units, one sample per control tick of length dt).
-import math as _math
-
-import numpy as _np
 
 HF_CUTOFF = 50.0        # Hz, chatter's high-frequency torque share (DESIGN §4: "e.g. 50 Hz")
 RELEASE_FRACTION = 0.02  # handle "moves out" once it left 2 % of its depth (ASSUMPTION)

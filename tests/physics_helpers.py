@@ -6,7 +6,6 @@ import dataclasses
 import math
 
 import numpy as np
-
 from hapticgym.envs.device.device import HybridDevice
 from hapticgym.envs.presets import load_preset
 from hapticgym.envs.users import HandParams

@@ -9,7 +9,6 @@ import sys
 from pathlib import Path
 
 import pytest
-
 from hapticgym.envs.presets import PRESET_NAMES, load_preset
 from hapticgym.envs.validation import ConfigError
 

@@ -3,8 +3,8 @@ path equivalence (HybridDevice.tick vs its readable specification), rendering, w
 
 from __future__ import annotations
 
-import json
 import functools
+import json
 import math
 import subprocess
 import sys

@@ -8,10 +8,9 @@ import math
 import numpy as np
 import pytest
 import scipy.signal as sg
-from physics_helpers import bare_device
-
-from hapticgym.envs.device.brake import Brake, BrakeParams
+from hapticgym.envs.device.brake import Brake
 from hapticgym.envs.presets import load_preset
+from physics_helpers import bare_device
 
 
 def _rig_brake(effects, **kw) -> Brake:

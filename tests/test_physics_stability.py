@@ -17,9 +17,8 @@ import math
 
 import numpy as np
 import pytest
-from physics_helpers import bare_device, max_stable_stiffness
-
 from hapticgym.envs.users import HandParams
+from physics_helpers import bare_device, max_stable_stiffness
 
 J = 0.01  # kg·m²: J >> b T, where the passivity bound is tight for the isolated loop
 
