@@ -36,7 +36,6 @@ def run(args) -> int:
     from pathlib import Path
 
     import numpy as np
-
     from hapticgym.calibration.data import Recording, write_csv
     from hapticgym.calibration.excitation import brake_excitation, simulate_brake_measurement
     from hapticgym.envs.effects import check_effects
