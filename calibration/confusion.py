@@ -171,6 +171,8 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--rig", choices=("brake", "device", "both"), default="both")
     ap.add_argument("--workers", type=int, default=2, help="cases run in parallel processes")
+    ap.add_argument("--summarize-only", action="store_true",
+                    help="no new cases: tabulate those in cases.csv")
     a = ap.parse_args(argv)
     from concurrent.futures import ProcessPoolExecutor
 
@@ -191,11 +193,11 @@ def main(argv=None) -> int:
     rigs = ("brake", "device") if a.rig == "both" else (a.rig,)
     nseeds = {"brake": a.seeds, "device": a.device_seeds or a.seeds}
     todo = [c for rg in rigs for c in cases(rg, nseeds[rg])
-            if (c[0], "+".join(c[1]) or "none", c[2]) not in key]
+            if (c[0], "+".join(c[1]) or "none", c[2]) not in key and not a.summarize_only]
     fields = ["rig", "preset", "hidden", "seed", "named", "gap_before", "gap_after",
               "noise_floor", "oracle_gap", "seconds"]
     new = not path.exists()
-    with open(path, "a", newline="") as fh, ProcessPoolExecutor(a.workers) as ex:
+    with open(path, "a", newline="") as fh, ProcessPoolExecutor(max(1, a.workers)) as ex:
         w = csv.DictWriter(fh, fieldnames=fields)
         if new:
             w.writeheader()
