@@ -223,6 +223,26 @@ class Brake:
         self.theta_b = tb
         return d
 
+    def _at_edge(self, theta: float) -> int:
+        """+1 / -1 when the shaft touches the + / - edge of the backlash dead band, else 0."""
+        half = 0.5 * self.p.backlash
+        gap = theta - self.theta_b
+        tol = 1e-12 + 1e-9 * half
+        if gap >= half - tol:
+            return 1
+        if gap <= -half + tol:
+            return -1
+        return 0
+
+    def _contact_clip(self, theta: float) -> None:
+        """Backlash: the massless brake rotor transmits torque only at an edge of the dead band
+        and only resisting the shaft there (friction >= 0 at the + edge, <= 0 at the - edge);
+        inside the band it carries none (its Dahl strain is released)."""
+        edge = self._at_edge(theta)
+        f = self.friction
+        if (edge == 0) or (edge > 0 and f < 0.0) or (edge < 0 and f > 0.0):
+            self.friction = 0.0
+
     def rotor_torque(self, theta: float, omega: float, tau_other: float, inertia: float,
                      dt: float) -> float:
         """Brake torque on a free rotor over the next substep [N·m].
@@ -234,6 +254,7 @@ class Brake:
         if self.has_dahl:
             if self.has_backlash:
                 self._dahl(self._play(theta))
+                self._contact_clip(theta)
             else:
                 self._dahl(theta - self.theta_b)
                 self.theta_b = theta
@@ -263,15 +284,22 @@ class Brake:
         """Brake friction [N·m] (positive resists +rotation) under prescribed motion theta(t).
 
         Coulomb/Karnopp: +/-capacity opposing the brake rotor's motion, holding its last value
-        (clipped to capacity) while the rotor is at rest. Dahl: the exact Dahl update.
+        (clipped to capacity) while the rotor is at rest. Dahl: the exact Dahl update. With
+        backlash the brake transmits nothing while the shaft is inside the dead band (the same
+        rule as :meth:`rotor_torque`).
         """
         d = self._play(theta) if self.has_backlash else theta - self.theta_b
         if not self.has_backlash:
             self.theta_b = theta
         if self.has_dahl:
             self._dahl(d)
+            if self.has_backlash:
+                self._contact_clip(theta)
             return self.friction
         cap = self.capacity
+        if self.has_backlash and d == 0.0 and not self._at_edge(theta):
+            self.friction = 0.0  # inside the dead band: the shaft is free of the brake rotor
+            return 0.0
         if d > 0.0:
             self.friction = cap
         elif d < 0.0:
