@@ -43,8 +43,12 @@ def brake_excitation(duration: float = 20.0, rate: float = 1000.0, rated_current
     (at least 4 s); amplitudes, levels and speeds jittered by ``seed``."""
     rng = np.random.default_rng(seed)
     dt = 1.0 / rate
-    I = rated_current
-    j = lambda lo=0.85, hi=1.15: float(rng.uniform(lo, hi))
+    I = rated_current  # noqa: E741  (the current scale, as in the equations)
+
+    def j(lo: float = 0.85, hi: float = 1.15) -> float:
+        """A jitter factor drawn from the seeded generator."""
+        return float(rng.uniform(lo, hi))
+
     w_parts: list[np.ndarray] = []  # angular velocity per sample
     i_parts: list[np.ndarray] = []
     scale = duration / 20.0
