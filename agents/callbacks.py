@@ -19,6 +19,7 @@ from __future__ import annotations
 import csv
 import io
 import math
+from abc import abstractmethod
 from pathlib import Path
 
 import numpy as np
@@ -106,8 +107,9 @@ class _Periodic(BaseCallback):
             self.fire()
             self.next_at = (self.num_timesteps // self.freq + 1) * self.freq
 
+    @abstractmethod
     def fire(self) -> None:
-        raise NotImplementedError
+        """The periodic action (checkpoint, evaluation, probe)."""
 
 
 class CheckpointCallback(_Periodic):

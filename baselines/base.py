@@ -10,6 +10,7 @@ fields it needs (``requires``): a preset whose device lacks one cannot run it.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import Any
 
@@ -29,7 +30,7 @@ def power(tau_d: float, omega: float) -> float:
     return -tau_d * omega
 
 
-class Partitioner:
+class Partitioner(ABC):
     """Base class. Subclasses set ``name``, ``requires``, ``paper`` and implement
     :meth:`partition` (and :meth:`_reset` for internal state)."""
 
@@ -71,9 +72,9 @@ class Partitioner:
     def _reset(self) -> None:
         pass
 
+    @abstractmethod
     def partition(self, o: dict[str, float]) -> tuple[float, float]:
         """(brake torque request [N·m] >= 0, motor output torque [N·m]) for one observation."""
-        raise NotImplementedError
 
     def obs_dict(self, obs) -> dict[str, float]:
         if isinstance(obs, dict):
