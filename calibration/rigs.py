@@ -134,11 +134,9 @@ def preset_values(preset: DevicePreset) -> dict[str, float]:
     }
 
 
-class BrakeRigModel:
-    """Prescribed-motion brake rig; ``simulate(effects, values)`` -> predicted ``tau_brake``."""
-
-    rig = "brake"
-    output = "tau_brake"
+class _RigModel:
+    """What both rig models read off a recording: the de-quantized angle, its smoothed
+    velocity and the coil current command."""
 
     def __init__(self, preset: DevicePreset, rec: Recording):
         self.preset = preset
@@ -147,6 +145,16 @@ class BrakeRigModel:
         self.theta = dequantize(rec["theta"], rec.dt)
         self.omega = smooth_velocity(self.theta, rec.dt)
         self.i_cmd = rec["brake_current_cmd"]
+
+
+class BrakeRigModel(_RigModel):
+    """Prescribed-motion brake rig; ``simulate(effects, values)`` -> predicted ``tau_brake``."""
+
+    rig = "brake"
+    output = "tau_brake"
+
+    def __init__(self, preset: DevicePreset, rec: Recording):
+        super().__init__(preset, rec)
         self.measured = rec["tau_brake"]
         self.rated_current = max(preset.brake.rated_current, float(np.max(self.i_cmd)))
         self._theta_l = self.theta.tolist()
@@ -214,7 +222,7 @@ RIG_HAND = HandParams(inertia=1e-9, grip_stiffness=0.0, grip_damping=0.0, arm_da
                       arm_stiffness=0.0)  # no hand on the rig: a decoupled, negligible body
 
 
-class DeviceRigModel:
+class DeviceRigModel(_RigModel):
     """Device driven by a known external torque, identified by its inverse dynamics.
 
     Replaying ``tau_ext`` open loop through :class:`HybridDevice` is ill-conditioned on this
@@ -234,13 +242,8 @@ class DeviceRigModel:
     output = "tau_ext"
 
     def __init__(self, preset: DevicePreset, rec: Recording):
-        self.preset = preset
-        self.rec = rec
-        self.dt = rec.dt
-        self.theta = dequantize(rec["theta"], rec.dt)
-        self.omega = smooth_velocity(self.theta, rec.dt, half=5)
+        super().__init__(preset, rec)
         self.alpha = smooth_velocity(self.omega, rec.dt, half=5)
-        self.i_cmd = rec["brake_current_cmd"]
         # alpha is a doubly smoothed second difference: compare the whole Newton balance
         # through the same (triangular, zero-phase) smoothing kernel K
         self.kernel = np.convolve(np.ones(11), np.ones(11)) / 121.0
