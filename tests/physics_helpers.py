@@ -13,17 +13,18 @@ from hapticgym.envs.users import HandParams
 
 def bare_device(rate: float, damping: float, *, substeps: int = 20, counts_per_rev: int = 0,
                 drag: float = 0.0, inertia: float = 1e-4, delay: bool = False,
-                hand: HandParams | None = None) -> HybridDevice:
+                hand: HandParams | None = None, backlash: float = 0.0) -> HybridDevice:
     """rossa_loadcell with only viscous damping b (and optional drag / quantization), a fast
     ideal-ish current amplifier, no velocity filter, and no hand unless given."""
     p = load_preset("rossa_loadcell")
-    effects = ["viscous_damping"] + (["coulomb_drag"] if drag > 0 else [])
+    effects = (["viscous_damping"] + (["coulomb_drag"] if drag > 0 else [])
+               + (["backlash"] if backlash > 0 else []))
     p = p.with_effects(effects)
     p = dataclasses.replace(
         p, control_rate=rate, substeps=substeps, computational_delay=delay,
         mechanics=dataclasses.replace(p.mechanics, inertia=inertia, viscous_damping=damping,
                                       max_angle=1e3, max_speed=1e5),
-        brake=dataclasses.replace(p.brake, drag_torque=drag),
+        brake=dataclasses.replace(p.brake, drag_torque=drag, backlash=backlash),
         motor=dataclasses.replace(p.motor, max_current=1e3, max_voltage=1e4,
                                   inductance=1e-6, current_kp=50.0, current_ki=1e6),
         sensors=dataclasses.replace(p.sensors, counts_per_rev=counts_per_rev,

@@ -126,6 +126,34 @@ def test_karnopp_hold_slip_and_no_self_acceleration():
     assert dev.work_brake < 0.0
 
 
+@pytest.mark.parametrize("speed", [0.33, 0.9, 2.3])  # edge reached mid-substep
+def test_backlash_engagement_slides_with_friction(speed):
+    """A rotor coasting across the dead band hits the edge and the brake stops it: it travels
+    the free half-band plus the Coulomb stopping distance J w^2 / (2 cap), and the work the
+    brake absorbs is its capacity times the distance the brake rotor slid. The last is what
+    contact detection decides. pymunk moves the angle with a substep's initial velocity and the
+    device books work with the final one, so with contact detected within the substep that
+    reaches the edge the slide exceeds work / cap by 0..1 w h; engaging only once the shaft
+    is past the edge lets it drag the massless brake rotor without friction, 1..2 w h."""
+    gap = 4e-3
+    dev = bare_device(1000.0, 0.0, inertia=1e-4, substeps=4, backlash=gap)
+    dev.reset(0.0, np.random.default_rng(0))
+    for _ in range(2000):  # coil settles
+        dev.tick(0.08, 0.0)
+    cap = dev.brake.capacity
+    tb0, th0 = dev.brake.theta_b, dev.theta
+    assert abs(th0 - tb0) < 1e-12  # centred in the band, at rest
+    dev.mech.rotor.angular_velocity = speed
+    dev.work_brake = 0.0
+    for _ in range(400):
+        dev.tick(0.08, 0.0)
+    assert abs(dev.omega) < 1e-12
+    J, h = dev.mech.rotor.moment, dev.h
+    assert dev.theta - th0 == pytest.approx(gap / 2 + J * speed ** 2 / (2 * cap), abs=speed * h)
+    excess = (dev.brake.theta_b - tb0) + dev.work_brake / cap
+    assert -1e-12 <= excess <= speed * h * (1 - 1e-3)
+
+
 @pytest.mark.parametrize("dahl", [False, True])
 def test_energy_bookkeeping_closes(dahl):
     """Work in (external + motor) = kinetic + grip strain + dissipated (brake, damping) and the

@@ -234,6 +234,28 @@ class Brake:
             return -1
         return 0
 
+    def hold(self, theta: float, friction: float, tol: float = 0.0) -> float:
+        """The shaft is at rest at ``theta`` [rad] and the rest of the system pushes it against
+        the brake with ``friction`` [N·m] (positive: towards +theta, within the capacity).
+        Returns the friction the brake transmits. With backlash the brake holds only if the
+        shaft bears on the edge resisting the push, within ``tol`` [rad] (the uncertainty of
+        the measured angle), and the dead band is then placed at that edge; otherwise nothing
+        is transmitted."""
+        if self.has_backlash and friction != 0.0:
+            half = 0.5 * self.p.backlash
+            gap = theta - self.theta_b
+            if friction > 0.0:
+                if gap < half - tol - 1e-12:
+                    friction = 0.0
+                else:
+                    self.theta_b = theta - half
+            elif gap > -half + tol + 1e-12:
+                friction = 0.0
+            else:
+                self.theta_b = theta + half
+        self.friction = friction
+        return friction
+
     def _contact_clip(self, theta: float) -> None:
         """Backlash: the massless brake rotor transmits torque only at an edge of the dead band
         and only resisting the shaft there (friction >= 0 at the + edge, <= 0 at the - edge);
@@ -264,8 +286,13 @@ class Brake:
             self._play(theta)
             half = 0.5 * self.p.backlash
             w_free = omega + tau_other * dt / inertia
-            gap = theta - self.theta_b
-            if not ((gap >= half - 1e-12 and w_free > 0) or (gap <= -half + 1e-12 and w_free < 0)):
+            # pymunk advances the angle with the substep's initial velocity (position, then
+            # velocity), so the shaft touches an edge within this substep when theta + omega*dt
+            # passes it, and the brake acts from then on; waiting until the shaft is past the
+            # edge would let it drag the massless brake rotor through omega*dt without friction
+            reach = theta - self.theta_b + omega * dt
+            if not ((reach >= half - 1e-12 and w_free > 0) or
+                    (reach <= -half + 1e-12 and w_free < 0)):
                 self.friction = 0.0
                 return 0.0
         if cap <= 0.0:
