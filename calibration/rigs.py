@@ -218,6 +218,21 @@ def simulate_brake_rig(p: DevicePreset, theta, omega, i_cmd, dt: float, rng=None
     return np.asarray(out)
 
 
+def stuck_mask(theta_raw: np.ndarray, theta: np.ndarray, dt: float, counts_per_rev: int,
+               slow_half: int = 10) -> np.ndarray:
+    """Samples where the shaft is at rest: the de-quantized angle is held flat (a count plateau
+    much longer than its neighbours, see :func:`dequantize`), or the encoder shows less than
+    one count per 20 ms over +-``slow_half`` samples. Data preprocessing, no physics."""
+    flat = np.zeros(len(theta), bool)
+    same = np.diff(theta) == 0.0
+    flat[1:] |= same
+    flat[:-1] |= same
+    q = 2 * math.pi / counts_per_rev if counts_per_rev else 1e-4
+    if slow_half:
+        flat |= np.abs(smooth_velocity(theta_raw, dt, half=slow_half)) <= q / 0.02
+    return flat
+
+
 RIG_HAND = HandParams(inertia=1e-9, grip_stiffness=0.0, grip_damping=0.0, arm_damping=0.0,
                       arm_stiffness=0.0)  # no hand on the rig: a decoupled, negligible body
 
@@ -240,6 +255,8 @@ class DeviceRigModel(_RigModel):
 
     rig = "device"
     output = "tau_ext"
+    STOP_MARGIN = 0.003  # [s] samples excluded before a stuck phase
+    BREAKAWAY_MARGIN = 0.003  # [s] samples excluded after a stuck phase
 
     def __init__(self, preset: DevicePreset, rec: Recording):
         super().__init__(preset, rec)
@@ -252,15 +269,32 @@ class DeviceRigModel(_RigModel):
         self.measured = self.smooth(rec["tau_ext"])
         self.rated_current = max(preset.brake.rated_current, float(np.max(self.i_cmd)))
         cpr = preset.sensors.counts_per_rev
-        q = 2 * math.pi / cpr if cpr else 1e-4
-        moving = np.abs(smooth_velocity(rec["theta"], rec.dt, half=10)) > q / 0.02
-        # valid: moving, and not within 20 ms of a stuck phase (breakaway transients)
-        k = max(1, round(0.02 / rec.dt))
-        stuck = ~moving
-        near = np.convolve(stuck.astype(float), np.ones(2 * k + 1), "same") > 0
+        # [rad] uncertainty of a resting angle: half a count measured, half a count in the
+        # dead band's position tracked through earlier reversals
+        self.angle_tolerance = 2 * math.pi / cpr if cpr else 0.0
+        self.stuck = stuck_mask(rec["theta"], self.theta, rec.dt,
+                                preset.sensors.counts_per_rev)
+        # scored samples: not stuck, not within STOP_MARGIN before a stuck phase (where the
+        # shaft comes to rest between samples, so whether the brake still slides is not
+        # resolved) nor within BREAKAWAY_MARGIN after one (the +-5-sample velocity estimate
+        # straddles the stick)
+        kb = round(self.STOP_MARGIN / rec.dt)
+        ka = round(self.BREAKAWAY_MARGIN / rec.dt)
+        c = np.concatenate([[0], np.cumsum(self.stuck)])
+        idx = np.arange(rec.n)
+        # any stuck sample in [k - ka, k + kb]
+        near = c[np.minimum(idx + kb + 1, rec.n)] - c[np.maximum(idx - ka, 0)] > 0
+        # the initial position inside a backlash dead band (and the initial Dahl or hysteresis
+        # state) is unknown: score from the first direction reversal on
+        sgn = np.sign(self.omega) * ~self.stuck
+        moving = np.flatnonzero(sgn)
+        if moving.size:
+            rev = np.flatnonzero(sgn[moving] != sgn[moving[0]])
+            if rev.size:
+                near[:moving[rev[0]]] = True
         self.valid = ~near
         self._l = [a.tolist() for a in (self.theta, self.omega, self.alpha, self.i_cmd,
-                                         rec["motor_cmd"])]
+                                         rec["motor_cmd"], self.raw_measured, self.stuck)]
 
     def model_preset(self, effects, values) -> DevicePreset:
         p = build_preset(self.preset, effects, values)
@@ -273,12 +307,13 @@ class DeviceRigModel(_RigModel):
         p = self.model_preset(effects, values)
         brake = Brake(p.brake, self.dt)
         motor = DCMotor(p.motor)
-        theta, omega, _, i_cmd, m_cmd = self._l
+        theta, omega, _, i_cmd, m_cmd, tau_meas, stuck = self._l
         brake.reset()
         brake.set_angle(theta[0])
         motor.reset()
         J = p.mechanics.inertia
         b = p.mechanics.viscous_damping if "viscous_damping" in p.mechanics.effects else 0.0
+        tol = self.angle_tolerance
         dt = self.dt
         sub = max(1, p.substeps)
         h = dt / sub
@@ -295,7 +330,11 @@ class DeviceRigModel(_RigModel):
             tm = 0.0
             for _ in range(sub):
                 tm += mt(h, w, th)
-            out[k] = b * w + f - tm / sub
+            tm /= sub
+            if stuck[k]:  # Karnopp stick: the brake balances the rest, within its capacity
+                cap = brake.capacity
+                f = brake.hold(th, min(max(tau_meas[k] + tm - b * w, -cap), cap), tol)
+            out[k] = b * w + f - tm
         return J * self.alpha + self.smooth(np.asarray(out))
 
     def smooth(self, x: np.ndarray) -> np.ndarray:
