@@ -401,9 +401,12 @@ def backlash_friction(theta: np.ndarray, w: np.ndarray, cap: np.ndarray, extra, 
     return out
 
 
-def simulate(v: dict, duration: float, rng: np.random.Generator, trace: bool = False):
+def simulate(v: dict, duration: float, rng: np.random.Generator, trace: bool = False,
+             exact_angle: bool = False):
     """One recording of the generator with the drawn truth ``v``: dict of the logged columns
-    (t, theta, brake_current_cmd, tau_brake) and, with ``trace``, the fine-grid internals."""
+    (t, theta, brake_current_cmd, tau_brake) and, with ``trace``, the fine-grid internals.
+    ``exact_angle`` logs the true angle instead of the encoder's (a diagnosis: what the
+    encoder costs the workflow; every random draw stays the same)."""
     hidden = set(v["hidden"])
     T, i_r = v["T"], v["i_r"]
     i_cmd, w = excitation(duration, rng, i_r, v["q"])
@@ -453,21 +456,23 @@ def simulate(v: dict, duration: float, rng: np.random.Generator, trace: bool = F
     phase = float(rng.uniform(0, q))                 # encoder index phase
     th_log = theta[::FINE]
     th_m = (np.floor((th_log + phase) / q) - math.floor(phase / q)) * q
-    cols = {"t": t, "theta": th_m, "brake_current_cmd": i_cmd, "tau_brake": y}
+    cols = {"t": t, "theta": th_log.copy() if exact_angle else th_m,
+            "brake_current_cmd": i_cmd, "tau_brake": y}
     if trace:
         return cols, {"theta": theta, "w": w, "cap": cap, "tau": tau, "i_in": i_in,
                       "current": cur, "sensed": sensed, "h": h}
     return cols
 
 
-def make_case(hidden, seed: int, duration: float = 20.0, preset_name: str = PRESET):
+def make_case(hidden, seed: int, duration: float = 20.0, preset_name: str = PRESET,
+              exact_angle: bool = False):
     """(columns, truth) of one case; the seed and the hidden set fix every draw."""
     from hapticgym.envs.presets import load_preset  # start values only, no physics
 
     p = load_preset(preset_name)
     rng = np.random.default_rng([seed, 104729, *[EFFECTS.index(e) for e in hidden]])
     v = draw_truth(hidden, rng, p.brake.rated_torque, p.brake.rated_current)
-    return simulate(v, duration, rng), v
+    return simulate(v, duration, rng, exact_angle=exact_angle), v
 
 
 # ---------------------------------------------------------------------------- runner
@@ -480,14 +485,14 @@ def _jsonable(o):
 
 
 def run_case(hidden, seed: int, duration: float = 20.0, preset_name: str = PRESET,
-             out_dir: str | None = None) -> dict:
+             out_dir: str | None = None, exact_angle: bool = False) -> dict:
     """Generate one case and score it with the workflow, exactly as a user would."""
     from hapticgym.calibration.data import from_arrays
     from hapticgym.calibration.workflow import Calibration
     from hapticgym.envs.presets import load_preset
 
     t0 = time.perf_counter()
-    cols, v = make_case(hidden, seed, duration, preset_name)
+    cols, v = make_case(hidden, seed, duration, preset_name, exact_angle)
     rec = from_arrays("brake", f"<independent {'+'.join(hidden) or 'none'} seed {seed}>", **cols)
     rep = Calibration(rec, load_preset(preset_name), base_effects=BASE, workers=1,
                       progress=False).run()
@@ -575,6 +580,8 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--workers", type=int, default=2, help="cases run in parallel processes")
     ap.add_argument("--only", default=None, help="comma list of hidden sets (e.g. none,backlash)")
+    ap.add_argument("--exact-angle", action="store_true",
+                    help="diagnosis: log the true angle, not the encoder's (same draws)")
     a = ap.parse_args(argv)
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
@@ -592,7 +599,8 @@ def main(argv=None) -> int:
         wr = csv.DictWriter(fh, fieldnames=FIELDS)
         if new:
             wr.writeheader()
-        futs = {ex.submit(run_case, h, s, a.duration, PRESET, str(out)): (h, s) for h, s in todo}
+        futs = {ex.submit(run_case, h, s, a.duration, PRESET, str(out), a.exact_angle): (h, s)
+                for h, s in todo}
         for k, f in enumerate(as_completed(futs), 1):
             row = f.result()
             wr.writerow({k2: row[k2] for k2 in FIELDS})
@@ -602,7 +610,8 @@ def main(argv=None) -> int:
                   f"({row['seconds']:.0f} s)", file=sys.stderr, flush=True)
     rows = [r for r in done if r["seed"] < a.seeds]
     cmd = (f"python -m hapticgym.calibration.independent --out {a.out} --seeds {a.seeds} "
-           f"--duration {a.duration:g} --workers {a.workers}")
+           f"--duration {a.duration:g} --workers {a.workers}"
+           + (" --exact-angle" if a.exact_angle else ""))
     md = summary_md(rows, cmd)
     (out / "independent.md").write_text(md)
     print(md)

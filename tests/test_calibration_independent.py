@@ -103,6 +103,19 @@ def test_backlash_gives_zero_torque_inside_the_dead_zone():
     assert np.all(np.abs(Fb[beyond & (back < 2 * g)] + 0.6 * v["T"]) < 0.02 * v["T"])
 
 
+def test_encoder_counts_and_the_exact_angle_diagnosis_share_every_draw():
+    enc, v = ind.make_case(("sensor_offset",), 2, 6.0)
+    ex, v2 = ind.make_case(("sensor_offset",), 2, 6.0, exact_angle=True)
+    assert v == v2
+    for c in ("t", "brake_current_cmd", "tau_brake"):
+        np.testing.assert_array_equal(enc[c], ex[c])
+    q = v["q"]
+    counts = enc["theta"] / q
+    np.testing.assert_allclose(counts, np.round(counts), atol=1e-6)  # whole counts
+    assert np.max(np.abs(enc["theta"] - ex["theta"])) < 1.0001 * q  # floor: within a count
+    assert np.ptp(ex["theta"]) > 100 * q
+
+
 def test_fractional_delay_shifts_a_step_by_the_stated_delay():
     i_cmd = np.zeros(200)
     i_cmd[50:] = 0.2
