@@ -24,7 +24,8 @@ EFFECT_PARAMS: dict[str, tuple[str, ...]] = {
     "viscous_damping": ("mechanics.viscous_damping",),
     "dahl_hysteresis": ("brake.dahl_stiffness", "brake.dahl_alpha"),  # size first, then shape
     "electrical_lag": ("brake.coil_time_constant",),
-    "magnetic_hysteresis": ("brake.magnetic_hysteresis_width",),
+    "magnetic_hysteresis": ("brake.magnetic_hysteresis_width",  # size, then transition shape
+                            "brake.magnetic_hysteresis_current_width"),
     "backlash": ("brake.backlash",),
     "transport_delay": ("brake.transport_delay",),
     "sensor_offset": ("sensors.torque_sensor_offset",),
@@ -113,6 +114,9 @@ def param_spec(key: str, s: Scales) -> ParamSpec:
                          dt)
     if key == "brake.magnetic_hysteresis_width":
         return ParamSpec(key, False, 0.0, 0.45, (0.02, 0.08), 0.01, 0.005)
+    if key == "brake.magnetic_hysteresis_current_width":  # shape only, like dahl_alpha
+        # current change (fraction of rated) over which a reversed branch is reached
+        return ParamSpec(key, True, 0.01, 1.0, (0.04, 0.12, 0.35), 1.0, 0.0)
     if key == "brake.backlash":
         # dense grid: the SSE is a sum of steps in the dead band (each reversal switches late)
         hi = 0.06

@@ -15,6 +15,7 @@ UNITS = {
     "brake.drag_torque": "N·m", "brake.dahl_stiffness": "N·m/rad", "brake.dahl_alpha": "",
     "mechanics.inertia": "kg·m²",
     "brake.coil_time_constant": "s", "brake.magnetic_hysteresis_width": "of rated torque",
+    "brake.magnetic_hysteresis_current_width": "of rated current",
     "brake.backlash": "rad", "brake.transport_delay": "s",
     "mechanics.viscous_damping": "N·m·s/rad", "sensors.torque_sensor_offset": "N·m",
     "sensors.torque_sensor_bandwidth": "Hz",

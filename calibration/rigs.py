@@ -49,7 +49,8 @@ def smooth_velocity(theta: np.ndarray, dt: float, half: int = 5) -> np.ndarray:
     return (theta[hi] - theta[lo]) / span
 
 
-def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0) -> np.ndarray:
+def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0,
+               reversal_rest_factor: float = 8.0) -> np.ndarray:
     """Angle [rad] between encoder counts: piecewise-linear through the count transitions.
 
     An encoder sees a reversal only once the shaft has moved back by a count, at slow reversals
@@ -57,7 +58,10 @@ def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0) -> np.nda
     every transition (half a sample before the new count, at the mid value of the two counts); a
     plateau between transitions in opposite directions is a reversal, put at the plateau's
     middle; a plateau ``rest_factor`` times longer than its neighbouring count intervals is a
-    rest, held flat between short ramps. Input preprocessing only, no physics."""
+    rest, held flat between short ramps. At a reversal the top count of a smooth (parabolic)
+    turn lasts up to 2/(sqrt 2 - 1) = 4.8 times the count before it, so a reversal plateau is
+    taken for a stop only beyond ``reversal_rest_factor``. Input preprocessing only, no
+    physics."""
     th = np.asarray(theta, float)
     n = len(th)
     t = np.arange(n) * dt
@@ -84,11 +88,13 @@ def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0) -> np.nda
         L = th[c[j]]
         nb_prev = gaps[j - 1] if j > 0 else D
         nb_next = gaps[j + 1] if j + 1 < len(gaps) else D
-        long = D > rest_factor * max(nb_prev, nb_next) and D > 2 * dt
+        turn = dirn[j] != dirn[j + 1]
+        factor = reversal_rest_factor if turn else rest_factor
+        long = D > factor * max(nb_prev, nb_next) and D > 2 * dt
         if long:
             tv += [tc[j] + min(nb_prev, D) / 2, tc[j + 1] - min(nb_next, D) / 2]
             vv += [L, L]
-        elif dirn[j] != dirn[j + 1]:
+        elif turn:
             tv.append(tc[j] + D / 2)
             vv.append(L)
     tv.append(t[-1] + dt)
@@ -127,6 +133,7 @@ def preset_values(preset: DevicePreset) -> dict[str, float]:
         b.coil_time_constant if b.coil_model == "first_order" else
         b.coil_inductance / (b.coil_resistance + b.amp_kp),
         "brake.magnetic_hysteresis_width": b.magnetic_hysteresis_width,
+        "brake.magnetic_hysteresis_current_width": b.magnetic_hysteresis_current_width,
         "brake.backlash": b.backlash, "brake.transport_delay": b.transport_delay,
         "mechanics.viscous_damping": m.viscous_damping, "mechanics.inertia": m.inertia,
         "sensors.torque_sensor_offset": s.torque_sensor_offset,
@@ -218,11 +225,13 @@ def simulate_brake_rig(p: DevicePreset, theta, omega, i_cmd, dt: float, rng=None
     return np.asarray(out)
 
 
-def stuck_mask(theta_raw: np.ndarray, theta: np.ndarray, dt: float, counts_per_rev: int,
+def stuck_mask(theta_raw: np.ndarray, dt: float, counts_per_rev: int,
                slow_half: int = 10) -> np.ndarray:
-    """Samples where the shaft is at rest: the de-quantized angle is held flat (a count plateau
-    much longer than its neighbours, see :func:`dequantize`), or the encoder shows less than
-    one count per 20 ms over +-``slow_half`` samples. Data preprocessing, no physics."""
+    """Samples where the shaft is at rest: a count plateau over 4 times longer than its
+    neighbours (held flat by :func:`dequantize`, at reversals too: a brake that sticks at a
+    reversal holds the shaft there), or the encoder shows less than one count per 20 ms over
+    +-``slow_half`` samples. Data preprocessing, no physics."""
+    theta = dequantize(theta_raw, dt, reversal_rest_factor=4.0)
     flat = np.zeros(len(theta), bool)
     same = np.diff(theta) == 0.0
     flat[1:] |= same
@@ -248,9 +257,14 @@ class DeviceRigModel(_RigModel):
     :meth:`Brake.prescribed_torque` on the measured angle (as on the brake rig), ``tau_motor``
     from :class:`DCMotor` with the recorded command (its current loop, saturation, cogging),
     ``b`` from :class:`MechanicsParams` (``viscous_damping``) and ``J`` (``mechanics.inertia``,
-    fitted). While the shaft is stuck the brake transmits whatever balances the other torques
-    (Karnopp), which says nothing about its parameters, so those samples are excluded
-    (``valid``). The recordings in the tests are generated forward by :class:`HybridDevice`.
+    fitted). While the shaft is stuck (:func:`stuck_mask`) the brake transmits whatever
+    balances the other torques, within its capacity (Karnopp): the model takes that balance from
+    the measured ``tau_ext`` (:meth:`Brake.hold`, which with backlash also places the dead band
+    at the edge the shaft bears on, to within an encoder count) and does not score those
+    samples, so the smoothing kernel sees a physical torque across a stick and the samples
+    right after a breakaway, where a backlash traversal shows, stay informative. Scoring starts
+    at the first direction reversal (the initial position in a dead band is unknown). The
+    recordings in the tests are generated forward by :class:`HybridDevice`.
     """
 
     rig = "device"
@@ -272,8 +286,7 @@ class DeviceRigModel(_RigModel):
         # [rad] uncertainty of a resting angle: half a count measured, half a count in the
         # dead band's position tracked through earlier reversals
         self.angle_tolerance = 2 * math.pi / cpr if cpr else 0.0
-        self.stuck = stuck_mask(rec["theta"], self.theta, rec.dt,
-                                preset.sensors.counts_per_rev)
+        self.stuck = stuck_mask(rec["theta"], rec.dt, preset.sensors.counts_per_rev)
         # scored samples: not stuck, not within STOP_MARGIN before a stuck phase (where the
         # shaft comes to rest between samples, so whether the brake still slides is not
         # resolved) nor within BREAKAWAY_MARGIN after one (the +-5-sample velocity estimate

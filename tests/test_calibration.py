@@ -197,7 +197,7 @@ def test_brake_rig_two_hidden_effects_found_in_turn(pair):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("effect", DEVICE_LIB if FULL else ["coulomb_drag"])
+@pytest.mark.parametrize("effect", DEVICE_LIB if FULL else ["coulomb_drag", "backlash"])
 def test_device_rig_names_the_hidden_effect(effect):
     _proof("device", (effect,))
 
