@@ -155,6 +155,25 @@ def test_dequantize_dates_a_crisp_reversal_within_a_count_period():
     assert np.max(np.abs(est - true)) <= q
 
 
+def test_dequantize_keeps_a_smooth_turn_a_turn():
+    """A parabolic turn whose peak lies just below the next count stays 4.4x longer in its top
+    count than in the one before (the bound is 2/(sqrt 2 - 1) = 4.8): it is a reversal, dated
+    at the plateau's middle, not a stop held flat until the shaft moves again."""
+    dt, q, a = 1e-3, 2 * np.pi / 4096, 2.0  # s, rad, rad/s^2
+    t = np.arange(600) * dt
+    t0 = 0.3
+    true = (0.9 * q) - 0.5 * a * (t - t0) ** 2  # peak 0.9 counts above the count at 0
+    meas = np.floor(true / q) * q + 0.5 * q
+    top = np.flatnonzero(meas == meas.max())
+    below = np.flatnonzero(meas == meas.max() - q)
+    before = below[below < top[0]]
+    assert 4.0 < len(top) / (top[0] - before[0]) < 4.8  # the case the rule is for
+    est = dequantize(meas, dt)
+    k0 = round(t0 / dt)
+    assert abs(int(np.argmax(est)) - k0) <= 1
+    assert est[k0] > est[k0 - 15] and est[k0] > est[k0 + 15]  # a turn, not a flat rest
+
+
 # ------------------------------------------------------------------ the proof
 SEEDS = range(10) if FULL else range(1)
 DURATION = 20.0 if FULL else SHORT
