@@ -1,5 +1,5 @@
 """``hapticgym calibrate``: find where the simulator and a recording disagree, name the missing
-physical effect(s), add them, and show the held-out gap shrink (issue 7).
+physical effect(s), add them, and show the held-out gap shrink.
 
 The recording is a CSV (format: :mod:`hapticgym.calibration.data`): brake rig
 ``t, theta, brake_current_cmd, tau_brake``; device rig

@@ -1,4 +1,4 @@
-"""Benchmark: a 20 s recording at 1 kHz calibrated end to end (issue 7 budget: < 2 minutes on
+"""Benchmark: a 20 s recording at 1 kHz calibrated end to end (budget: < 2 minutes on
 2 CPU cores), through the CLI path (CSV on disk -> ``hapticgym calibrate``).
 
     .venv/bin/python benchmarks/bench_calibration.py [--rig brake|device] [--hidden EFFECT]

@@ -9,7 +9,7 @@ Robust to other load on the machine: the envs are measured in interleaved rounds
 env 1, env 2, ..., then again), each figure is the best round, and a round lasts ~``--seconds``
 (``--steps`` steps at most, at least 2000).
 
-Target (issue 3): default ``hapticgym/HybridWall-v0`` >= 0.6x Pendulum-v1 and >= 4x real time.
+Target: default ``hapticgym/HybridWall-v0`` >= 0.6x Pendulum-v1 and >= 4x real time.
 
     .venv/bin/python benchmarks/bench_envs.py [--rounds 5] [--steps 20000] [--env ID ...]
 """

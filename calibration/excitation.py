@@ -1,6 +1,6 @@
 """Excitation for the calibration rigs, and simulated "measurements" made from it.
 
-The brake-rig excitation makes every named effect identifiable (DESIGN §5, issue 7):
+The brake-rig excitation makes every named effect identifiable (DESIGN §5):
 
 =========================  =====================================================  ==========================
 segment                    what it is                                             separates

@@ -1,5 +1,5 @@
 """An independent brake-rig data generator, and a runner that scores the calibration workflow on
-it (issue 7: "judged on recordings that this project's simulator did not produce").
+it: recordings this project's simulator did not produce.
 
 Nothing here imports ``hapticgym.envs`` physics: the generator is written from the physics with
 functional forms deliberately different from the project's (``envs/device/brake.py``,

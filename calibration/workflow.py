@@ -1,5 +1,5 @@
 """The calibration workflow: fit the base model, find where it disagrees, name the missing
-effect, add it, show the gap shrink (issue 7).
+effect, add it, show the gap shrink.
 
 1. **Fit** the preset's model restricted to the base effects: the quasi-static current-torque
    curve (always; started from a linear regression on steady sliding samples) and every base

@@ -84,7 +84,7 @@ def episode_sums(steps) -> dict[str, float]:
 
 
 # ============================================================================= episode metrics
-# (issue 4: evaluation, leaderboard, paper claims.) Built from the per-tick terms above; each
+# (evaluation, leaderboard, paper claims.) Built from the per-tick terms above; each
 # takes per-tick arrays of one episode (SI units, one sample per control tick of length dt).
 
 HF_CUTOFF = 50.0        # Hz, chatter's high-frequency torque share (DESIGN §4: "e.g. 50 Hz")

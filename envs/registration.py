@@ -30,7 +30,7 @@ ENVS: dict[str, dict] = {
     "hapticgym/HybridFreeSpace-v0": {"entry_point": _HYBRID + "HybridFreeSpaceEnv"},
 }
 
-# --- wearable cam device (seed 003; envs/cam_forearm.py, issue 5) -------------------------
+# --- wearable cam device (seed 003; envs/cam_forearm.py) -------------------------
 # Kept apart from ENVS: the tests parametrised over ENVS exercise the HybridEnv API (its reward
 # terms, ``interaction``, brake passivity); the cam envs have their own tests (tests/test_cam.py).
 CAM_ENVS: dict[str, dict] = {

@@ -1,4 +1,4 @@
-"""Calibration workflow (issue 7): data validation, the CLI, and the proof on simulated data with
+"""Calibration workflow: data validation, the CLI, and the proof on simulated data with
 hidden effects.
 
 The proof (marked slow) runs short recordings (8 s, one seed) by default: one case per library

@@ -158,7 +158,7 @@ CASES = [h for h, _ in ind.cases(1)] if FULL else [("transport_delay",)]
 @pytest.mark.slow
 @pytest.mark.parametrize("hidden", CASES, ids=lambda h: "+".join(h) or "none")
 def test_workflow_names_the_independently_hidden_effect(hidden):
-    """Issue 7 on data this project's simulator did not produce: the workflow names exactly the
+    """On data this project's simulator did not produce: the workflow names exactly the
     hidden set and, when something is hidden, at least halves the held-out gap."""
     row = ind.run_case(hidden, seed=0, duration=20.0 if FULL else 8.0)
     assert row["named"] == ("+".join(hidden) or "none") or (

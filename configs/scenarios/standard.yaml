@@ -1,4 +1,4 @@
-# The standard scenario set of `hapticgym leaderboard` (issue 4): every baseline runs every
+# The standard scenario set of `hapticgym leaderboard`: every baseline runs every
 # scenario on every preset whose sensors it needs, with the same fixed, seeded users.
 # Torques are not given here: the env scales the scripted user's torques to the preset's brake
 # (envs/hybrid.py USER_TORQUE_REFERENCE), and wall/spring stiffness is drawn per episode from the
