@@ -286,7 +286,7 @@ class DeviceRigModel(_RigModel):
         # [rad] uncertainty of a resting angle: half a count measured, half a count in the
         # dead band's position tracked through earlier reversals
         self.angle_tolerance = 2 * math.pi / cpr if cpr else 0.0
-        self.stuck = stuck_mask(rec["theta"], rec.dt, preset.sensors.counts_per_rev)
+        self.stuck = stuck_mask(rec["theta"], rec.dt, cpr)
         # scored samples: not stuck, not within STOP_MARGIN before a stuck phase (where the
         # shaft comes to rest between samples, so whether the brake still slides is not
         # resolved) nor within BREAKAWAY_MARGIN after one (the +-5-sample velocity estimate
