@@ -138,29 +138,70 @@ def simulate_brake_measurement(preset: DevicePreset, effects, values: dict, dura
 
 
 def device_excitation(duration: float = 20.0, rate: float = 1000.0, rated_current: float = 0.3,
-                      rated_torque: float = 0.1, seed: int = 0):
-    """Inputs for the device rig: a position-controlled drive (voice coil) moving the handle
-    through reversals of several amplitudes and a speed sweep while the brake current steps and
-    the motor plays a small multisine. Returns ``(t, ref, ref_vel, i_cmd, motor_cmd)``; the
+                      rated_torque: float = 0.1, seed: int = 0, drive_k: float | None = None):
+    """Inputs for the device rig: a position-controlled drive (voice coil) of stiffness
+    ``drive_k`` [N·m/rad] moves the handle. Returns ``(t, ref, ref_vel, i_cmd, motor_cmd)``; the
     drive's force ``tau_ext`` follows from the simulated motion (see
-    :func:`simulate_device_measurement`)."""
+    :func:`simulate_device_measurement`).
+
+    =====================  =====================================================  ==============
+    segment (share)        what it is                                             separates
+    =====================  =====================================================  ==============
+    multisine (70 %)       four sines 0.3-2.9 Hz, 0.02-0.6 rad, while the brake   inertia,
+                           current steps through ten levels and the motor plays   viscous vs
+                           a small multisine                                      coulomb,
+                                                                                  current effects
+    slow reversals (30 %)  constant-speed triangles (0.08-0.25 rad/s) at low      backlash vs
+                           brake current (10-35 % of rated)                       dahl_hysteresis
+    =====================  =====================================================  ==============
+
+    A stiff drive reverses the handle against a brake of capacity ``cap`` by first sticking it
+    while its force swings from +cap to -cap: a backlash dead band is crossed in the middle of
+    that swing, at the speed the reference has then. Fast reversals cross it within the 20 ms
+    smoothing of the inverse dynamics, where the crossing (no torque for a short while) looks
+    like a Dahl ramp; slow triangles cross it at their own speed (tens of ms per mrad) and show
+    the torque-free traversal that Dahl does not have. Their peak-to-peak amplitude
+    ``0.02 rad + 3 cap/drive_k`` makes every reversal end in sliding. ASSUMPTION: numbers for a
+    0.1-1 N·m brake (default ``drive_k`` = 20 x ``rated_torque`` per rad)."""
     rng = np.random.default_rng(seed)
     dt = 1.0 / rate
     n = round(duration / dt)
     t = np.arange(n) * dt
+    k_drive = drive_k if drive_k is not None else 20.0 * rated_torque
+    n1 = round(0.7 * n)  # multisine part
+    # multisine velocity, tapered to rest over its last 0.3 s
     f = np.array([0.3, 0.7, 1.3, 2.9]) * rng.uniform(0.9, 1.1, 4)
     a = np.array([0.6, 0.2, 0.06, 0.02])
     ph = rng.uniform(0, 2 * np.pi, 4)
-    ref = (a[:, None] * np.sin(2 * np.pi * f[:, None] * t + ph[:, None])).sum(0)
-    ref -= ref[0]
-    ref_vel = np.gradient(ref, dt)
+    w = 2 * np.pi * f[:, None] * a[:, None]
+    vel = (w * np.cos(2 * np.pi * f[:, None] * t + ph[:, None])).sum(0)
+    n_taper = min(round(0.3 / dt), n1)
+    window = np.zeros(n)
+    window[:n1] = 1.0
+    if n_taper:
+        window[n1 - n_taper:n1] = 0.5 * (1 + np.cos(np.linspace(0, np.pi, n_taper)))
+    vel *= window
     levels = rng.permutation([0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 0.3, 0.7, 0.0, 0.5])
-    step = max(1, n // len(levels))
-    i_cmd = np.repeat(levels, step)[:n] * rated_current
-    i_cmd = np.concatenate([i_cmd, np.full(n - len(i_cmd), i_cmd[-1] if len(i_cmd) else 0)])
+    step = max(1, n1 // len(levels))
+    i_cmd = np.zeros(n)
+    i_cmd[:n1] = np.repeat(levels, step)[:n1] * rated_current
+    if n1 > len(levels) * step:
+        i_cmd[len(levels) * step:n1] = levels[-1] * rated_current
+    # slow reversals: constant-speed triangles at low current, three levels
+    slow_levels = rng.permutation([0.1, 0.2, 0.35]) * rng.uniform(0.9, 1.1, 3)
+    m = n - n1
+    for j, x in enumerate(slow_levels):
+        lo, hi = n1 + j * m // 3, n1 + (j + 1) * m // 3
+        v = float(rng.uniform(0.08, 0.25))
+        amp = 0.02 + 3.0 * x * rated_torque / k_drive  # peak to peak [rad]
+        tt = np.arange(hi - lo) * dt
+        phase = (tt * v / amp) % 2.0  # in half-periods
+        vel[lo:hi] += np.where(phase < 1.0, v, -v)
+        i_cmd[lo:hi] = x * rated_current
+    ref = np.concatenate([[0.0], np.cumsum(0.5 * (vel[1:] + vel[:-1])) * dt])
     mf = np.array([1.1, 3.7, 7.3]) * rng.uniform(0.9, 1.1, 3)
     motor_cmd = 0.15 * rated_torque * np.sin(2 * np.pi * mf[:, None] * t).sum(0) / 3
-    return t, ref, ref_vel, i_cmd, motor_cmd
+    return t, ref, vel, i_cmd, motor_cmd
 
 
 def simulate_device_measurement(preset: DevicePreset, effects, values: dict, duration=20.0,
@@ -174,8 +215,6 @@ def simulate_device_measurement(preset: DevicePreset, effects, values: dict, dur
     from hapticgym.envs.device.device import HybridDevice
 
     rate = preset.control_rate
-    t, ref, ref_vel, i_cmd, motor_cmd = device_excitation(
-        duration, rate, preset.brake.rated_current, preset.brake.rated_torque, seed + 2000)
     p = build_preset(preset, effects, values)
     p = dataclasses.replace(p, hand=RIG_HAND, computational_delay=False)
     T = p.brake.rated_torque
@@ -184,6 +223,9 @@ def simulate_device_measurement(preset: DevicePreset, effects, values: dict, dur
     # stiff but stable under the 1-sample ZOH: natural frequency <= 0.25/dt, damping ratio 0.7
     k = drive_k if drive_k is not None else min(20.0 * T, (0.25 / dt) ** 2 * J)
     bd = drive_b if drive_b is not None else 1.4 * math.sqrt(k * J)
+    t, ref, ref_vel, i_cmd, motor_cmd = device_excitation(
+        duration, rate, preset.brake.rated_current, preset.brake.rated_torque, seed + 2000,
+        drive_k=k)
     dev = HybridDevice(p, RIG_HAND)
     rng = np.random.default_rng(seed)
     dev.reset(0.0, rng)

@@ -289,23 +289,32 @@ class Fitter:
             alt_start: dict | None = None) -> Fit:
         """Fit ``free`` parameters; the ``new`` ones (just switched on) get a grid start.
 
-        ``alt_start`` (values overriding ``values``) is a second start for the grid search: the
-        base model's effect parameters may have absorbed the missing effect (a sensor lowpass
-        smoothing late switches at reversals, say) and hide it from a search started there."""
+        ``alt_start`` (values overriding ``values``) is a second start: the base model's effect
+        parameters may have absorbed the missing effect (a sensor lowpass smoothing late
+        switches at reversals, say) and hide it from a fit started there. Both starts are
+        fitted to the end and the lower training SSE is kept (a grid search from the
+        alternative start alone does not tell: its other parameters are not refitted yet)."""
+        starts = [dict(values)]
+        if alt_start:
+            alt = {**values, **alt_start}
+            if any(not math.isclose(alt[k], values[k], rel_tol=1e-6, abs_tol=1e-12)
+                   for k in alt_start):
+                starts.append(alt)
+        nf0 = self.nsim
+        best = None
+        for start in starts:
+            f = self._fit_from(effects, start, free, new)
+            if best is None or f.sse_train < best.sse_train:
+                best = f
+        best.nfev = self.nsim - nf0
+        return best
+
+    def _fit_from(self, effects, values: dict, free: list[str], new) -> Fit:
         values = dict(values)
-        if new:
-            best = None
-            for start in ([values] + ([{**values, **alt_start}] if alt_start else [])):
-                v = start
-                for k in new:
-                    v = self._search_1d(effects, v, k)
-                e = self.sse(effects, v)
-                if best is None or e < best[0]:
-                    best = (e, v)
-            values = best[1]
+        for k in new:
+            values = self._search_1d(effects, values, k)
         smooth = [k for k in free if self.spec(k).smooth]
         rough = [k for k in free if not self.spec(k).smooth]
-        nf0 = self.nsim
         res = None
         if smooth:
             values, res = self._ls(effects, values, smooth)
@@ -316,7 +325,7 @@ class Fitter:
         r = self.residual(effects, values)
         rt = r[self.train]
         fit = Fit(tuple(sorted(effects)), values, tuple(free), r, float(rt @ rt),
-                  int(self.train.sum()), nfev=self.nsim - nf0)
+                  int(self.train.sum()))
         fit.t_stats = self.t_stats(effects, fit, smooth, rough, res)
         return fit
 
@@ -343,3 +352,14 @@ class Fitter:
             e0 = self.sse(effects, {**fit.values, k: 0.0})
             out[k] = math.sqrt(max(e0 - fit.sse_train, 0.0) / (s2 * ti))
         return out
+
+    def lr_t(self, without: Fit, fit: Fit) -> float:
+        """Likelihood-ratio significance sqrt(dSSE / (s^2 tau_int)) of an effect: the training
+        SSE of the refitted model without it minus that with it, over the residual variance of
+        ``fit`` inflated by its autocorrelation time. Used for the size of an effect that has a
+        shape parameter (Dahl alpha, the hysteresis transition width): the shape is undefined
+        at size zero (Davies' problem), so a Wald t of the size from the Jacobian, which the
+        correlated shape inflates, does not test "is the effect there"."""
+        rt = fit.residual[self.train]
+        s2 = fit.sse_train / max(len(rt) - fit.k, 1)
+        return math.sqrt(max(without.sse_train - fit.sse_train, 0.0) / (s2 * tau_int(rt)))

@@ -9,7 +9,9 @@ user would (``from_arrays`` -> ``load_preset`` -> ``Calibration(...).run()``).
 ``python -m hapticgym.calibration.independent --out results/independent --seeds 3 --workers 2``
 writes ``cases.csv`` (one row per case; resumable: finished cases are skipped), ``cases/*.json``
 (each case's drawn truth and the workflow's report: regions, candidate table) and
-``independent.md`` (the confusion matrix, rows hidden, columns named).
+``independent.md`` (the confusion matrix, rows hidden, columns named). ``--diagnose
+exact_angle,first_order_sensor,stiff_bristle`` swaps parts of the base model for the fitting
+model's forms (same draws), to measure what each difference costs.
 
 Generator (prescribed-motion brake rig, simulated at ``FINE`` = 10 substeps per 1 kHz sample):
 
@@ -401,12 +403,27 @@ def backlash_friction(theta: np.ndarray, w: np.ndarray, cap: np.ndarray, extra, 
     return out
 
 
+DIAGNOSES = {
+    "exact_angle": "log the true angle instead of the encoder's",
+    "first_order_sensor": "a first-order torque sensor (the fitted form) instead of Butterworth",
+    "stiff_bristle": "base bristle length 0.1 urad instead of 10 urad (presliding removed)",
+}
+
+
 def simulate(v: dict, duration: float, rng: np.random.Generator, trace: bool = False,
-             exact_angle: bool = False):
+             exact_angle: bool = False, diagnose=()):
     """One recording of the generator with the drawn truth ``v``: dict of the logged columns
     (t, theta, brake_current_cmd, tau_brake) and, with ``trace``, the fine-grid internals.
-    ``exact_angle`` logs the true angle instead of the encoder's (a diagnosis: what the
-    encoder costs the workflow; every random draw stays the same)."""
+    ``diagnose`` (names of :data:`DIAGNOSES`; ``exact_angle`` is one of them) swaps one part of
+    the base model for the fitting model's form, every random draw staying the same: what that
+    difference costs the workflow."""
+    diagnose = set(diagnose) | ({"exact_angle"} if exact_angle else set())
+    unknown = diagnose - set(DIAGNOSES)
+    if unknown:
+        raise ValueError(f"unknown diagnosis {sorted(unknown)}; known: {sorted(DIAGNOSES)}")
+    exact_angle = "exact_angle" in diagnose
+    if "stiff_bristle" in diagnose:
+        v = {**v, "delta0": 1e-7}
     hidden = set(v["hidden"])
     T, i_r = v["T"], v["i_r"]
     i_cmd, w = excitation(duration, rng, i_r, v["q"])
@@ -443,7 +460,7 @@ def simulate(v: dict, duration: float, rng: np.random.Generator, trace: bool = F
             tau = tau + v["drag"] * np.tanh(w / v["drag_w0"])
         if "viscous_damping" in hidden:
             tau = tau + v["b"] * w + v["b2"] * w * np.abs(w)
-    bb, aa = butter(2, v["fc"], fs=RATE * FINE)
+    bb, aa = butter(1 if "first_order_sensor" in diagnose else 2, v["fc"], fs=RATE * FINE)
     sensed = lfilter(bb, aa, tau)
     n = len(i_cmd)
     t = np.arange(n) / RATE
@@ -465,14 +482,14 @@ def simulate(v: dict, duration: float, rng: np.random.Generator, trace: bool = F
 
 
 def make_case(hidden, seed: int, duration: float = 20.0, preset_name: str = PRESET,
-              exact_angle: bool = False):
+              exact_angle: bool = False, diagnose=()):
     """(columns, truth) of one case; the seed and the hidden set fix every draw."""
     from hapticgym.envs.presets import load_preset  # start values only, no physics
 
     p = load_preset(preset_name)
     rng = np.random.default_rng([seed, 104729, *[EFFECTS.index(e) for e in hidden]])
     v = draw_truth(hidden, rng, p.brake.rated_torque, p.brake.rated_current)
-    return simulate(v, duration, rng, exact_angle=exact_angle), v
+    return simulate(v, duration, rng, exact_angle=exact_angle, diagnose=diagnose), v
 
 
 # ---------------------------------------------------------------------------- runner
@@ -485,14 +502,14 @@ def _jsonable(o):
 
 
 def run_case(hidden, seed: int, duration: float = 20.0, preset_name: str = PRESET,
-             out_dir: str | None = None, exact_angle: bool = False) -> dict:
+             out_dir: str | None = None, exact_angle: bool = False, diagnose=()) -> dict:
     """Generate one case and score it with the workflow, exactly as a user would."""
     from hapticgym.calibration.data import from_arrays
     from hapticgym.calibration.workflow import Calibration
     from hapticgym.envs.presets import load_preset
 
     t0 = time.perf_counter()
-    cols, v = make_case(hidden, seed, duration, preset_name, exact_angle)
+    cols, v = make_case(hidden, seed, duration, preset_name, exact_angle, diagnose)
     rec = from_arrays("brake", f"<independent {'+'.join(hidden) or 'none'} seed {seed}>", **cols)
     rep = Calibration(rec, load_preset(preset_name), base_effects=BASE, workers=1,
                       progress=False).run()
@@ -582,7 +599,16 @@ def main(argv=None) -> int:
     ap.add_argument("--only", default=None, help="comma list of hidden sets (e.g. none,backlash)")
     ap.add_argument("--exact-angle", action="store_true",
                     help="diagnosis: log the true angle, not the encoder's (same draws)")
+    ap.add_argument("--diagnose", default="",
+                    help="comma list of base-model swaps (same draws): "
+                    + "; ".join(f"{k}: {d}" for k, d in DIAGNOSES.items()))
     a = ap.parse_args(argv)
+    diagnose = tuple(x for x in a.diagnose.split(",") if x)
+    bad = [x for x in diagnose if x not in DIAGNOSES]
+    if bad:
+        print(f"--diagnose: unknown {', '.join(bad)}; known: {', '.join(DIAGNOSES)}",
+              file=sys.stderr)
+        return 2
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
     out = Path(a.out)
@@ -599,8 +625,8 @@ def main(argv=None) -> int:
         wr = csv.DictWriter(fh, fieldnames=FIELDS)
         if new:
             wr.writeheader()
-        futs = {ex.submit(run_case, h, s, a.duration, PRESET, str(out), a.exact_angle): (h, s)
-                for h, s in todo}
+        futs = {ex.submit(run_case, h, s, a.duration, PRESET, str(out), a.exact_angle,
+                          diagnose): (h, s) for h, s in todo}
         for k, f in enumerate(as_completed(futs), 1):
             row = f.result()
             wr.writerow({k2: row[k2] for k2 in FIELDS})
@@ -611,7 +637,8 @@ def main(argv=None) -> int:
     rows = [r for r in done if r["seed"] < a.seeds]
     cmd = (f"python -m hapticgym.calibration.independent --out {a.out} --seeds {a.seeds} "
            f"--duration {a.duration:g} --workers {a.workers}"
-           + (" --exact-angle" if a.exact_angle else ""))
+           + (" --exact-angle" if a.exact_angle else "")
+           + (f" --diagnose {a.diagnose}" if diagnose else ""))
     md = summary_md(rows, cmd)
     (out / "independent.md").write_text(md)
     print(md)

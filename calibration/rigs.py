@@ -269,7 +269,7 @@ class DeviceRigModel(_RigModel):
 
     rig = "device"
     output = "tau_ext"
-    STOP_MARGIN = 0.003  # [s] samples excluded before a stuck phase
+    STOP_MARGIN = 0.010  # [s] samples excluded before a stuck phase
     BREAKAWAY_MARGIN = 0.003  # [s] samples excluded after a stuck phase
 
     def __init__(self, preset: DevicePreset, rec: Recording):
@@ -287,10 +287,11 @@ class DeviceRigModel(_RigModel):
         # dead band's position tracked through earlier reversals
         self.angle_tolerance = 2 * math.pi / cpr if cpr else 0.0
         self.stuck = stuck_mask(rec["theta"], rec.dt, cpr)
-        # scored samples: not stuck, not within STOP_MARGIN before a stuck phase (where the
-        # shaft comes to rest between samples, so whether the brake still slides is not
-        # resolved) nor within BREAKAWAY_MARGIN after one (the +-5-sample velocity estimate
-        # straddles the stick)
+        # scored samples: not stuck, not within STOP_MARGIN before a stuck phase (the shaft
+        # comes to rest between samples, at a dead-band edge within a fraction of one, so the
+        # brake torque of the last samples is not resolved, and the smoothing kernel spreads
+        # it over its half-width of 10 samples) nor within BREAKAWAY_MARGIN after one (the
+        # +-5-sample velocity estimate straddles the stick)
         kb = round(self.STOP_MARGIN / rec.dt)
         ka = round(self.BREAKAWAY_MARGIN / rec.dt)
         c = np.concatenate([[0], np.cumsum(self.stuck)])

@@ -14,8 +14,9 @@ effect, add it, show the gap shrink.
        sample size ``N_eff = N / tau_int`` of the more autocorrelated of the two training
        residuals (an honest N for autocorrelated residuals), and
    (c) its parameter is clearly non-zero: ``t >= t_min`` (standard error from the Jacobian,
-       variance inflated by tau_int; likelihood-ratio equivalent for non-smooth parameters) and
-       its size above the floor the data can resolve (:func:`.fit.param_spec`).
+       variance inflated by tau_int; likelihood-ratio equivalent for non-smooth parameters and
+       for effects with a shape parameter, :meth:`.fit.Fitter.lr_t`) and its size above the
+       floor the data can resolve (:func:`.fit.param_spec`).
    The passing candidate with the lowest held-out error is added; repeat until none passes.
 4. **Show** the held-out NRMSE before/after each addition and the fitted parameters.
 """
@@ -259,10 +260,12 @@ class Calibration:
         ratio = new.sse_train / cur.sse_train if cur.sse_train > 0 else 1.0
         dbic = ne * math.log(max(ratio, 1e-300)) + dk * math.log(ne)
         sig = {}
-        for k in EFFECT_PARAMS.get(name, ())[:1]:  # the effect's size (shape params follow)
+        keys = EFFECT_PARAMS.get(name, ())
+        for k in keys[:1]:  # the effect's size (shape params follow)
             sp = param_spec(k, self.scales)
             mag = sp.magnitude(new.values[k], self.T)
-            t = new.t_stats.get(k, 0.0)
+            # with a shape parameter: likelihood ratio against the model without the effect
+            t = self.fitter.lr_t(cur, new) if len(keys) > 1 else new.t_stats.get(k, 0.0)
             sig[k] = {"value": new.values[k], "t": t, "size": mag, "floor": sp.floor,
                       "ok": bool(t >= c.t_min and mag >= sp.floor)}
         ok_ho = rel >= c.heldout_margin

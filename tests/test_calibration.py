@@ -180,12 +180,12 @@ DURATION = 20.0 if FULL else SHORT
 DEVICE_LIB = [e for e in LIBRARY if e not in UNOBSERVABLE["device"]]
 
 
-def _proof(rig: str, hidden: tuple, seeds=SEEDS) -> None:
+def _proof(rig: str, hidden: tuple, seeds=SEEDS, duration: float = DURATION) -> None:
     """The workflow names exactly the hidden set in >= 90 % of the seeds; the held-out gap
     after is at most half the gap before and close to the floor (within 20 % of the true
     model's own held-out gap through the fitting path: noise plus what encoder quantisation
     leaves) in >= 90 % of them."""
-    rows = [run_case(rig, hidden, s, DURATION) for s in seeds]
+    rows = [run_case(rig, hidden, s, duration) for s in seeds]
     ok = [correct(r) for r in rows]
     assert np.mean(ok) >= 0.9, [(r["seed"], r["named"]) for r in rows]
     good = []
@@ -219,6 +219,19 @@ def test_brake_rig_two_hidden_effects_found_in_turn(pair):
 @pytest.mark.parametrize("effect", DEVICE_LIB if FULL else ["coulomb_drag", "backlash"])
 def test_device_rig_names_the_hidden_effect(effect):
     _proof("device", (effect,))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("hidden, seed", [(("backlash",), 1),
+                                          (("magnetic_hysteresis", "transport_delay"), 3)])
+def test_device_rig_hard_cases(hidden, seed):
+    """Two 20 s device-rig cases of the published matrix. Seed 1 (dills, 3.2 mrad backlash)
+    was named Dahl while every reversal of the excitation crossed the dead band fast, inside
+    the inverse dynamics' 20 ms smoothing; the slow triangles at low current make the
+    torque-free traversal visible. Seed 3 (hysteresis + delay) was named nothing: the Wald t of
+    the hysteresis size, inflated by its correlated shape parameter, fell under 5; the size of
+    an effect with a shape parameter is now tested by the likelihood ratio."""
+    _proof("device", hidden, seeds=[seed], duration=20.0)
 
 
 # ------------------------------------------------------------------ the command

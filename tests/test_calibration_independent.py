@@ -116,6 +116,18 @@ def test_encoder_counts_and_the_exact_angle_diagnosis_share_every_draw():
     assert np.ptp(ex["theta"]) > 100 * q
 
 
+def test_base_model_swaps_change_only_the_torque_and_name_unknown_ones():
+    base, v = ind.make_case((), 1, 6.0)
+    for d in ("first_order_sensor", "stiff_bristle"):
+        cols, v2 = ind.make_case((), 1, 6.0, diagnose=(d,))
+        assert v == v2
+        for c in ("t", "theta", "brake_current_cmd"):
+            np.testing.assert_array_equal(base[c], cols[c])
+        assert np.max(np.abs(cols["tau_brake"] - base["tau_brake"])) > 0.05 * v["T"]
+    with pytest.raises(ValueError, match="unknown diagnosis"):
+        ind.make_case((), 1, 6.0, diagnose=("second_order_brake",))
+
+
 def test_fractional_delay_shifts_a_step_by_the_stated_delay():
     i_cmd = np.zeros(200)
     i_cmd[50:] = 0.2
