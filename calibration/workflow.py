@@ -3,7 +3,8 @@ effect, add it, show the gap shrink.
 
 1. **Fit** the preset's model restricted to the base effects: the quasi-static current-torque
    curve (always; started from a linear regression on steady sliding samples) and every base
-   effect's parameter, on the *training* samples. The held-out samples are every 4th block of
+   effect's parameter, on the *training* samples, refitted from its optimum until it gains
+   less than 1 % (:meth:`Calibration.converge`; likewise after every accepted effect). The held-out samples are every 4th block of
    0.5 s (or 1/40 of the recording, whichever is longer), so that every excitation segment is
    represented in both sets; ``seed`` shifts which blocks are held out.
 2. **Find** where it disagrees (:mod:`.regimes`).
@@ -222,6 +223,21 @@ class Calibration:
             free.append("mechanics.inertia")
         return self.fitter.fit(self.base, values, free)
 
+    def converge(self, fit: Fit, rel_tol: float = 0.01, max_refits: int = 3) -> Fit:
+        """Refit a model from its own optimum until its training SSE improves by less than
+        ``rel_tol``: every candidate's refit gets a fresh optimiser budget, so a model left
+        short of its optimum would credit each candidate with the same gain (all candidates
+        then pass together, the best of them spuriously)."""
+        for _ in range(max_refits):
+            again = self.fitter.fit(fit.effects, fit.values, list(fit.free))
+            if again.sse_train >= fit.sse_train:
+                break
+            gain = 1.0 - again.sse_train / fit.sse_train
+            fit = again
+            if gain < rel_tol:
+                break
+        return fit
+
     def try_candidates(self, cur: Fit, pbar=None) -> list[dict]:
         cands = [c for c in self.candidates if c not in cur.effects]
         jobs = []
@@ -285,7 +301,7 @@ class Calibration:
         total = 1 + sum(max(n_c - r, 0) for r in range(self.max_rounds + 1))
         pbar = tqdm(total=total, desc="calibrate", unit="fit", file=sys.stderr,
                     disable=not self.progress, leave=False)
-        base = self.fit_base()
+        base = self.converge(self.fit_base())
         pbar.update(1)
         cur = base
         before = self.analysis(base)
@@ -303,7 +319,8 @@ class Calibration:
                           "n_eff": best["n_eff"], "heldout_mse_drop": best["heldout_mse_drop"],
                           "significance": best["significance"],
                           "parameters": self._params(best["fit"])})
-            cur = best["fit"]
+            cur = self.converge(best["fit"])
+            steps[-1].update(gap_after=self.gap(cur), parameters=self._params(cur))
         pbar.close()
         after = self.analysis(cur)
         self.base_fit, self.final_fit = base, cur
