@@ -57,7 +57,9 @@ HARD_PAIRS = [
      "amplitude-dependent rounding at reversals)"),
     ("dahl_hysteresis", "backlash",
      "both soften the torque at reversals; separated by small reversals (a few counts): "
-     "backlash gives zero torque across the dead band, Dahl a smooth ramp from the start"),
+     "backlash gives zero torque across the dead band, Dahl a smooth ramp from the start; on "
+     "the device rig by slow reversals at low brake current (a stiff drive that reverses fast "
+     "crosses the band within the inverse dynamics' 20 ms smoothing)"),
     ("electrical_lag", "transport_delay",
      "both late after current steps; separated by steps up and down of several sizes "
      "(delay: a shifted jump; lag: an exponential of the same time constant for every size)"),
