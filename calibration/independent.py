@@ -411,13 +411,13 @@ DIAGNOSES = {
 
 
 def simulate(v: dict, duration: float, rng: np.random.Generator, trace: bool = False,
-             exact_angle: bool = False, diagnose=()):
+             diagnose=()):
     """One recording of the generator with the drawn truth ``v``: dict of the logged columns
     (t, theta, brake_current_cmd, tau_brake) and, with ``trace``, the fine-grid internals.
-    ``diagnose`` (names of :data:`DIAGNOSES`; ``exact_angle`` is one of them) swaps one part of
-    the base model for the fitting model's form, every random draw staying the same: what that
-    difference costs the workflow."""
-    diagnose = set(diagnose) | ({"exact_angle"} if exact_angle else set())
+    ``diagnose`` (names of :data:`DIAGNOSES`) swaps parts of the base model for the fitting
+    model's forms, every random draw staying the same: what that difference costs the
+    workflow."""
+    diagnose = set(diagnose)
     unknown = diagnose - set(DIAGNOSES)
     if unknown:
         raise ValueError(f"unknown diagnosis {sorted(unknown)}; known: {sorted(DIAGNOSES)}")
@@ -482,14 +482,14 @@ def simulate(v: dict, duration: float, rng: np.random.Generator, trace: bool = F
 
 
 def make_case(hidden, seed: int, duration: float = 20.0, preset_name: str = PRESET,
-              exact_angle: bool = False, diagnose=()):
+              diagnose=()):
     """(columns, truth) of one case; the seed and the hidden set fix every draw."""
     from hapticgym.envs.presets import load_preset  # start values only, no physics
 
     p = load_preset(preset_name)
     rng = np.random.default_rng([seed, 104729, *[EFFECTS.index(e) for e in hidden]])
     v = draw_truth(hidden, rng, p.brake.rated_torque, p.brake.rated_current)
-    return simulate(v, duration, rng, exact_angle=exact_angle, diagnose=diagnose), v
+    return simulate(v, duration, rng, diagnose=diagnose), v
 
 
 # ---------------------------------------------------------------------------- runner
@@ -502,14 +502,14 @@ def _jsonable(o):
 
 
 def run_case(hidden, seed: int, duration: float = 20.0, preset_name: str = PRESET,
-             out_dir: str | None = None, exact_angle: bool = False, diagnose=()) -> dict:
+             out_dir: str | None = None, diagnose=()) -> dict:
     """Generate one case and score it with the workflow, exactly as a user would."""
     from hapticgym.calibration.data import from_arrays
     from hapticgym.calibration.workflow import Calibration
     from hapticgym.envs.presets import load_preset
 
     t0 = time.perf_counter()
-    cols, v = make_case(hidden, seed, duration, preset_name, exact_angle, diagnose)
+    cols, v = make_case(hidden, seed, duration, preset_name, diagnose)
     rec = from_arrays("brake", f"<independent {'+'.join(hidden) or 'none'} seed {seed}>", **cols)
     rep = Calibration(rec, load_preset(preset_name), base_effects=BASE, workers=1,
                       progress=False).run()
@@ -597,13 +597,14 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--workers", type=int, default=2, help="cases run in parallel processes")
     ap.add_argument("--only", default=None, help="comma list of hidden sets (e.g. none,backlash)")
-    ap.add_argument("--exact-angle", action="store_true",
-                    help="diagnosis: log the true angle, not the encoder's (same draws)")
+    ap.add_argument("--exact-angle", action="store_true", help="same as --diagnose exact_angle")
     ap.add_argument("--diagnose", default="",
                     help="comma list of base-model swaps (same draws): "
                     + "; ".join(f"{k}: {d}" for k, d in DIAGNOSES.items()))
     a = ap.parse_args(argv)
     diagnose = tuple(x for x in a.diagnose.split(",") if x)
+    if a.exact_angle and "exact_angle" not in diagnose:
+        diagnose += ("exact_angle",)
     bad = [x for x in diagnose if x not in DIAGNOSES]
     if bad:
         print(f"--diagnose: unknown {', '.join(bad)}; known: {', '.join(DIAGNOSES)}",
@@ -625,8 +626,8 @@ def main(argv=None) -> int:
         wr = csv.DictWriter(fh, fieldnames=FIELDS)
         if new:
             wr.writeheader()
-        futs = {ex.submit(run_case, h, s, a.duration, PRESET, str(out), a.exact_angle,
-                          diagnose): (h, s) for h, s in todo}
+        futs = {ex.submit(run_case, h, s, a.duration, PRESET, str(out), diagnose): (h, s)
+                for h, s in todo}
         for k, f in enumerate(as_completed(futs), 1):
             row = f.result()
             wr.writerow({k2: row[k2] for k2 in FIELDS})
@@ -637,8 +638,7 @@ def main(argv=None) -> int:
     rows = [r for r in done if r["seed"] < a.seeds]
     cmd = (f"python -m hapticgym.calibration.independent --out {a.out} --seeds {a.seeds} "
            f"--duration {a.duration:g} --workers {a.workers}"
-           + (" --exact-angle" if a.exact_angle else "")
-           + (f" --diagnose {a.diagnose}" if diagnose else ""))
+           + (f" --diagnose {','.join(diagnose)}" if diagnose else ""))
     md = summary_md(rows, cmd)
     (out / "independent.md").write_text(md)
     print(md)

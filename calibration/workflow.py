@@ -4,9 +4,10 @@ effect, add it, show the gap shrink.
 1. **Fit** the preset's model restricted to the base effects: the quasi-static current-torque
    curve (always; started from a linear regression on steady sliding samples) and every base
    effect's parameter, on the *training* samples, refitted from its optimum until it gains
-   less than 1 % (:meth:`Calibration.converge`; likewise after every accepted effect). The held-out samples are every 4th block of
-   0.5 s (or 1/40 of the recording, whichever is longer), so that every excitation segment is
-   represented in both sets; ``seed`` shifts which blocks are held out.
+   less than 1 % (:meth:`Calibration.converge`; likewise after every accepted effect). The
+   held-out samples are every 4th block of 0.5 s (or 1/40 of the recording, whichever is
+   longer), so that every excitation segment is represented in both sets; ``seed`` shifts which
+   blocks are held out.
 2. **Find** where it disagrees (:mod:`.regimes`).
 3. **Name** the missing effect: each candidate not in the model is switched on and all free
    parameters refitted (candidates in parallel processes). A candidate passes when

@@ -105,7 +105,7 @@ def test_backlash_gives_zero_torque_inside_the_dead_zone():
 
 def test_encoder_counts_and_the_exact_angle_diagnosis_share_every_draw():
     enc, v = ind.make_case(("sensor_offset",), 2, 6.0)
-    ex, v2 = ind.make_case(("sensor_offset",), 2, 6.0, exact_angle=True)
+    ex, v2 = ind.make_case(("sensor_offset",), 2, 6.0, diagnose=("exact_angle",))
     assert v == v2
     for c in ("t", "brake_current_cmd", "tau_brake"):
         np.testing.assert_array_equal(enc[c], ex[c])
