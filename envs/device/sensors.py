@@ -23,8 +23,11 @@ class SensorParams:
     counts_per_rev: int = param(8192, "counts/rev", 0, 10**9, "encoder at output (0 = ideal)")
     velocity_cutoff: float = param(0.0, "Hz", 0.0, 1e5, "velocity filter (0 = raw difference)")
     torque_sensor: str = param("none", choices=("none", "brake_torque", "drum_load_cell"))
-    torque_sensor_bandwidth: float = param(140.0, "Hz", 0.0, 1e5, "first-order bandwidth",
+    torque_sensor_bandwidth: float = param(140.0, "Hz", 0.0, 1e5, "bandwidth 1/(2 pi tau)",
                                            lo_open=True)
+    torque_sensor_second_order: float = param(
+        0.0, "", 0.0, 10.0, "r in H(s) = 1/(1 + s tau + r (s tau)^2): 0 first order, 0.25 "
+        "critically damped, 0.5 Butterworth (zeta 0.71), > 0.5 resonant (zeta = 1/(2 sqrt r))")
     torque_sensor_noise: float = param(0.0, "N·m", 0.0, 10.0, "noise standard deviation")
     torque_sensor_offset: float = param(0.0, "N·m", -10.0, 10.0, "offset / pretension")
     user_torque_sensor: bool = param(False, src="series torque transducer at the handle")
@@ -34,6 +37,28 @@ class SensorParams:
     def check(self, where: str) -> None:
         from ..effects import check_effects
         check_effects(self.effects, f"{where}: effects")
+
+
+def second_order_zoh(tau: float, r: float, dt: float) -> tuple[float, float, float, float]:
+    """Exact zero-order-hold step of ``r tau^2 y'' + tau y' + y = u`` over ``dt`` [s]: the
+    transition matrix ``exp(A dt)`` of the error state ``(y - u, y')`` as ``(a11, a12, a21,
+    a22)`` (closed form of a 2x2 matrix exponential). With ``u`` held over the step, ``y - u``
+    obeys the homogeneous equation, so no input matrix is needed."""
+    a = -1.0 / (r * tau * tau)  # A = [[0, 1], [a, c]]
+    c = -1.0 / (r * tau)
+    m = 0.5 * c                 # eigenvalues m +- sqrt(m^2 + a)
+    disc = m * m + a
+    if disc > 0:
+        s = math.sqrt(disc)
+        ch, sh = math.cosh(s * dt), math.sinh(s * dt) / s
+    elif disc < 0:
+        s = math.sqrt(-disc)
+        ch, sh = math.cos(s * dt), math.sin(s * dt) / s
+    else:
+        ch, sh = 1.0, dt
+    g = math.exp(m * dt)
+    # exp(A dt) = e^{m dt} [ch I + sh (A - m I)]
+    return (g * (ch - m * sh), g * sh, g * sh * a, g * (ch + (c - m) * sh))
 
 
 class Noise:
@@ -66,6 +91,9 @@ class Sensors:
         eff = set(p.effects)
         bw = p.torque_sensor_bandwidth if "sensor_lowpass" in eff else 0.0
         self.torque_alpha = 1.0 - math.exp(-2 * math.pi * bw * control_dt) if bw > 0 else 1.0
+        r = p.torque_sensor_second_order if bw > 0 else 0.0
+        self.torque_zoh = second_order_zoh(1.0 / (2 * math.pi * bw), r, control_dt) \
+            if r > 0 else None
         self.offset = p.torque_sensor_offset if "sensor_offset" in eff else 0.0
         fv = p.velocity_cutoff
         self.vel_alpha = 1.0 - math.exp(-2 * math.pi * fv * control_dt) if fv > 0 else 1.0
@@ -80,6 +108,7 @@ class Sensors:
         self.theta = self.quantize(theta)
         self.velocity = 0.0
         self.torque_state = 0.0
+        self.torque_rate = 0.0
         self.brake_torque = self.offset
         self.user_torque = 0.0
 
@@ -91,7 +120,13 @@ class Sensors:
         self.theta = th
         p = self.p
         if p.torque_sensor != "none":
-            self.torque_state += self.torque_alpha * (brake_torque - self.torque_state)
+            if self.torque_zoh is None:
+                self.torque_state += self.torque_alpha * (brake_torque - self.torque_state)
+            else:
+                a11, a12, a21, a22 = self.torque_zoh
+                e, v = self.torque_state - brake_torque, self.torque_rate
+                self.torque_state = brake_torque + a11 * e + a12 * v
+                self.torque_rate = a21 * e + a22 * v
             n = p.torque_sensor_noise * self.noise() if p.torque_sensor_noise > 0 else 0.0
             self.brake_torque = self.torque_state + self.offset + n
         if p.user_torque_sensor:
