@@ -90,7 +90,7 @@ def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0,
         nb_next = gaps[j + 1] if j + 1 < len(gaps) else D
         turn = dirn[j] != dirn[j + 1]
         factor = reversal_rest_factor if turn else rest_factor
-        long = D > factor * max(nb_prev, nb_next) and D > 2 * dt
+        long = D > factor * (max if turn else min)(nb_prev, nb_next) and D > 2 * dt
         if long:
             tv += [tc[j] + min(nb_prev, D) / 2, tc[j + 1] - min(nb_next, D) / 2]
             vv += [L, L]
@@ -307,8 +307,14 @@ class DeviceRigModel(_RigModel):
             if rev.size:
                 near[:moving[rev[0]]] = True
         self.valid = ~near
+        # sign of the last motion before each sample (see Brake.hold): forward-filled sign of
+        # the velocity over the samples that are not stuck
+        s = np.where(self.stuck, 0.0, np.sign(self.omega))
+        last = np.maximum.accumulate(np.where(s != 0, idx, -1))
+        self.arrived = np.where(last >= 0, s[np.maximum(last, 0)], 0.0)
         self._l = [a.tolist() for a in (self.theta, self.omega, self.alpha, self.i_cmd,
-                                         rec["motor_cmd"], self.raw_measured, self.stuck)]
+                                         rec["motor_cmd"], self.raw_measured, self.stuck,
+                                         self.arrived)]
 
     def model_preset(self, effects, values) -> DevicePreset:
         p = build_preset(self.preset, effects, values)
@@ -321,7 +327,7 @@ class DeviceRigModel(_RigModel):
         p = self.model_preset(effects, values)
         brake = Brake(p.brake, self.dt)
         motor = DCMotor(p.motor)
-        theta, omega, _, i_cmd, m_cmd, tau_meas, stuck = self._l
+        theta, omega, _, i_cmd, m_cmd, tau_meas, stuck, arrived = self._l
         brake.reset()
         brake.set_angle(theta[0])
         motor.reset()
@@ -347,7 +353,8 @@ class DeviceRigModel(_RigModel):
             tm /= sub
             if stuck[k]:  # Karnopp stick: the brake balances the rest, within its capacity
                 cap = brake.capacity
-                f = brake.hold(th, min(max(tau_meas[k] + tm - b * w, -cap), cap), tol)
+                f = brake.hold(th, min(max(tau_meas[k] + tm - b * w, -cap), cap), tol,
+                               arrived[k])
             out[k] = b * w + f - tm
         return J * self.alpha + self.smooth(np.asarray(out))
 

@@ -234,17 +234,23 @@ class Brake:
             return -1
         return 0
 
-    def hold(self, theta: float, friction: float, tol: float = 0.0) -> float:
+    def hold(self, theta: float, friction: float, tol: float = 0.0,
+             arrived: float = 0.0) -> float:
         """The shaft is at rest at ``theta`` [rad] and the rest of the system pushes it against
         the brake with ``friction`` [N·m] (positive: towards +theta, within the capacity).
         Returns the friction the brake transmits. With backlash the brake holds only if the
         shaft bears on the edge resisting the push, within ``tol`` [rad] (the uncertainty of
         the measured angle), and the dead band is then placed at that edge; otherwise nothing
-        is transmitted."""
+        is transmitted. ``arrived`` is the sign of the shaft's last motion before it came to
+        rest (0: unknown): a shaft that last moved against the push has left the edge that
+        resists it (an edge only pushes the brake rotor outwards), so it rests inside the band
+        whatever ``tol`` allows, and nothing is transmitted."""
         if self.has_backlash and friction != 0.0:
             half = 0.5 * self.p.backlash
             gap = theta - self.theta_b
-            if friction > 0.0:
+            if arrived * friction < 0.0:
+                friction = 0.0
+            elif friction > 0.0:
                 if gap < half - tol - 1e-12:
                     friction = 0.0
                 else:
