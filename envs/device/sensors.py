@@ -44,14 +44,18 @@ def second_order_zoh(tau: float, r: float, dt: float) -> tuple[float, float, flo
     transition matrix ``exp(A dt)`` of the error state ``(y - u, y')`` as ``(a11, a12, a21,
     a22)`` (closed form of a 2x2 matrix exponential). With ``u`` held over the step, ``y - u``
     obeys the homogeneous equation, so no input matrix is needed."""
-    a = -1.0 / (r * tau * tau)  # A = [[0, 1], [a, c]]
+    a = -1.0 / (r * tau * tau)  # A = [[0, 1], [a, c]], eigenvalues m +- sqrt(m^2 + a)
     c = -1.0 / (r * tau)
-    m = 0.5 * c                 # eigenvalues m +- sqrt(m^2 + a)
+    m = 0.5 * c
     disc = m * m + a
-    if disc > 0:
-        s = math.sqrt(disc)
-        ch, sh = math.cosh(s * dt), math.sinh(s * dt) / s
-    elif disc < 0:
+    if disc > 0:  # two real poles; the fast one computed first, the slow one as det / fast
+        fast = m - math.sqrt(disc)
+        slow = -a / fast
+        ef, es = math.exp(fast * dt), math.exp(slow * dt)
+        d = slow - fast
+        p0, p1 = (slow * ef - fast * es) / d, (es - ef) / d  # exp(A dt) = p0 I + p1 A
+        return (p0, p1, p1 * a, p0 + p1 * c)
+    if disc < 0:
         s = math.sqrt(-disc)
         ch, sh = math.cos(s * dt), math.sin(s * dt) / s
     else:
