@@ -272,7 +272,9 @@ class Fitter:
             fc = self.sse(effects, {**values, key: c})
             fd = self.sse(effects, {**values, key: d})
             for _ in range(10):
-                if fc < fd:
+                # ties (a flat stretch of the SSE on quantised data) go to the smaller value:
+                # the smallest effect the data need, away from where an overestimate fails
+                if fc <= fd:
                     b, d, fd = d, c, fc
                     c = b - gr * (b - a)
                     fc = self.sse(effects, {**values, key: c})

@@ -244,7 +244,8 @@ class Brake:
         is transmitted. ``arrived`` is the sign of the shaft's last motion before it came to
         rest (0: unknown): a shaft that last moved against the push has left the edge that
         resists it (an edge only pushes the brake rotor outwards), so it rests inside the band
-        whatever ``tol`` allows, and nothing is transmitted."""
+        whatever ``tol`` allows, and nothing is transmitted. (The converse does not hold: a
+        shaft can come to rest inside the band while the push crosses zero.)"""
         if self.has_backlash and friction != 0.0:
             half = 0.5 * self.p.backlash
             gap = theta - self.theta_b
