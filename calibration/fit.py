@@ -29,7 +29,8 @@ EFFECT_PARAMS: dict[str, tuple[str, ...]] = {
     "backlash": ("brake.backlash",),
     "transport_delay": ("brake.transport_delay",),
     "sensor_offset": ("sensors.torque_sensor_offset",),
-    "sensor_lowpass": ("sensors.torque_sensor_bandwidth",),
+    "sensor_lowpass": ("sensors.torque_sensor_bandwidth",  # bandwidth, then the filter's shape
+                       "sensors.torque_sensor_second_order"),
     "torque_saturation": (),
     "cogging": (),
 }
@@ -132,6 +133,9 @@ def param_spec(key: str, s: Scales) -> ParamSpec:
     if key == "sensors.torque_sensor_bandwidth":
         # time constant of at least two samples to be told from the sampling itself
         return ParamSpec(key, True, 0.2, 0.5 / dt, geom(1.0, 0.2 / dt, 5), 1.0, 2 * dt)
+    if key == "sensors.torque_sensor_second_order":  # shape only, like dahl_alpha
+        # from first order (0) over critically damped (0.25) to a resonance of zeta = 0.25 (4)
+        return ParamSpec(key, False, 0.0, 4.0, (0.0, 0.5), 0.1, 0.0)
     raise KeyError(key)
 
 

@@ -57,10 +57,12 @@ def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0,
     many samples late, while the brake switches when the shaft reverses. Vertices are placed at
     every transition (half a sample before the new count, at the mid value of the two counts); a
     plateau between transitions in opposite directions is a reversal, put at the plateau's
-    middle; a plateau ``rest_factor`` times longer than its neighbouring count intervals is a
-    rest, held flat between short ramps. At a reversal the top count of a smooth (parabolic)
-    turn lasts up to 2/(sqrt 2 - 1) = 4.8 times the count before it, so a reversal plateau is
-    taken for a stop only beyond ``reversal_rest_factor``. Input preprocessing only, no
+    middle; a plateau ``rest_factor`` times longer than the shorter of its neighbouring count
+    intervals is a rest, held flat between short ramps (a shaft that stops for a few ms inside
+    one count, at a backlash edge say, keeps its neighbours short on one side at least). At a
+    reversal the top count of a smooth (parabolic) turn lasts up to 2/(sqrt 2 - 1) = 4.8 times
+    the count before it, so a reversal plateau is taken for a stop only beyond
+    ``reversal_rest_factor`` times the longer neighbour. Input preprocessing only, no
     physics."""
     th = np.asarray(theta, float)
     n = len(th)
@@ -138,6 +140,7 @@ def preset_values(preset: DevicePreset) -> dict[str, float]:
         "mechanics.viscous_damping": m.viscous_damping, "mechanics.inertia": m.inertia,
         "sensors.torque_sensor_offset": s.torque_sensor_offset,
         "sensors.torque_sensor_bandwidth": s.torque_sensor_bandwidth,
+        "sensors.torque_sensor_second_order": s.torque_sensor_second_order,
     }
 
 
