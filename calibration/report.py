@@ -50,6 +50,10 @@ def summary(rep: dict) -> str:
     for s in rep["steps"]:
         ps = ", ".join(f"{k.split('.', 1)[1]}={v['value']:.4g}" for k, v in
                        s["significance"].items())
+        if s.get("removed"):  # dBIC of adding it back: not below the threshold
+            lines.append(f"  - {s['effect']} removed (no longer needed): {s['gap_before']:.4f}"
+                         f" -> {s['gap_after']:.4f}, dBIC of keeping it {s['delta_bic']:.0f}")
+            continue
         lines.append(f"  + {s['effect']}: {s['gap_before']:.4f} -> {s['gap_after']:.4f}, "
                      f"dBIC {s['delta_bic']:.0f} (N_eff {s['n_eff']:.0f}), {ps}")
     return "\n".join(lines)
@@ -71,9 +75,15 @@ def markdown(rep: dict) -> str:
                 "|---|---|---|---|---|---|---|---|"]
         for i, s in enumerate(rep["steps"], 1):
             for k, v in s["significance"].items():
-                out.append(f"| {i} | {s['effect']} | {s['gap_before']:.4f} | "
+                name = f"{s['effect']} (removed)" if s.get("removed") else s["effect"]
+                out.append(f"| {i} | {name} | {s['gap_before']:.4f} | "
                            f"{s['gap_after']:.4f} | {s['delta_bic']:.0f} | {s['n_eff']:.0f} | "
                            f"{k} = {v['value']:.4g} {UNITS.get(k, '')} | {v['t']:.1f} |")
+        if rep.get("removed_effects"):
+            out.append("")
+            out.append("A *removed* step is backward elimination: an effect found earlier that "
+                       "no longer passes the acceptance test once the later ones are in (its "
+                       "dBIC is that of adding it back).")
         out.append("")
     out += ["## Fitted parameters", "", "| parameter | base fit | final fit | unit |",
             "|---|---|---|---|"]

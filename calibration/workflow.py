@@ -187,6 +187,7 @@ class Calibration:
         self.masks = regime_masks(self.model.omega, i_cmd, rec.dt, self.scales.q)
         self.norm_ho = self.model_norm(self.ho)
         self.child_sims = 0
+        self.removed: set[str] = set()  # effects found, then removed by :meth:`prune`
 
     # -------------------------------------------------------------- measures
     def model_norm(self, mask) -> float:
@@ -241,8 +242,37 @@ class Calibration:
                 break
         return fit
 
+    def prune(self, cur: Fit, found: list[str]) -> tuple[Fit, list[dict]]:
+        """Backward elimination after an addition: an effect found earlier may only have
+        stood in for the one just added (Dahl's ramp for a backlash traversal, say). Each
+        earlier one is judged as if it were added last (:meth:`judge` of the model without it
+        against the current one); the weakest that no longer passes is removed, the model
+        refitted, and the check repeated. Returns the model and the removal steps."""
+        removed: list[dict] = []
+        while len(found) > 1:
+            trials = []
+            for e in found[:-1]:
+                keys = set(EFFECT_PARAMS.get(e, ()))
+                eff = tuple(x for x in cur.effects if x != e)
+                free = [k for k in cur.free if k not in keys]
+                without = self.converge(self.fitter.fit(eff, cur.values, free))
+                trials.append((self.judge(without, e, cur), without))
+            weak = [t for t in trials if not t[0]["accepted"]]
+            if not weak:
+                break
+            t, without = min(weak, key=lambda t: t[0]["heldout_mse_drop"])
+            removed.append({"effect": t["effect"], "removed": True, "gap_before": self.gap(cur),
+                            "gap_after": self.gap(without), "delta_bic": t["delta_bic"],
+                            "n_eff": t["n_eff"], "heldout_mse_drop": t["heldout_mse_drop"],
+                            "significance": t["significance"], "passes": t["passes"],
+                            "parameters": self._params(without)})
+            found = [e for e in found if e != t["effect"]]
+            self.removed.add(t["effect"])
+            cur = without
+        return cur, removed
+
     def try_candidates(self, cur: Fit, pbar=None) -> list[dict]:
-        cands = [c for c in self.candidates if c not in cur.effects]
+        cands = [c for c in self.candidates if c not in cur.effects and c not in self.removed]
         jobs = []
         for c in cands:
             new = list(EFFECT_PARAMS.get(c, ()))
@@ -309,12 +339,14 @@ class Calibration:
         cur = base
         before = self.analysis(base)
         steps, rounds = [], []
-        for _ in range(self.max_rounds + 1):
-            pbar.set_postfix_str("+".join(s["effect"] for s in steps) or "base")
+        found: list[str] = []  # in the order found, without those removed again
+        self.removed = set()
+        for _ in range(2 * self.max_rounds + 1):
+            pbar.set_postfix_str("+".join(found) or "base")
             trials = self.try_candidates(cur, pbar)
             rounds.append([{k: v for k, v in t.items() if k != "fit"} for t in trials])
             ok = [t for t in trials if t["accepted"]]
-            if not ok or len(steps) >= self.max_rounds:
+            if not ok or len(found) >= self.max_rounds:
                 break
             best = min(ok, key=lambda t: t["gap"])
             steps.append({"effect": best["effect"], "gap_before": self.gap(cur),
@@ -324,6 +356,10 @@ class Calibration:
                           "parameters": self._params(best["fit"])})
             cur = self.converge(best["fit"])
             steps[-1].update(gap_after=self.gap(cur), parameters=self._params(cur))
+            found.append(best["effect"])
+            cur, removed = self.prune(cur, found)
+            steps += removed
+            found = [e for e in found if e not in self.removed]
         pbar.close()
         after = self.analysis(cur)
         self.base_fit, self.final_fit = base, cur
@@ -331,7 +367,8 @@ class Calibration:
             "rig": self.rig, "preset": self.preset.name, "data": self.rec.source,
             "samples": self.rec.n, "dt": self.rec.dt, "seed": self.seed,
             "base_effects": sorted(self.base), "candidates": self.candidates,
-            "missing_effects": [s["effect"] for s in steps],
+            "missing_effects": found,
+            "removed_effects": [s["effect"] for s in steps if s.get("removed")],
             "parameters": self._params(cur), "parameters_base": self._params(base),
             "gap_before": self.gap(base), "gap_after": self.gap(cur),
             "noise_floor": self.noise_floor(),

@@ -234,6 +234,37 @@ def test_device_rig_hard_cases(hidden, seed):
     _proof("device", hidden, seeds=[seed], duration=20.0)
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("hidden, stand_in, expect_removed", [
+    (("coulomb_drag",), "electrical_lag", ["electrical_lag"]),
+    (("coulomb_drag", "dahl_hysteresis"), "dahl_hysteresis", []),
+])
+def test_backward_elimination_removes_a_stand_in_and_keeps_real_effects(hidden, stand_in,
+                                                                       expect_removed):
+    """:meth:`Calibration.prune`: an effect found first that the data do not need once the
+    next one is in (here forced: a coil lag fitted before a drag that is really there) is
+    removed; two real effects found in turn are both kept."""
+    from hapticgym.calibration.confusion import make_case
+    from hapticgym.calibration.fit import EFFECT_PARAMS
+    from hapticgym.calibration.workflow import Calibration
+
+    rec, preset, base, _, _ = make_case("brake", hidden, 0, SHORT)
+    cal = Calibration(rec, preset, base_effects=base, workers=1, progress=False)
+    cur = cal.converge(cal.fit_base())
+    found = []
+    for e in (stand_in,) + tuple(h for h in hidden if h != stand_in):
+        new = list(EFFECT_PARAMS[e])
+        cur = cal.converge(cal.fitter.fit(set(cur.effects) | {e}, cur.values,
+                                          list(cur.free) + new, new))
+        found.append(e)
+    pruned, removed = cal.prune(cur, found)
+    assert [s["effect"] for s in removed] == expect_removed
+    assert set(hidden) <= set(pruned.effects)
+    assert not set(expect_removed) & set(pruned.effects)
+    # dropping a stand-in costs (almost) nothing on held-out data
+    assert cal.gap(pruned) <= 1.05 * cal.gap(cur)
+
+
 # ------------------------------------------------------------------ the command
 def test_cli_excitation_then_calibrate_writes_the_report(tmp_path):
     csv_path = tmp_path / "rig.csv"
