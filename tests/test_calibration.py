@@ -143,6 +143,42 @@ def test_ideal_coulomb_base_model_opposes_motion_and_holds_when_stuck():
     assert np.allclose(y[2100:], -level[2100:])             # sliding -: -level
 
 
+def test_hold_with_backlash_needs_the_edge_the_shaft_bears_on():
+    """Brake.hold on a shaft at rest with a 10 mrad dead band: pushed towards the edge it
+    arrived at, the brake holds (and the band is placed there); pushed back, or having last
+    moved against the push, it transmits nothing, even where the angle tolerance would place
+    the shaft at the resisting edge (it has left that edge: an edge only pushes outwards)."""
+    p = BrakeParams(rated_torque=0.1, backlash=0.01, effects=("backlash",))
+    b = Brake(p, 1e-3)
+    b.reset()
+    b.set_angle(0.0)
+    b.prescribed_torque(0.006, 1e-3)   # moved +6 mrad: bears on the + edge, band at +1 mrad
+    assert b.hold(0.006, 0.05, tol=0.0, arrived=1.0) == 0.05
+    assert b.hold(0.006, -0.05, tol=0.0, arrived=1.0) == 0.0
+    # 0.5 mrad back from the + edge, inside the band: a -0.5 mrad angle error would put it at
+    # the - edge with a 1.5 mrad tolerance, but it last moved + (away from the - edge)
+    b.theta_b = 0.0065 - 0.005
+    assert b.hold(0.0055 - 0.0095, -0.05, tol=0.0015, arrived=0.0) == -0.05  # geometry alone
+    b.theta_b = 0.0065 - 0.005
+    assert b.hold(0.0055 - 0.0095, -0.05, tol=0.0015, arrived=1.0) == 0.0
+    assert b.theta_b == pytest.approx(0.0015)  # the band was not moved
+
+
+def test_dequantize_holds_a_short_stop_inside_one_count():
+    """A shaft at 0.24 rad/s that stops for 14 ms at a dead-band edge and then creeps away at
+    half the speed stays 18 ms inside one count: 4.5 times the interval before, 3 times the one
+    after. The stop is held flat (a rest), not smeared into a slow ramp through the count."""
+    dt, q = 1e-3, 2 * np.pi / 8192
+    t = np.arange(200) * dt
+    v = np.where(t < 0.1, 0.24, np.where(t < 0.114, 0.0, 0.12))
+    true = 0.3 * q + np.concatenate([[0.0], np.cumsum(v[:-1]) * dt])
+    meas = np.floor(true / q) * q + 0.5 * q
+    est = dequantize(meas, dt)
+    rest = est[102:110]
+    assert np.ptp(rest) == 0.0                       # flat during the stop
+    assert np.max(np.abs(est - true)) <= q
+
+
 def test_dequantize_dates_a_crisp_reversal_within_a_count_period():
     dt, v, q = 1e-3, 0.3, 2 * np.pi / 8192
     t = np.arange(400) * dt
