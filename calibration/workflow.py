@@ -19,7 +19,10 @@ effect, add it, show the gap shrink.
        variance inflated by tau_int; likelihood-ratio equivalent for non-smooth parameters and
        for effects with a shape parameter, :meth:`.fit.Fitter.lr_t`) and its size above the
        floor the data can resolve (:func:`.fit.param_spec`).
-   The passing candidate with the lowest held-out error is added; repeat until none passes.
+   The passing candidate with the lowest held-out error is added. Then each effect found
+   earlier is judged the same way as if it were added last (:meth:`Calibration.prune`,
+   backward elimination): one that no longer passes only stood in for the new one and is
+   removed, and not tried again. Repeat until no candidate passes.
 4. **Show** the held-out NRMSE before/after each addition and the fitted parameters.
 """
 
