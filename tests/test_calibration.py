@@ -259,14 +259,18 @@ def test_device_rig_names_the_hidden_effect(effect):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("hidden, seed", [(("backlash",), 1),
-                                          (("magnetic_hysteresis", "transport_delay"), 3)])
+                                          (("magnetic_hysteresis", "transport_delay"), 3),
+                                          (("viscous_damping", "backlash"), 3)])
 def test_device_rig_hard_cases(hidden, seed):
-    """Two 20 s device-rig cases of the published matrix. Seed 1 (dills, 3.2 mrad backlash)
+    """Three 20 s device-rig cases of the published matrix. Backlash seed 1 (dills, 3.2 mrad)
     was named Dahl while every reversal of the excitation crossed the dead band fast, inside
     the inverse dynamics' 20 ms smoothing; the slow triangles at low current make the
-    torque-free traversal visible. Seed 3 (hysteresis + delay) was named nothing: the Wald t of
+    torque-free traversal visible. Hysteresis + delay seed 3 was named nothing: the Wald t of
     the hysteresis size, inflated by its correlated shape parameter, fell under 5; the size of
-    an effect with a shape parameter is now tested by the likelihood ratio."""
+    an effect with a shape parameter is now tested by the likelihood ratio. Viscous + backlash
+    seed 3 (dills, 2.0 mrad) was named Dahl in place of backlash: the backlash search, on a
+    flat stretch of the training SSE, drifted to its upper end, where on held-out data holds
+    at the dead-band edge already fail; ties now go to the smaller value."""
     _proof("device", hidden, seeds=[seed], duration=20.0)
 
 
