@@ -49,21 +49,58 @@ def smooth_velocity(theta: np.ndarray, dt: float, half: int = 5) -> np.ndarray:
     return (theta[hi] - theta[lo]) / span
 
 
+def stop_time(g_last: float, g_before: float) -> float:
+    """Time [s] from a shaft's last count transition to its rest, from the last two count
+    intervals before it (``g_before`` then ``g_last``) under constant deceleration, the local
+    kinematics of any smooth stop. With distances in counts and time 0 at the last transition,
+    ``x(t) = v t - a t^2 / 2`` through the two earlier transitions gives ``v`` and ``a``; the
+    shaft rests at ``v / a`` if that is within the count (``v^2 / 2a <= 1``). Otherwise (no
+    deceleration, or one that would have crossed another count) the stop was sharper than the
+    fit: the time the fit takes to half a count, ``g_last / 2`` at constant speed (a rest at the
+    count's middle). The same holds time-reversed for a start from rest."""
+    g2, G = g_last, g_last + g_before
+    v = (G * G - 2.0 * g2 * g2) / (g2 * G * g_before)
+    a = 2.0 * (1.0 - v * g2) / (g2 * g2)
+    if v <= 0.0:
+        return 0.5 * g2
+    if a > 0.0 and v * v <= 2.0 * a:
+        return v / a
+    if abs(a) < 1e-12 * v * v:
+        return 0.5 / v
+    disc = v * v - a  # v t - a t^2 / 2 = 1/2
+    if disc <= 0.0:
+        return 0.5 * g2
+    return (v - math.sqrt(disc)) / a
+
+
 def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0,
-               reversal_rest_factor: float = 8.0) -> np.ndarray:
+               reversal_rest_factor: float = 8.0, kinematic: bool = True) -> np.ndarray:
     """Angle [rad] between encoder counts: piecewise-linear through the count transitions.
 
     An encoder sees a reversal only once the shaft has moved back by a count, at slow reversals
     many samples late, while the brake switches when the shaft reverses. Vertices are placed at
-    every transition (half a sample before the new count, at the mid value of the two counts); a
-    plateau between transitions in opposite directions is a reversal, put at the plateau's
-    middle; a plateau ``rest_factor`` times longer than the shorter of its neighbouring count
-    intervals is a rest, held flat between short ramps (a shaft that stops for a few ms inside
-    one count, at a backlash edge say, keeps its neighbours short on one side at least). At a
-    reversal the top count of a smooth (parabolic) turn lasts up to 2/(sqrt 2 - 1) = 4.8 times
-    the count before it, so a reversal plateau is taken for a stop only beyond
-    ``reversal_rest_factor`` times the longer neighbour. Input preprocessing only, no
-    physics."""
+    every transition (half a sample before the new count, at the mid value of the two counts).
+
+    - A plateau between transitions in opposite directions is a reversal. It is dated by the
+      neighbouring count intervals ``g1`` (before) and ``g2`` (after): the turn lies at the
+      fraction ``g1 / (g1 + g2)`` of the plateau (clipped to 0.2-0.8), exact for a turn at
+      constant speeds (``s/v1`` against ``s/v2``) and for a parabolic turn at constant
+      accelerations (``sqrt(2s/a1)`` against ``sqrt(2s/a2)``, the intervals scaling alike),
+      whatever the unknown depth ``s`` of the turn into the count; the middle for a symmetric
+      turn.
+    - A plateau ``rest_factor`` times longer than the shorter of its neighbouring count
+      intervals is a rest, held flat between ramps (a shaft that stops for a few ms inside one
+      count, at a backlash edge say, keeps its neighbours short on one side at least). Each ramp
+      lasts :func:`stop_time` of the two count intervals beside it: a shaft braked to rest
+      reaches it up to 2.4 count intervals after its last count, an abrupt stop half a one.
+    - ``kinematic=False`` dates every turn at its plateau's middle, ramps half a neighbouring
+      interval and ramps through a final plateau (the rules before the kinematic ones; the
+      device rig keeps them, see :class:`DeviceRigModel`).
+    - At a reversal the top count of a smooth (parabolic) turn lasts up to 2/(sqrt 2 - 1) = 4.8
+      times the count before it, so a reversal plateau is taken for a stop only beyond
+      ``reversal_rest_factor`` times the longer neighbour.
+
+    Input preprocessing only, no physics."""
     th = np.asarray(theta, float)
     n = len(th)
     t = np.arange(n) * dt
@@ -76,12 +113,40 @@ def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0,
     mid = 0.5 * (th[c - 1] + th[c])
     dirn = np.sign(th[c] - th[c - 1])
     gaps = np.diff(tc)
+    ng = len(gaps)
     first_gap = tc[0] - t[0]
+
+    def run(j0: int, step: int) -> tuple[float, float] | None:
+        """The two count intervals of a run in one direction next to plateau ``j0``
+        (``step`` -1: before it, +1: after it), nearest first, or None if they are not
+        both plain moves in one direction."""
+        i1, i2 = j0 + step, j0 + 2 * step
+        if not (0 <= min(i1, i2) and max(i1, i2) < ng):
+            return None
+        # interval i lies between transitions i and i+1; a plain move has both alike
+        d = dirn[i1] if step < 0 else dirn[i1 + 1]
+        if any(dirn[i] != d or dirn[i + 1] != d for i in (i1, i2)):
+            return None
+        return gaps[i1], gaps[i2]
+
+    def stop(r: tuple[float, float] | None, nb: float) -> float:
+        """stop_time of a run, its intervals' difference shrunk by one sample (each
+        transition is dated to within one): no deceleration is read from sampling jitter."""
+        if r is None or not kinematic:
+            return 0.5 * nb
+        g_last, g_before = r
+        diff = g_last - g_before
+        diff = math.copysign(max(abs(diff) - dt, 0.0), diff)
+        return stop_time(g_before + diff, g_before)
+
+    def ramp(j0: int, step: int, nb: float, D: float) -> float:
+        return min(stop(run(j0, step), nb), 0.5 * D)
+
+    if first_gap > 0 and ng:  # initial rest
+        est = stop(run(-1, 1), gaps[0])
+        tv.append(tc[0] - min(est, first_gap / 2))
+        vv.append(th[c[0] - 1])
     for j in range(len(c)):
-        if j == 0 and first_gap > 0:  # initial rest
-            r = min(first_gap / 2, gaps[0] / 2)
-            tv.append(tc[0] - r)
-            vv.append(th[c[0] - 1])
         tv.append(tc[j])
         vv.append(mid[j])
         if j + 1 >= len(c):
@@ -89,16 +154,24 @@ def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0,
         D = gaps[j]
         L = th[c[j]]
         nb_prev = gaps[j - 1] if j > 0 else D
-        nb_next = gaps[j + 1] if j + 1 < len(gaps) else D
+        nb_next = gaps[j + 1] if j + 1 < ng else D
         turn = dirn[j] != dirn[j + 1]
         factor = reversal_rest_factor if turn else rest_factor
         long = D > factor * (max if turn else min)(nb_prev, nb_next) and D > 2 * dt
         if long:
-            tv += [tc[j] + min(nb_prev, D) / 2, tc[j + 1] - min(nb_next, D) / 2]
+            tv += [tc[j] + ramp(j, -1, nb_prev, D), tc[j + 1] - ramp(j, 1, nb_next, D)]
             vv += [L, L]
         elif turn:
-            tv.append(tc[j] + D / 2)
+            frac = 0.5
+            before, after = run(j, -1), run(j, 1)
+            if before is not None and after is not None and kinematic:
+                frac = min(max(before[0] / (before[0] + after[0]), 0.2), 0.8)
+            tv.append(tc[j] + frac * D)
             vv.append(L)
+    if kinematic and tc[-1] < t[-1]:  # final rest: hold the last count after the ramp
+        est = stop(run(len(c) - 1, -1) if len(c) >= 3 else None, gaps[-1])
+        tv.append(tc[-1] + min(est, (t[-1] + dt - tc[-1]) / 2))
+        vv.append(th[-1])
     tv.append(t[-1] + dt)
     vv.append(th[-1])
     tv = np.asarray(tv)
@@ -148,11 +221,13 @@ class _RigModel:
     """What both rig models read off a recording: the de-quantized angle, its smoothed
     velocity and the coil current command."""
 
+    KINEMATIC_ANGLE = True  # dequantize(kinematic=...)
+
     def __init__(self, preset: DevicePreset, rec: Recording):
         self.preset = preset
         self.rec = rec
         self.dt = rec.dt
-        self.theta = dequantize(rec["theta"], rec.dt)
+        self.theta = dequantize(rec["theta"], rec.dt, kinematic=self.KINEMATIC_ANGLE)
         self.omega = smooth_velocity(self.theta, rec.dt)
         self.i_cmd = rec["brake_current_cmd"]
 
@@ -234,7 +309,7 @@ def stuck_mask(theta_raw: np.ndarray, dt: float, counts_per_rev: int,
     neighbours (held flat by :func:`dequantize`, at reversals too: a brake that sticks at a
     reversal holds the shaft there), or the encoder shows less than one count per 20 ms over
     +-``slow_half`` samples. Data preprocessing, no physics."""
-    theta = dequantize(theta_raw, dt, reversal_rest_factor=4.0)
+    theta = dequantize(theta_raw, dt, reversal_rest_factor=4.0, kinematic=False)
     flat = np.zeros(len(theta), bool)
     same = np.diff(theta) == 0.0
     flat[1:] |= same
@@ -272,6 +347,11 @@ class DeviceRigModel(_RigModel):
 
     rig = "device"
     output = "tau_ext"
+    # the turns and stops of a driven shaft follow from its torques, which change inside the
+    # counts next to a turn (the brake switching, Dahl presliding), so the kinematic dating of
+    # dequantize does not hold there; measured on this project's device recordings it raised
+    # the true model's residual (dahl_hysteresis seed 0: 3.45 -> 3.92 times the noise floor)
+    KINEMATIC_ANGLE = False
     STOP_MARGIN = 0.010  # [s] samples excluded before a stuck phase
     BREAKAWAY_MARGIN = 0.003  # [s] samples excluded after a stuck phase
 
