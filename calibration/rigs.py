@@ -49,28 +49,43 @@ def smooth_velocity(theta: np.ndarray, dt: float, half: int = 5) -> np.ndarray:
     return (theta[hi] - theta[lo]) / span
 
 
+def _decel_ratio(s: float) -> float:
+    """Ratio of the last two count intervals before a stop at constant deceleration, the rest
+    ``s`` counts past the last count transition."""
+    r0, r1, r2 = math.sqrt(s), math.sqrt(s + 1.0), math.sqrt(s + 2.0)
+    return (r1 - r0) / (r2 - r1)
+
+
+_HALF_RATIO = _decel_ratio(0.5)              # 1.449
+_HALF_STOP = math.sqrt(0.5) / (math.sqrt(1.5) - math.sqrt(0.5))  # 1.366 intervals
+
+
 def stop_time(g_last: float, g_before: float) -> float:
     """Time [s] from a shaft's last count transition to its rest, from the last two count
-    intervals before it (``g_before`` then ``g_last``) under constant deceleration, the local
-    kinematics of any smooth stop. With distances in counts and time 0 at the last transition,
-    ``x(t) = v t - a t^2 / 2`` through the two earlier transitions gives ``v`` and ``a``; the
-    shaft rests at ``v / a`` if that is within the count (``v^2 / 2a <= 1``). Otherwise (no
-    deceleration, or one that would have crossed another count) the stop was sharper than the
-    fit: the time the fit takes to half a count, ``g_last / 2`` at constant speed (a rest at the
-    count's middle). The same holds time-reversed for a start from rest."""
-    g2, G = g_last, g_last + g_before
-    v = (G * G - 2.0 * g2 * g2) / (g2 * G * g_before)
-    a = 2.0 * (1.0 - v * g2) / (g2 * g2)
-    if v <= 0.0:
-        return 0.5 * g2
-    if a > 0.0 and v * v <= 2.0 * a:
-        return v / a
-    if abs(a) < 1e-12 * v * v:
-        return 0.5 / v
-    disc = v * v - a  # v t - a t^2 / 2 = 1/2
-    if disc <= 0.0:
-        return 0.5 * g2
-    return (v - math.sqrt(disc)) / a
+    intervals before it (``g_before`` then ``g_last``); the same holds time-reversed for a
+    start from rest.
+
+    - At constant deceleration (the local kinematics of any smooth stop) the shaft rests ``s``
+      counts past its last transition, ``s`` in (0, 1); the interval ratio
+      ``rho = g_last / g_before`` is (sqrt(s+1) - sqrt s) / (sqrt(s+2) - sqrt(s+1)), 1.30 to
+      2.41, and the rest comes sqrt(s) / (sqrt(s+1) - sqrt(s)) intervals after the last count.
+      For ``rho`` of 1.45 or more that ``s`` (at most half a count) is solved for.
+    - At constant speed up to an abrupt stop (``rho`` = 1) the rest is taken at the count's
+      middle, half an interval after the last count.
+    - In between, where the two cannot be told apart (one sample of timing changes ``rho`` by
+      several per cent), the stop time is interpolated linearly in ``rho`` from half an
+      interval to that of a rest at the count's middle, 1.37 intervals."""
+    rho = g_last / g_before
+    if rho <= 1.0:
+        return 0.5 * g_last
+    if rho < _HALF_RATIO:
+        return g_last * (0.5 + (_HALF_STOP - 0.5) * (rho - 1.0) / (_HALF_RATIO - 1.0))
+    lo, hi = 0.0, 0.5  # _decel_ratio falls with s: bisect for rho
+    for _ in range(30):
+        s = 0.5 * (lo + hi)
+        lo, hi = (s, hi) if _decel_ratio(s) > rho else (lo, s)
+    s = 0.5 * (lo + hi)
+    return g_last * max(math.sqrt(s) / (math.sqrt(s + 1.0) - math.sqrt(s)), 0.25)
 
 
 def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0,
@@ -91,8 +106,9 @@ def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0,
     - A plateau ``rest_factor`` times longer than the shorter of its neighbouring count
       intervals is a rest, held flat between ramps (a shaft that stops for a few ms inside one
       count, at a backlash edge say, keeps its neighbours short on one side at least). Each ramp
-      lasts :func:`stop_time` of the two count intervals beside it: a shaft braked to rest
-      reaches it up to 2.4 count intervals after its last count, an abrupt stop half a one.
+      lasts :func:`stop_time` of the two count intervals beside it (their difference shrunk by
+      one sample): a shaft braked to rest reaches it up to 1.4 count intervals after its last
+      count, an abrupt stop half a one.
     - ``kinematic=False`` dates every turn at its plateau's middle, ramps half a neighbouring
       interval and ramps through a final plateau (the rules before the kinematic ones; the
       device rig keeps them, see :class:`DeviceRigModel`).

@@ -210,6 +210,46 @@ def test_dequantize_keeps_a_smooth_turn_a_turn():
     assert est[k0] > est[k0 - 15] and est[k0] > est[k0 + 15]  # a turn, not a flat rest
 
 
+def test_dequantize_dates_an_asymmetric_turn_by_its_neighbouring_counts():
+    """A turn that decelerates at 1 rad/s^2 and leaves at 4 rad/s^2 spends twice as long in its
+    top count before the apex as after it; the neighbouring count intervals scale alike, so
+    the apex is found within 3 ms (the plateau's middle would be 14 ms early)."""
+    dt, q = 1e-3, 2 * np.pi / 2000
+    t = np.arange(700) * dt
+    t0, a1, a2 = 0.35, 1.0, 4.0
+    peak = 10.5 * q  # the apex half a count into the top count
+    true = peak - 0.5 * np.where(t < t0, a1, a2) * (t - t0) ** 2
+    meas = np.floor(true / q) * q + 0.5 * q
+    est = dequantize(meas, dt)
+    top = np.flatnonzero(meas == meas.max())
+    middle = 0.5 * (top[0] + top[-1]) * dt
+    assert abs(middle - t0) > 0.010  # the case the rule is for
+    assert abs(int(np.argmax(est)) * dt - t0) <= 0.003
+    assert np.max(np.abs(est - true)) <= q
+
+
+def test_dequantize_ends_a_braked_stop_when_the_kinematics_say():
+    """A shaft braked at a constant 2 rad/s^2 comes to rest half a count past its last count,
+    40 ms after it; the rest (held flat) starts within 5 ms of the true stop, and the start
+    from rest that mirrors it within 5 ms of the true start (half an interval, the rule for an
+    abrupt stop, would put both 25 ms off)."""
+    dt, q, a = 1e-3, 2 * np.pi / 2000, 2.0
+    t = np.arange(800) * dt
+    t_stop, t_go = 0.3, 0.5
+    x_stop = 20.5 * q
+    true = np.where(t < t_stop, x_stop - 0.5 * a * (t - t_stop) ** 2,
+                    np.where(t < t_go, x_stop, x_stop + 0.5 * a * (t - t_go) ** 2))
+    meas = np.floor(true / q) * q + 0.5 * q
+    est = dequantize(meas, dt)
+    flat = np.flatnonzero(np.abs(np.diff(est)) < 1e-12)
+    flat = flat[(flat > 200) & (flat < 600)]
+    last_count = np.flatnonzero(np.diff(meas[:300]))[-1] * dt
+    assert t_stop - last_count > 0.035  # the case the rule is for
+    assert abs(flat[0] * dt - t_stop) <= 0.005
+    assert abs((flat[-1] + 1) * dt - t_go) <= 0.005
+    assert np.max(np.abs(est - true)) <= q
+
+
 # ------------------------------------------------------------------ the proof
 SEEDS = range(10) if FULL else range(1)
 DURATION = 20.0 if FULL else SHORT
