@@ -23,7 +23,8 @@ EFFECT_PARAMS: dict[str, tuple[str, ...]] = {
     "coulomb_drag": ("brake.drag_torque",),
     "viscous_damping": ("mechanics.viscous_damping",),
     "dahl_hysteresis": ("brake.dahl_stiffness", "brake.dahl_alpha"),  # size first, then shape
-    "electrical_lag": ("brake.coil_time_constant",),
+    "electrical_lag": ("brake.coil_time_constant",  # the coil's lag, then the flux's behind it
+                       "brake.eddy_ratio"),
     "magnetic_hysteresis": ("brake.magnetic_hysteresis_width",  # size, then transition shape
                             "brake.magnetic_hysteresis_current_width"),
     "backlash": ("brake.backlash",),
@@ -113,6 +114,10 @@ def param_spec(key: str, s: Scales) -> ParamSpec:
     if key == "brake.coil_time_constant":
         return ParamSpec(key, True, dt / 4, max(3.0, s.duration / 5), geom(2 * dt, 0.5, 6), 1.0,
                          dt)
+    if key == "brake.eddy_ratio":  # shape only, like dahl_alpha
+        # eddy-current flux lag over the coil lag: 0 (first order) to 1 (two equal lags); the
+        # two lags commute, so the larger is the coil's and carries the effect's size
+        return ParamSpec(key, False, 0.0, 1.0, (0.0, 0.3), 0.1, 0.0)
     if key == "brake.magnetic_hysteresis_width":
         return ParamSpec(key, False, 0.0, 0.45, (0.02, 0.08), 0.01, 0.005)
     if key == "brake.magnetic_hysteresis_current_width":  # shape only, like dahl_alpha

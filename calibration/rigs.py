@@ -14,12 +14,13 @@
 A model is a preset, a set of named effects and a dict of parameter values keyed
 ``"part.field"`` (``brake.drag_torque``, ``mechanics.viscous_damping``,
 ``sensors.torque_sensor_offset``, and the quasi-static curve ``brake.rated_torque``,
-``brake.qs_a1``, ``brake.qs_a2`` with ``a3 = 1 - a1 - a2``).
+``brake.qs_a1``, ``brake.qs_a2`` with ``a3 = 1 - a1 - a2``; ``brake.eddy_ratio`` is the
+eddy-current flux lag as a fraction of ``brake.coil_time_constant``).
 
 ASSUMPTION (fitting model): the coil is modelled by the simulator's first-order lag
-(``coil_model: first_order``, one time constant) whatever the preset says: one parameter is
-identifiable from current steps, a PI loop (seed 000 eq. 2) is then approximated by its dominant
-pole. The rated current of the model is raised to the largest commanded current so that the
+(``coil_model: first_order``) followed by its eddy-current flux lag, two time constants,
+whatever the preset says: two real poles are identifiable from current steps, a PI loop (seed
+000 eq. 2) is then approximated by its dominant poles. The rated current of the model is raised to the largest commanded current so that the
 fitted quasi-static curve covers the data (``rated_torque`` is then the torque at that current).
 """
 
@@ -204,11 +205,14 @@ def build_preset(preset: DevicePreset, effects, values: dict[str, float]) -> Dev
     a2 = values.get("brake.qs_a2")
     for key, v in values.items():
         part, field = key.split(".", 1)
-        if field in ("qs_a1", "qs_a2"):
+        if field in ("qs_a1", "qs_a2", "eddy_ratio"):
             continue
         changes[part][field] = float(v)  # plain floats: faster and no numpy warnings
     if a1 is not None and a2 is not None:
         changes["brake"]["qs_poly"] = (float(a1), float(a2), 1.0 - float(a1) - float(a2))
+    if "brake.eddy_ratio" in values:  # the flux lag as a fraction of the coil's
+        tc = values.get("brake.coil_time_constant", p.brake.coil_time_constant)
+        changes["brake"]["eddy_time_constant"] = float(values["brake.eddy_ratio"]) * float(tc)
     changes["brake"].setdefault("coil_model", "first_order")
     new = {k: dataclasses.replace(getattr(p, k), **c) for k, c in changes.items() if c}
     return dataclasses.replace(p, **new)
@@ -225,6 +229,8 @@ def preset_values(preset: DevicePreset) -> dict[str, float]:
         b.coil_inductance / (b.coil_resistance + b.amp_kp),
         "brake.magnetic_hysteresis_width": b.magnetic_hysteresis_width,
         "brake.magnetic_hysteresis_current_width": b.magnetic_hysteresis_current_width,
+        "brake.eddy_ratio": b.eddy_time_constant / b.coil_time_constant
+        if b.coil_time_constant > 0 else 0.0,
         "brake.backlash": b.backlash, "brake.transport_delay": b.transport_delay,
         "mechanics.viscous_damping": m.viscous_damping, "mechanics.inertia": m.inertia,
         "sensors.torque_sensor_offset": s.torque_sensor_offset,

@@ -245,7 +245,7 @@ class Calibration:
                 break
         return fit
 
-    def prune(self, cur: Fit, found: list[str]) -> tuple[Fit, list[dict]]:
+    def prune(self, cur: Fit, found: list[str], pbar=None) -> tuple[Fit, list[dict]]:
         """Backward elimination after an addition: an effect found earlier may only have
         stood in for the one just added (Dahl's ramp for a backlash traversal, say). Each
         earlier one is judged as if it were added last (:meth:`judge` of the model without it
@@ -258,8 +258,12 @@ class Calibration:
                 keys = set(EFFECT_PARAMS.get(e, ()))
                 eff = tuple(x for x in cur.effects if x != e)
                 free = [k for k in cur.free if k not in keys]
+                if pbar is not None:  # these refits are not in the initial total
+                    pbar.total += 1
                 without = self.converge(self.fitter.fit(eff, cur.values, free))
                 trials.append((self.judge(without, e, cur), without))
+                if pbar is not None:
+                    pbar.update(1)
             weak = [t for t in trials if not t[0]["accepted"]]
             if not weak:
                 break
@@ -360,7 +364,7 @@ class Calibration:
             cur = self.converge(best["fit"])
             steps[-1].update(gap_after=self.gap(cur), parameters=self._params(cur))
             found.append(best["effect"])
-            cur, removed = self.prune(cur, found)
+            cur, removed = self.prune(cur, found, pbar)
             steps += removed
             found = [e for e in found if e not in self.removed]
         pbar.close()

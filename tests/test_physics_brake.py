@@ -91,6 +91,33 @@ def test_current_step_follows_electrical_model(model):
     assert np.max(np.abs(tau - expected)) < 0.01 * target
 
 
+@pytest.mark.parametrize("tau_eddy,tau_coil", [(0.01, 0.04), (0.04, 0.04), (0.02, 0.0)])
+def test_eddy_flux_lag_is_the_exact_cascade_of_two_lags(tau_eddy, tau_coil):
+    """Coil lag then eddy-current flux lag: the capacity's step response is the analytic one
+    of two first-order lags, 1 - (t1 e^(-t/t1) - t2 e^(-t/t2)) / (t1 - t2), to round-off
+    (the ZOH step is exact), also for equal lags and without a coil lag."""
+    base = load_preset("dills_particle").brake
+    p = dataclasses.replace(base, effects=("electrical_lag",), coil_model="first_order",
+                            qs_poly=(1.0, 0.0, 0.0), coil_time_constant=tau_coil,
+                            eddy_time_constant=tau_eddy)
+    dt, n = 1e-3, 200
+    brake = Brake(p, dt)
+    brake.command_current(p.rated_current)
+    x = np.empty(n)
+    for k in range(n):
+        brake.update_electrical(dt)
+        x[k] = brake.tau_c / p.rated_torque
+    t = (np.arange(n) + 1) * dt
+    if tau_coil == 0.0:
+        expected = 1 - np.exp(-t / tau_eddy)
+    elif tau_coil == tau_eddy:
+        expected = 1 - (1 + t / tau_eddy) * np.exp(-t / tau_eddy)
+    else:
+        expected = 1 - (tau_coil * np.exp(-t / tau_coil) - tau_eddy * np.exp(-t / tau_eddy)) \
+            / (tau_coil - tau_eddy)
+    assert np.max(np.abs(x - expected)) < 1e-12
+
+
 def test_karnopp_hold_slip_and_no_self_acceleration():
     dev = bare_device(1000.0, 0.0, inertia=1e-4, substeps=4)
     brake_torque = 0.08

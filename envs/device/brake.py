@@ -4,7 +4,8 @@ Dahl mechanical hysteresis or Karnopp stick-slip, off-state drag, saturation, ba
 Sources (``../shared/seeds``):
 - electrical dynamics: seed 000 eq. 2, the amplifier's PI current loop on the coil,
   ``I/I* = (Kp s + Ki) / (L s^2 + (R + Kp) s + Ki)``; seed 001 drives its brake with a voltage
-  (H-bridge), a first-order lag of rate beta (seed 001 eq. 5, beta = 5 1/s).
+  (H-bridge), a first-order lag of rate beta (seed 001 eq. 5, beta = 5 1/s). Optionally an
+  eddy-current flux lag behind the coil current (``eddy_time_constant``, an ASSUMPTION).
 - quasi-static current->torque with rate-independent magnetic hysteresis between a rising and a
   falling third-order polynomial: seed 000 appendix A and Fig. 12.
 - mechanical hysteresis at velocity reversals, modified Dahl model, seed 000 eq. 1 with the slip
@@ -52,6 +53,11 @@ class BrakeParams:
                                                      lo_open=True)
     coil_model: str = param("first_order", choices=("first_order", "pi_loop"))
     coil_time_constant: float = param(0.2, "s", 0.0, 10.0, "first-order coil lag (1/beta)")
+    # ASSUMPTION (no seed gives it): eddy currents in the yoke and the particle/MR gap delay
+    # the flux behind the coil current, a first-order flux lag; 0 = none (the seed models)
+    eddy_time_constant: float = param(0.0, "s", 0.0, 10.0,
+                                      "first-order flux lag behind the coil current "
+                                      "(electrical_lag)")
     coil_resistance: float = param(10.0, "Ω", 0.0, 1e4, "coil resistance (pi_loop)", lo_open=True)
     coil_inductance: float = param(0.05, "H", 0.0, 100.0, "coil inductance (pi_loop)",
                                    lo_open=True)
@@ -81,6 +87,20 @@ class BrakeParams:
         check_effects(self.effects, f"{where}: effects")
 
 
+def eddy_coefficients(tau_eddy: float, tau_coil: float, dt: float) -> tuple[float, float]:
+    """Exact ZOH step of a flux lag ``tau_eddy`` [s] behind a first-order coil ``tau_coil``
+    [s] (0: none) under a held command u: ``f' = u + (f - u) g + (i - u) c`` with
+    ``g = exp(-dt/tau_eddy)`` and ``c = tau_coil (exp(-dt/tau_coil) - g) / (tau_coil -
+    tau_eddy)`` (``(dt/tau) g`` for equal lags); ``i`` and ``f`` are the coil current and the
+    flux (as a current) at the start of the step."""
+    g = math.exp(-dt / tau_eddy)
+    if tau_coil <= 0.0:
+        return g, 0.0
+    if abs(tau_coil - tau_eddy) < 1e-9 * tau_coil:
+        return g, dt / tau_eddy * g
+    return g, tau_coil * (math.exp(-dt / tau_coil) - g) / (tau_coil - tau_eddy)
+
+
 class Brake:
     """Brake state and per-substep physics. ``command(torque)`` once per control tick."""
 
@@ -98,12 +118,15 @@ class Brake:
         self.a1, self.a2, self.a3 = p.qs_poly
         self.drag = p.drag_torque if self.has_drag else 0.0
         self._lag_dt = None
+        self.has_eddy = self.has_lag and p.eddy_time_constant > 0
+        self._eddy_dt = None
         self.reset()
 
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
         self.current_cmd = 0.0  # coil current command [A]
         self.current = 0.0      # coil current [A]
+        self.flux_current = 0.0  # current equivalent of the (eddy-lagged) flux [A]
         self.integrator = 0.0   # PI integrator [V]
         self.voltage = 0.0      # coil voltage [V] (pi_loop)
         self.lam = 1.0          # magnetic-hysteresis branch state in [-1, 1] (+1: rising)
@@ -156,6 +179,7 @@ class Brake:
         """Advance coil current and the current-dependent capacity tau_c over dt."""
         p = self.p
         i_cmd = self.current_cmd
+        i0 = self.current
         if not self.has_lag:
             self.current = i_cmd
         elif p.coil_model == "first_order":
@@ -168,7 +192,21 @@ class Brake:
             self.current, self.integrator, self.voltage = pi_current_step(
                 self.current, self.integrator, i_cmd, 0.0, dt, p.coil_inductance,
                 p.coil_resistance, p.amp_kp, p.amp_ki, p.amp_max_voltage)
-        x = self.current / p.rated_current
+        if self.has_eddy:
+            if self._eddy_dt != dt:
+                self._eddy_dt = dt
+                self._eddy_g, self._eddy_c = eddy_coefficients(
+                    p.eddy_time_constant, p.coil_time_constant
+                    if p.coil_model == "first_order" else 0.0, dt)
+            # exact for the first-order coil under a held command (the cascade of two lags);
+            # behind the PI loop the flux follows the step's final current
+            f0 = self.flux_current
+            self.flux_current = (i_cmd + (f0 - i_cmd) * self._eddy_g
+                                 + (i0 - i_cmd) * self._eddy_c) if self._eddy_c else \
+                self.current + (f0 - self.current) * self._eddy_g
+            x = self.flux_current / p.rated_current
+        else:
+            x = self.current / p.rated_current
         if x < 0.0:
             x = 0.0
         tau = self.static_torque(x)
