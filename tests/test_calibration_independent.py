@@ -163,16 +163,20 @@ def test_magnetic_hysteresis_branch_gap():
 
 
 FULL = bool(os.environ.get("HAPTICGYM_FULL"))
-# default: one 8 s case (~15 s); HAPTICGYM_FULL: every case of the runner on seed 0, 20 s each
-CASES = [h for h, _ in ind.cases(1)] if FULL else [("transport_delay",)]
+# default: an 8 s transport delay (~15 s) and the 20 s PI + eddy coil of seed 0 (~100 s; a
+# first-order lag alone needed a transport_delay beside it); HAPTICGYM_FULL: every case of the
+# runner on seed 0, 20 s each
+CASES = ([(h, 20.0) for h, _ in ind.cases(1)] if FULL
+         else [(("transport_delay",), 8.0), (("electrical_lag",), 20.0)])
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("hidden", CASES, ids=lambda h: "+".join(h) or "none")
-def test_workflow_names_the_independently_hidden_effect(hidden):
+@pytest.mark.parametrize("hidden,duration", CASES, ids=lambda c: "+".join(c) or "none"
+                         if isinstance(c, tuple) else f"{c:g}s")
+def test_workflow_names_the_independently_hidden_effect(hidden, duration):
     """On data this project's simulator did not produce: the workflow names exactly the
     hidden set and, when something is hidden, at least halves the held-out gap."""
-    row = ind.run_case(hidden, seed=0, duration=20.0 if FULL else 8.0)
+    row = ind.run_case(hidden, seed=0, duration=duration)
     assert row["named"] == ("+".join(hidden) or "none") or (
         set(row["named"].split("+")) == set(hidden)), row
     if hidden:
