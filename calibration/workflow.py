@@ -19,7 +19,9 @@ effect, add it, show the gap shrink.
        variance inflated by tau_int; likelihood-ratio equivalent for non-smooth parameters and
        for effects with a shape parameter, :meth:`.fit.Fitter.lr_t`) and its size above the
        floor the data can resolve (:func:`.fit.param_spec`).
-   The passing candidate with the lowest held-out error is added. Then each effect found
+   The passing candidate with the lowest held-out error is added; when several pass they are
+   compared at their converged fits (a trial fit may stop a tick short on a delay, where a
+   smooth stand-in does not). Then each effect found
    earlier is judged the same way as if it were added last (:meth:`Calibration.prune`,
    backward elimination): one that no longer passes only stood in for the new one and is
    removed, and not tried again. Repeat until no candidate passes.
@@ -355,13 +357,19 @@ class Calibration:
             ok = [t for t in trials if t["accepted"]]
             if not ok or len(found) >= self.max_rounds:
                 break
+            if len(ok) > 1:  # compare the contenders at their converged fits: a trial fit
+                # stops early, and a non-smooth parameter (a delay in ticks) may still be a
+                # tick short, which a smooth stand-in (a second lag) need not be
+                for t in ok:
+                    t["fit"] = self.converge(t["fit"])
+                    t["gap"], t["converged"] = self.gap(t["fit"]), True
             best = min(ok, key=lambda t: t["gap"])
             steps.append({"effect": best["effect"], "gap_before": self.gap(cur),
                           "gap_after": best["gap"], "delta_bic": best["delta_bic"],
                           "n_eff": best["n_eff"], "heldout_mse_drop": best["heldout_mse_drop"],
                           "significance": best["significance"],
                           "parameters": self._params(best["fit"])})
-            cur = self.converge(best["fit"])
+            cur = best["fit"] if best.get("converged") else self.converge(best["fit"])
             steps[-1].update(gap_after=self.gap(cur), parameters=self._params(cur))
             found.append(best["effect"])
             cur, removed = self.prune(cur, found, pbar)
