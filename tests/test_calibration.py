@@ -300,9 +300,10 @@ def test_device_rig_names_the_hidden_effect(effect):
 @pytest.mark.slow
 @pytest.mark.parametrize("hidden, seed", [(("backlash",), 1),
                                           (("magnetic_hysteresis", "transport_delay"), 3),
+                                          (("magnetic_hysteresis", "transport_delay"), 2),
                                           (("viscous_damping", "backlash"), 3)])
 def test_device_rig_hard_cases(hidden, seed):
-    """Three 20 s device-rig cases of the published matrix. Backlash seed 1 (dills, 3.2 mrad)
+    """Four 20 s device-rig cases of the published matrix. Backlash seed 1 (dills, 3.2 mrad)
     was named Dahl while every reversal of the excitation crossed the dead band fast, inside
     the inverse dynamics' 20 ms smoothing; the slow triangles at low current make the
     torque-free traversal visible. Hysteresis + delay seed 3 was named nothing: the Wald t of
@@ -310,7 +311,10 @@ def test_device_rig_hard_cases(hidden, seed):
     an effect with a shape parameter is now tested by the likelihood ratio. Viscous + backlash
     seed 3 (dills, 2.0 mrad) was named Dahl in place of backlash: the backlash search, on a
     flat stretch of the training SSE, drifted to its upper end, where on held-out data holds
-    at the dead-band edge already fail; ties now go to the smaller value."""
+    at the dead-band edge already fail; ties now go to the smaller value. Hysteresis + delay
+    seed 2 (5 ms) was named hysteresis + electrical_lag: the delay's trial fit stopped a tick
+    short (4 ms, held-out gap 0.0048) and a coil with an eddy lag (0.0047) beat it; candidates
+    that pass together are now compared at their converged fits (the delay: 0.0038)."""
     _proof("device", hidden, seeds=[seed], duration=20.0)
 
 
