@@ -11,7 +11,8 @@ Cases: every library effect hidden alone, nothing hidden, and pairs hidden toget
 (torque level, quasi-static curve shape, sensor bandwidth, noise) and the excitation's jitter.
 The hidden effects' *forms* also differ from the fitting model where the simulator allows it:
 Dahl's shape parameter alpha is drawn in [0.6, 1.6] (the fit uses alpha = 1), the magnetic
-hysteresis transition width in [0.05, 0.25] (the fit uses the preset's), and the data are
+hysteresis transition width in [0.05, 0.25] (the fit uses the preset's), half of the coil lags
+carry an eddy-current flux lag of 0.2-0.8 of the coil's time constant, and the data are
 generated with 4 substeps per sample (the fit uses 1). Sizes are ASSUMPTIONS chosen to be
 visible above the drawn noise (gap before >= ~2x the noise floor), e.g. a drag of 3-10 % of the
 rated torque, a backlash of 2-6 mrad (at least 6 encoder counts), a delay of 5-30 ms.
@@ -54,7 +55,8 @@ def case_values(preset: DevicePreset, hidden, rng: np.random.Generator, rig: str
          "sensors.torque_sensor_bandwidth": _lu(rng, 80.0, 300.0),
          "brake.coil_time_constant": 0.0, "brake.drag_torque": 0.0,
          "mechanics.viscous_damping": 0.0, "brake.backlash": 0.0, "brake.transport_delay": 0.0,
-         "sensors.torque_sensor_offset": 0.0, "brake.magnetic_hysteresis_width": 0.0}
+         "sensors.torque_sensor_offset": 0.0, "brake.magnetic_hysteresis_width": 0.0,
+         "brake.eddy_ratio": 0.0}
     v["brake.dahl_stiffness"] = preset.brake.dahl_stiffness
     extra: dict = {}
     for h in hidden:
@@ -67,6 +69,9 @@ def case_values(preset: DevicePreset, hidden, rng: np.random.Generator, rig: str
             extra["dahl_alpha"] = float(rng.uniform(0.6, 1.6))
         elif h == "electrical_lag":
             v["brake.coil_time_constant"] = _lu(rng, 0.01, 0.08)
+            # an eddy-current flux lag behind the coil in half of the cases (ASSUMPTION: up
+            # to 0.8 of the coil's time constant; the fit's shape reaches 1)
+            v["brake.eddy_ratio"] = float(rng.uniform(0.2, 0.8)) if rng.random() < 0.5 else 0.0
         elif h == "magnetic_hysteresis":
             v["brake.magnetic_hysteresis_width"] = rng.uniform(0.05, 0.1)
             extra["magnetic_hysteresis_current_width"] = float(rng.uniform(0.05, 0.25))

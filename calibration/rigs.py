@@ -104,7 +104,9 @@ def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0,
       constant speeds (``s/v1`` against ``s/v2``) and for a parabolic turn at constant
       accelerations (``sqrt(2s/a1)`` against ``sqrt(2s/a2)``, the intervals scaling alike),
       whatever the unknown depth ``s`` of the turn into the count; the middle for a symmetric
-      turn.
+      turn. The two intervals' difference is first shrunk by one sample (each transition is
+      dated to within one), so on a fine encoder, whose counts near a turn last a few samples,
+      sampling jitter is not read as an asymmetry.
     - A plateau ``rest_factor`` times longer than the shorter of its neighbouring count
       intervals is a rest, held flat between ramps (a shaft that stops for a few ms inside one
       count, at a backlash edge say, keeps its neighbours short on one side at least). Each ramp
@@ -147,9 +149,15 @@ def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0,
             return None
         return gaps[i1], gaps[i2]
 
+    def shrink(g1: float, g2: float) -> tuple[float, float]:
+        """Two count intervals with their difference shrunk by one sample (each transition
+        is dated to within one): no asymmetry or deceleration is read from sampling jitter."""
+        d = g1 - g2
+        d = math.copysign(max(abs(d) - dt, 0.0), d)
+        return 0.5 * (g1 + g2 + d), 0.5 * (g1 + g2 - d)
+
     def stop(r: tuple[float, float] | None, nb: float) -> float:
-        """stop_time of a run, its intervals' difference shrunk by one sample (each
-        transition is dated to within one): no deceleration is read from sampling jitter."""
+        """stop_time of a run, its intervals' difference shrunk by one sample."""
         if r is None or not kinematic:
             return 0.5 * nb
         g_last, g_before = r
@@ -183,7 +191,8 @@ def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0,
             frac = 0.5
             before, after = run(j, -1), run(j, 1)
             if before is not None and after is not None and kinematic:
-                frac = min(max(before[0] / (before[0] + after[0]), 0.2), 0.8)
+                g1, g2 = shrink(before[0], after[0])
+                frac = min(max(g1 / (g1 + g2), 0.2), 0.8)
             tv.append(tc[j] + frac * D)
             vv.append(L)
     if kinematic and tc[-1] < t[-1]:  # final rest: hold the last count after the ramp
