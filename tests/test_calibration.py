@@ -228,6 +228,23 @@ def test_dequantize_dates_an_asymmetric_turn_by_its_neighbouring_counts():
     assert np.max(np.abs(est - true)) <= q
 
 
+def test_dequantize_reads_no_asymmetry_from_sampling_jitter():
+    """On a 65 536-count encoder a symmetric turn's neighbouring counts last a few samples and
+    differ by one with the turn's phase in the sample; dated by their raw ratio, the reversal
+    moved a sample early or late. With the difference shrunk by one sample the turn is dated at
+    the plateau's middle for every phase (20 phases, 3 accelerations, 3 depths)."""
+    dt, q = 1e-3, 2 * np.pi / 65536
+    t = np.arange(400) * dt
+    for a in (2.0, 5.0, 10.0):
+        for depth in (0.1, 0.3, 0.5):
+            for phase in np.linspace(0.0, 1.0, 20, endpoint=False):
+                true = (20 + depth) * q - 0.5 * a * (t - 0.2 - phase * dt) ** 2
+                meas = np.floor(true / q) * q + 0.5 * q
+                est = dequantize(meas, dt)[150:250]
+                middle = dequantize(meas, dt, kinematic=False)[150:250]
+                assert np.max(np.abs(est - middle)) < 1e-9 * q, (a, depth, phase)
+
+
 def test_dequantize_ends_a_braked_stop_when_the_kinematics_say():
     """A shaft braked at a constant 2 rad/s^2 comes to rest half a count past its last count,
     40 ms after it; the rest (held flat) starts within 5 ms of the true stop, and the start
