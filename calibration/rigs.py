@@ -149,21 +149,17 @@ def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0,
             return None
         return gaps[i1], gaps[i2]
 
-    def shrink(g1: float, g2: float) -> tuple[float, float]:
-        """Two count intervals with their difference shrunk by one sample (each transition
-        is dated to within one): no asymmetry or deceleration is read from sampling jitter."""
-        d = g1 - g2
-        d = math.copysign(max(abs(d) - dt, 0.0), d)
-        return 0.5 * (g1 + g2 + d), 0.5 * (g1 + g2 - d)
+    def shrunk(diff: float) -> float:
+        """A difference of two count intervals shrunk by one sample (each transition is dated
+        to within one): no asymmetry or deceleration is read from sampling jitter."""
+        return math.copysign(max(abs(diff) - dt, 0.0), diff)
 
     def stop(r: tuple[float, float] | None, nb: float) -> float:
         """stop_time of a run, its intervals' difference shrunk by one sample."""
         if r is None or not kinematic:
             return 0.5 * nb
         g_last, g_before = r
-        diff = g_last - g_before
-        diff = math.copysign(max(abs(diff) - dt, 0.0), diff)
-        return stop_time(g_before + diff, g_before)
+        return stop_time(g_before + shrunk(g_last - g_before), g_before)
 
     def ramp(j0: int, step: int, nb: float, D: float) -> float:
         return min(stop(run(j0, step), nb), 0.5 * D)
@@ -191,8 +187,8 @@ def dequantize(theta: np.ndarray, dt: float, rest_factor: float = 4.0,
             frac = 0.5
             before, after = run(j, -1), run(j, 1)
             if before is not None and after is not None and kinematic:
-                g1, g2 = shrink(before[0], after[0])
-                frac = min(max(g1 / (g1 + g2), 0.2), 0.8)
+                total, diff = before[0] + after[0], shrunk(before[0] - after[0])
+                frac = min(max(0.5 + 0.5 * diff / total, 0.2), 0.8)
             tv.append(tc[j] + frac * D)
             vv.append(L)
     if kinematic and tc[-1] < t[-1]:  # final rest: hold the last count after the ramp
