@@ -157,11 +157,10 @@ def test_karnopp_hold_slip_and_no_self_acceleration():
 def test_backlash_engagement_slides_with_friction(speed):
     """A rotor coasting across the dead band hits the edge and the brake stops it: it travels
     the free half-band plus the Coulomb stopping distance J w^2 / (2 cap), and the work the
-    brake absorbs is its capacity times the distance the brake rotor slid. The last is what
-    contact detection decides. pymunk moves the angle with a substep's initial velocity and the
-    device books work with the final one, so with contact detected within the substep that
-    reaches the edge the slide exceeds work / cap by 0..1 w h; engaging only once the shaft
-    is past the edge lets it drag the massless brake rotor without friction, 1..2 w h."""
+    brake absorbs is its capacity times the distance the brake rotor slid. Contact is resolved
+    to within one drift: the brake engages in the half kick before the drift that reaches the
+    edge (engaging only once the shaft is past it would let the shaft drag the massless brake
+    rotor without friction), so slide and work / cap agree to within w h."""
     gap = 4e-3
     dev = bare_device(1000.0, 0.0, inertia=1e-4, substeps=4, backlash=gap)
     dev.reset(0.0, np.random.default_rng(0))
@@ -178,7 +177,7 @@ def test_backlash_engagement_slides_with_friction(speed):
     J, h = dev.mech.rotor.moment, dev.h
     assert dev.theta - th0 == pytest.approx(gap / 2 + J * speed ** 2 / (2 * cap), abs=speed * h)
     excess = (dev.brake.theta_b - tb0) + dev.work_brake / cap
-    assert -1e-12 <= excess <= speed * h * (1 - 1e-3)
+    assert abs(excess) <= speed * h
 
 
 @pytest.mark.parametrize("dahl", [False, True])

@@ -3,9 +3,10 @@
 Colgate & Schenkel (1997): a ZOH virtual wall K, B on a device with physical damping b is passive
 iff b > K T / 2 + |B|. For a purely inertial device (no hand) of inertia J with J >> b T, the
 stability boundary of the isolated loop coincides with it at B = 0 (the exact discrete root locus
-crosses the unit circle at K = 2b/T to < 0.1 %). The simulator's own integration adds half a
-physics substep h to the effective sample-and-hold delay, i.e. K_max = 2b/(T + h), so the tests
-use 40 substeps (2.5 %) and a 6 % tolerance. A hand's damping adds to b.
+crosses the unit circle at K = 2b/T to < 0.1 %). The device integrates the zero-order-held
+torques exactly (velocity Verlet, see :meth:`HybridDevice.tick`), so the boundary does not depend
+on the number of physics substeps: the tests hold it to 2 % at 1, 2, 4 and 10 substeps. A hand's
+damping adds to b.
 
 Abbott & Okamura (2005): with encoder quantum Delta and Coulomb friction f_c the rendered spring's
 quantization force error (up to K Delta / 2) is held by friction iff K <= 2 f_c / Delta.
@@ -23,13 +24,14 @@ from physics_helpers import bare_device, max_stable_stiffness
 J = 0.01  # kg·m²: J >> b T, where the passivity bound is tight for the isolated loop
 
 
+@pytest.mark.parametrize("substeps", [1, 2, 4, 10])
 @pytest.mark.parametrize("rate", [500.0, 1000.0])
 @pytest.mark.parametrize("b", [0.005, 0.02])
-def test_colgate_schenkel_bound_active_wall(rate, b):
+def test_colgate_schenkel_bound_active_wall_at_any_substep_count(rate, b, substeps):
     bound = 2.0 * b * rate  # K_max from b > K T / 2 (B = 0)
-    k_max = max_stable_stiffness(lambda: bare_device(rate, b, inertia=J, substeps=40),
-                                 0.3 * bound, 3.0 * bound, iters=9, seconds=4.0)
-    assert k_max == pytest.approx(bound, rel=0.06), (k_max, bound)
+    k_max = max_stable_stiffness(lambda: bare_device(rate, b, inertia=J, substeps=substeps),
+                                 0.5 * bound, 2.0 * bound, iters=10, seconds=4.0)
+    assert k_max == pytest.approx(bound, rel=0.02), (k_max, bound)
 
 
 def test_virtual_damping_enters_bound_with_hand_damping_adding_to_b():
@@ -39,9 +41,9 @@ def test_virtual_damping_enters_bound_with_hand_damping_adding_to_b():
     hand = HandParams(inertia=1e-3, grip_stiffness=500.0, grip_damping=1.0, arm_damping=b_hand,
                       arm_stiffness=0.0)
     bound = 2.0 * (b + b_hand) * rate
-    k_max = max_stable_stiffness(lambda: bare_device(rate, b, inertia=J, substeps=40, hand=hand),
+    k_max = max_stable_stiffness(lambda: bare_device(rate, b, inertia=J, substeps=4, hand=hand),
                                  0.3 * bound, 3.0 * bound, iters=9, seconds=4.0, hand_b=b_hand)
-    assert k_max == pytest.approx(bound, rel=0.08), (k_max, bound)
+    assert k_max == pytest.approx(bound, rel=0.05), (k_max, bound)
     # and without the hand's damping the same device is clearly less stable
     assert k_max > 1.6 * 2.0 * b * rate
 

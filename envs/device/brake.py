@@ -135,6 +135,7 @@ class Brake:
         self.capacity = self.drag
         self.friction = 0.0     # Dahl state / last Coulomb torque [N·m]
         self.theta_b = 0.0      # brake-rotor angle behind the backlash [rad]
+        self.stuck = False      # Karnopp: the last kick ended with the rotor held at rest
         self._queue = deque([0.0] * self.delay_ticks) if self.delay_ticks else None
 
     def set_angle(self, theta: float) -> None:
@@ -311,13 +312,18 @@ class Brake:
             self.friction = 0.0
 
     def rotor_torque(self, theta: float, omega: float, tau_other: float, inertia: float,
-                     dt: float) -> float:
-        """Brake torque on a free rotor over the next substep [N·m].
+                     dt: float, reach_time: float | None = None) -> float:
+        """Brake torque on a free rotor over the next kick of length ``dt`` [s] (N·m).
 
-        ``tau_other`` is the sum of all other torques on the rotor and ``inertia`` its moment;
-        Karnopp stick is resolved implicitly: if the capacity suffices to bring the rotor to rest
-        at the end of the substep the brake does exactly that, otherwise it slides at capacity.
+        ``tau_other`` is the sum of all other torques on the rotor and ``inertia`` its moment.
+        Dahl: the strain state moved to ``theta`` (presliding is elastic: a Dahl brake holds a
+        load below capacity by a bounded strain, no separate stick state). Karnopp: stick is
+        resolved implicitly: if the capacity suffices to bring the rotor to rest at the end of
+        the kick the brake does exactly that (``self.stuck`` is then True), otherwise it slides at
+        capacity. With backlash the brake acts only while the shaft bears on an edge of the dead
+        band, or reaches one within ``reach_time`` [s] (default ``dt``) moving outwards.
         """
+        self.stuck = False
         if self.has_dahl:
             if self.has_backlash:
                 self._dahl(self._play(theta))
@@ -331,11 +337,10 @@ class Brake:
             self._play(theta)
             half = 0.5 * self.p.backlash
             w_free = omega + tau_other * dt / inertia
-            # pymunk advances the angle with the substep's initial velocity (position, then
-            # velocity), so the shaft touches an edge within this substep when theta + omega*dt
-            # passes it, and the brake acts from then on; waiting until the shaft is past the
-            # edge would let it drag the massless brake rotor through omega*dt without friction
-            reach = theta - self.theta_b + omega * dt
+            # the shaft touches an edge within the coming drift when its free motion passes it,
+            # and the brake acts from then on; waiting until the shaft is past the edge would
+            # let it drag the massless brake rotor through a drift without friction
+            reach = theta - self.theta_b + w_free * (dt if reach_time is None else reach_time)
             if not ((reach >= half - 1e-12 and w_free > 0) or
                     (reach <= -half + 1e-12 and w_free < 0)):
                 self.friction = 0.0
@@ -346,6 +351,7 @@ class Brake:
         tau_stop = -(tau_other + inertia * omega / dt)
         if -cap <= tau_stop <= cap:
             self.friction = -tau_stop
+            self.stuck = True
             return tau_stop
         w_free = omega + tau_other * dt / inertia
         tau = -cap if w_free > 0 else cap

@@ -17,11 +17,11 @@ from .mechanics import Mechanics
 from .motor import DCMotor
 from .sensors import Sensors
 
-# pymunk's C entry points (what Body.angle / Body.angular_velocity / Body.torque and
+# pymunk's C entry points (what Body.angle / Body.angular_velocity (get and set) and
 # Space.step call); used directly in the hot loop to skip the Python property wrappers.
 _GET_ANGLE = _cp.cpBodyGetAngle
 _GET_W = _cp.cpBodyGetAngularVelocity
-_SET_TORQUE = _cp.cpBodySetTorque
+_SET_W = _cp.cpBodySetAngularVelocity
 _STEP = _cp.cpSpaceStep
 
 
@@ -52,6 +52,8 @@ class HybridDevice:
                               and self.brake._queue is None)
         self._rated_torque = bp.rated_torque
         self._rated_current = bp.rated_current
+        # 0: Karnopp, 1: Dahl (both inlined in tick), 2: with backlash (Brake.rotor_torque)
+        self._brake_mode = 2 if self.brake.has_backlash else (1 if self.brake.has_dahl else 0)
         self.reset(0.0, np.random.default_rng(0))
 
     def reset(self, theta: float, rng: np.random.Generator, hand: HandParams | None = None) -> None:
@@ -62,6 +64,7 @@ class HybridDevice:
         hp = self.hand_params
         self.k_grip, self.b_grip = hp.grip_stiffness, hp.grip_damping
         self.mech.reset(theta)
+        self._Jh = self.mech.hand.moment
         self.brake.reset()
         self.brake.set_angle(theta)
         self.motor.reset()
@@ -105,14 +108,26 @@ class HybridDevice:
         """One control tick: latch the commands (ZOH, optional one-sample delay), integrate
         ``substeps`` physics steps with the hand intent ``hand_force + hand_k (hand_ref -
         theta_h) + hand_b (hand_ref_vel - omega_h)`` [N·m] and an external rotor torque, then
-        sample the sensors.
+        sample the sensors with the tick's mean brake and grip torques.
+
+        Each substep is a velocity-Verlet (kick-drift-kick) step: a half kick with the torques
+        at the substep's start, pymunk's ``space.step`` drifting the angles with the half-step
+        velocities, then a half kick with the position-dependent torques (grip spring, hand
+        servo spring, Dahl strain) at the new angles. Zero-order-held torques (motor, external,
+        hand force) are integrated exactly, velocity-dependent ones (viscous and grip damping)
+        are held from the substep's start, and the scheme is symplectic for the springs.
+        Karnopp's stick is resolved in each half kick (the brake stops the rotor at its end if
+        its capacity suffices). Work is booked per half kick as torque times the mean velocity
+        (so the kinetic-energy books close exactly); when the brake stops the rotor inside a half
+        kick, the work is that of the slide at capacity up to the stop.
 
         Optimised equivalent of the readable loop in tests/tick_reference.py (bit-identical
-        states, checked by tests/test_envs.py): the pymunk bodies are read and written through pymunk's C
-        functions directly (the same calls the ``Body`` properties and ``Space.step`` make, minus
-        their Python wrappers), attribute lookups are hoisted out of the substep loop, and the
-        brake's command inversion is skipped for a linear current-torque curve, where Newton's
-        iteration in :meth:`Brake.current_for_torque` returns its start value exactly."""
+        states, checked by tests/test_envs.py): the pymunk bodies are read and written through
+        pymunk's C functions directly (the same calls the ``Body`` properties and ``Space.step``
+        make, minus their Python wrappers), attribute lookups are hoisted out of the substep
+        loop, and the brake's command inversion is skipped for a linear current-torque curve,
+        where Newton's iteration in :meth:`Brake.current_for_torque` returns its start value
+        exactly."""
         if self.preset.computational_delay:
             (brake_cmd, motor_cmd), self.pending = self.pending, (brake_cmd, motor_cmd)
         brake, motor = self.brake, self.motor
@@ -124,49 +139,118 @@ class HybridDevice:
             brake.command(brake_cmd)
         motor.command_value = motor_cmd
         rb, hb, sp = self._rb, self._hb, self._sp
-        get_a, get_w, set_t, step = _GET_ANGLE, _GET_W, _SET_TORQUE, _STEP
+        get_a, get_w, set_w, step = _GET_ANGLE, _GET_W, _SET_W, _STEP
         J = self._J
         h = self.h
+        hh = 0.5 * h
+        hq = 0.5 * hh
+        kr = hh / J                       # half-kick velocity change per N·m (rotor)
+        kh = hh / self._Jh                # (hand)
+        mode = self._brake_mode
         b = self._damping
         kg, bg = self.k_grip, self.b_grip
-        R = self._R
-        rc = self._rc
         m_torque = motor.torque
         b_elec = brake.update_electrical
         b_rotor = brake.rotor_torque
-        wb = wm = wg = we = wd = 0.0
+        b_dahl = brake._dahl
+        wb = wm = wg = wd = wgd = dist = 0.0  # works [J], distance [rad]
         e_el = e_cu = e_bc = 0.0
-        tau_b = tau_m = tau_g = 0.0
+        sb = sm = ss = sgd = 0.0  # sums of the kicks' torques (tick means)
+        stuck = False
         th, w, thh, wh = get_a(rb), get_w(rb), get_a(hb), get_w(hb)
         for _ in self._substep_range:
-            tau_g = kg * (thh - th) + bg * (wh - w)
-            tau_m = m_torque(h, w, th)
+            tau_m = m_torque(h, w, th)    # held over the substep
             b_elec(h)
+            cap = brake.capacity
             tau_d = -b * w
-            tau_other = tau_m + tau_g + external + tau_d
-            tau_b = b_rotor(th, w, tau_other, J, h)
-            set_t(rb, tau_other + tau_b)
-            set_t(hb, hand_force + hand_k * (hand_ref - thh) + hand_b * (hand_ref_vel - wh)
-                  - tau_g)
-            step(sp, h)
-            th, w, thh, wh = get_a(rb), get_w(rb), get_a(hb), get_w(hb)  # next substep's state
-            dth = w * h
-            wb += tau_b * dth
-            wm += tau_m * dth
-            wg += tau_g * dth
-            we += external * dth
-            wd += tau_d * dth
+            g_damp = bg * (wh - w)
+            held = tau_m + g_damp + external + tau_d
+            hand_held = hand_force + hand_b * (hand_ref_vel - wh) - g_damp + hand_k * hand_ref
+            # first half kick, all torques at the substep's start
+            spring = kg * (thh - th)
+            tau_other = held + spring
+            if mode == 0:  # Karnopp without backlash, inlined (Brake.rotor_torque's rule)
+                tau_b = -(tau_other + J * w / hh)
+                stuck = -cap <= tau_b <= cap
+                if not stuck:
+                    tau_b = -cap if w + tau_other * hh / J > 0 else cap
+            elif mode == 1:  # Dahl without backlash: the strain is already at theta
+                f = brake.friction
+                f = 0.0 if cap <= 0.0 else (cap if f > cap else (-cap if f < -cap else f))
+                brake.friction = f
+                tau_b = -f
+            else:
+                tau_b = b_rotor(th, w, tau_other, J, hh, h)
+                stuck = brake.stuck
+            if stuck:
+                w1, d1 = 0.0, _stick_slide(w, tau_other, cap, J)
+                wb -= cap * (d1 if d1 > 0.0 else -d1)
+            else:
+                w1 = w + kr * (tau_other + tau_b)
+                d1 = hq * (w + w1)
+                wb += tau_b * d1
+            wg += spring * d1
+            sb += tau_b
+            ss += spring
+            wh += kh * (hand_held - hand_k * thh - spring)
+            set_w(rb, w1)
+            set_w(hb, wh)
+            step(sp, h)                   # drift: angles advance with the half-step velocities
+            th, thh = get_a(rb), get_a(hb)
+            # second half kick, the position-dependent torques at the new angles
+            spring = kg * (thh - th)
+            tau_other = held + spring
+            if mode == 0:
+                tau_b = -(tau_other + J * w1 / hh)
+                stuck = -cap <= tau_b <= cap
+                if not stuck:
+                    tau_b = -cap if w1 + tau_other * hh / J > 0 else cap
+            elif mode == 1:
+                b_dahl(th - brake.theta_b)
+                brake.theta_b = th
+                tau_b = -brake.friction
+            else:
+                tau_b = b_rotor(th, w1, tau_other, J, hh, 0.0)
+                stuck = brake.stuck
+            if stuck:
+                w, d2 = 0.0, _stick_slide(w1, tau_other, cap, J)
+                wb -= cap * (d2 if d2 > 0.0 else -d2)
+            else:
+                w = w1 + kr * (tau_other + tau_b)
+                d2 = hq * (w1 + w)
+                wb += tau_b * d2
+            wg += spring * d2
+            sb += tau_b
+            ss += spring
+            wh += kh * (hand_held - hand_k * thh - spring)
+            d = d1 + d2
+            wm += tau_m * d
+            wd += tau_d * d
+            wgd += g_damp * d
+            dist += d
+            sm += tau_m
+            sgd += g_damp
             i = motor.current
-            e_el += motor.voltage * i * h
-            e_cu += R * i * i * h
+            e_el += motor.voltage * i
+            e_cu += i * i
             ic = brake.current
-            e_bc += rc * ic * ic * h
-        self.tau_brake, self.tau_motor, self.tau_grip = tau_b, tau_m, tau_g
+            e_bc += ic * ic
+        set_w(rb, w)
+        set_w(hb, wh)
+        if mode == 0:  # the state Brake.rotor_torque would have left
+            brake.friction, brake.stuck = -tau_b, stuck
+        n = self.substeps
+        self.tau_brake = sb / (2 * n)
+        self.tau_grip = ss / (2 * n) + sgd / n
+        self.tau_motor = sm / n
         self.work_brake += wb
         self.work_motor += wm
-        self.work_grip += wg
-        self.work_external += we
+        self.work_grip += wg + wgd
+        self.work_external += external * dist
         self.work_damping += wd
+        e_el *= h
+        e_cu *= self._R * h
+        e_bc *= self._rc * h
         self.motor_electrical += e_el
         self.motor_copper += e_cu
         self.brake_copper += e_bc
@@ -174,4 +258,14 @@ class HybridDevice:
         if f > self.brake_peak_friction:
             self.brake_peak_friction = f
         self.t += self.dt
-        self.sensors.measure(th, tau_b, tau_g)
+        self.sensors.measure(th, self.tau_brake, self.tau_grip)
+
+
+def _stick_slide(w: float, tau_other: float, cap: float, inertia: float) -> float:
+    """Signed distance [rad] a rotor at ``w`` [rad/s] slides before a brake of capacity ``cap``
+    [N·m] stops it against the other torques ``tau_other`` [N·m] (Coulomb deceleration
+    ``cap - sgn(w) tau_other > 0``, which a stop inside the half kick implies)."""
+    if w == 0.0:
+        return 0.0
+    decel = cap - tau_other if w > 0.0 else cap + tau_other
+    return 0.5 * w * inertia * (w if w > 0.0 else -w) / decel
