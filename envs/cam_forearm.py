@@ -22,6 +22,7 @@ from gymnasium import spaces
 from .device.cam import CamDevice, CamParams, load_cam_params, long_end_force
 from .presets import DevicePreset, load_preset
 from .spaces import action_to_commands
+from .streams import spawn_stream
 from .validation import ConfigError, build, param
 
 # Target forces of the paper's virtual collisions (seed 003 §3.2): inner 11.57 N at 59.4 deg,
@@ -354,7 +355,7 @@ class CamForearmEnv(gym.Env):
         self.t_end = last + self.tail if self.duration is None else self.duration
         alpha0 = (float(self.np_random.uniform(-self.start_noise, self.start_noise))
                   if self.start_noise > 0 else 0.0)
-        self.device.reset(alpha0, self.np_random)
+        self.device.reset(alpha0, spawn_stream(self.np_random))  # sensor-noise stream
         self.last_action = np.zeros(len(self.action_fields))
         self.force_d = self.target_force(0.0)
         self.episode_terms = {"tracking": 0.0, "overshoot": 0.0, "energy": 0.0}

@@ -14,6 +14,7 @@ import numpy as np
 
 from .device.device import HybridDevice
 from .presets import DevicePreset
+from .streams import spawn_stream
 from .users import User, UserParams
 from .virtual import VirtualEnvironment, VirtualParams
 
@@ -31,10 +32,12 @@ class Interaction:
         self.tau_d = 0.0
 
     def reset(self, rng: np.random.Generator) -> None:
+        """New episode: the virtual object and the user from ``rng``, the sensor noise from an
+        independent stream spawned from it (:func:`~hapticgym.envs.streams.spawn_stream`)."""
         self.virtual.reset(rng)
         self.user = User(self.user_params, self.preset.hand, rng, self.virtual_params.position)
         theta0 = self.user.start_angle
-        self.device.reset(theta0, rng, hand=self.user.hand)
+        self.device.reset(theta0, spawn_stream(rng), hand=self.user.hand)
         self.tau_d = self.virtual.torque(self.device.sensors.theta, 0.0)
 
     @property

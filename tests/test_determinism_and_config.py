@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hapticgym.envs.presets import PRESET_NAMES, load_preset
 from hapticgym.envs.validation import ConfigError
@@ -102,3 +103,29 @@ def test_demo_writes_trace(tmp_path):
     assert (tmp_path / "trace.png").stat().st_size > 10_000
     digest = hashlib.sha256((tmp_path / "trace.csv").read_bytes()).hexdigest()
     assert len(digest) == 64
+
+
+@pytest.mark.parametrize("env_id", ["hapticgym/HybridWall-v0", "hapticgym/HybridSpring-v0"])
+def test_sensor_noise_does_not_change_the_users(env_id):
+    """Sensor noise has its own stream: with it on or off, the same seed gives the same users and
+    stiffness in every episode (and the noise itself does differ from the noiseless run)."""
+    import gymnasium as gym
+    import hapticgym.envs  # noqa: F401
+
+    runs = {}
+    for noise in (True, False):
+        env = gym.make(env_id, sensor_noise=noise, preset="rossa_mr")
+        episodes = []
+        _, info = env.reset(seed=3)
+        for _ in range(3):
+            u = env.unwrapped.interaction.user
+            obs_sum = 0.0
+            for _ in range(50):
+                obs, *_ = env.step(np.array([0.0, 0.0], np.float32))
+                obs_sum += float(obs[3])  # user torque: noisy on rossa_mr
+            episodes.append((info["stiffness"], u.press, u.ramp, u.hand.inertia, obs_sum))
+            _, info = env.reset()
+        runs[noise] = episodes
+    for on, off in zip(runs[True], runs[False]):
+        assert on[:4] == off[:4]
+        assert on[4] != off[4]
