@@ -8,7 +8,9 @@ that at the output (seed 003 eq. 6-8 give one set of numbers). Two amplifier mod
 - ``voltage``: the command is the armature voltage (seed 003's dual loop closes position and
   current loops around it).
 
-Current and voltage saturate; the amplifier is :mod:`.amplifier` (implicit, stable for any dt).
+Current and voltage saturate; the amplifier is :mod:`.amplifier` (implicit, stable for any dt);
+the current limit lowers the applied voltage (:func:`.amplifier.limit_current`), so the armature
+equation holds at the limit.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import math
 from dataclasses import dataclass
 
 from ..validation import param
-from .amplifier import pi_current_step, voltage_step
+from .amplifier import limit_current, pi_current_step, voltage_step
 
 
 @dataclass(frozen=True)
@@ -91,17 +93,11 @@ class DCMotor:
             elif v < -vmax:
                 v = -vmax
             i_new = voltage_step(self.current, v, emf, dt, L, R)
-        if i_new > imax:  # amplifier current limit
-            i_new = imax
-        elif i_new < -imax:
-            i_new = -imax
+        if not -imax <= i_new <= imax:  # amplifier current limit, through the voltage
+            i_new, v = limit_current(self.current, i_new, v, emf, dt, L, R, imax)
         self.current = i_new
         self.voltage = v
         tau = self.gain * i_new
         if self.has_cogging:
             tau += p.cogging_torque * math.sin(p.cogging_periods * theta_out)
         return tau
-
-    def electrical_power(self) -> float:
-        """Instantaneous amplifier output power v*i [W] (positive: drawn from the supply)."""
-        return self.voltage * self.current
