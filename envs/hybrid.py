@@ -116,7 +116,7 @@ class HybridEnv(gym.Env):
     | theta         | rad   | encoder (quantized)                 | mechanics.max_angle            |
     | omega         | rad/s | filtered backward difference        | mechanics.max_speed            |
     | tau_d         | N·m   | virtual object at measured theta    | largest tau_d in valid range   |
-    | brake_torque  | N·m   | brake-torque sensor / drum load cell| 2 capacity + offset + 6 sigma  |
+    | brake_torque  | N·m   | brake torque on the rotor (sensor)  | 2 capacity + offset + 6 sigma  |
     | user_torque   | N·m   | handle torque transducer (rossa_mr) | 10 (rated brake + peak motor)  |
     | brake_current | A     | coil current                        | 2 max(I_rated, V_max / R_coil) |
     | motor_current | A     | armature current                    | motor.max_current              |
@@ -127,8 +127,8 @@ class HybridEnv(gym.Env):
     `user_torque` only with a handle transducer (rossa_mr); neither with `sensors="light"`.
 
     Privileged ground truth is only in `info`: `tau_user` (true user intent torque), `tau_grip`
-    (hand-handle torque), `tau_brake`, `tau_motor` (true actuator torques on the rotor, last
-    substep), `tau_d` (the desired torque the action answered), `brake_cmd`, `motor_cmd`,
+    (hand-handle torque), `tau_brake`, `tau_motor` (true actuator torques on the rotor, means
+    over the tick), `tau_d` (the desired torque the action answered), `brake_cmd`, `motor_cmd`,
     `brake_capacity`, `theta`, `omega` (true state), `phase`, `contact`, `action_clipped`,
     the four reward terms, `termination_reason` (None or a string) and, on the last step,
     `episode_sums` (each term summed over the episode).

@@ -3,8 +3,11 @@
 - encoder: quantization to ``counts_per_rev`` at the output (0 = ideal);
 - velocity estimate: backward difference of the measured angle, optional first-order filter;
 - brake-torque sensor: an ATI Nano43 on the brake (seed 000) or a load cell on the brake drum
-  (seed 001: ~140 Hz bandwidth, noise, offset from pretension), measuring the torque the brake
-  transmits to its housing; effects ``sensor_lowpass`` and ``sensor_offset``;
+  (seed 001: ~140 Hz bandwidth, noise, offset from pretension); effects ``sensor_lowpass`` and
+  ``sensor_offset``. Sign: the device reports the brake's torque *on the rotor* (N·m, positive
+  towards +theta; negative while the brake resists positive rotation), i.e. the housing's
+  reaction ``Brake.friction`` with its sign flipped, as the controllers use it. (A calibration
+  brake-rig recording keeps the housing sign, see ``hapticgym.calibration.data``.);
 - user-torque transducer in series with the handle (seed 002), measuring the grip torque.
 """
 
@@ -117,7 +120,9 @@ class Sensors:
         self.user_torque = 0.0
 
     def measure(self, theta: float, brake_torque: float, grip_torque: float) -> None:
-        """Update measured angle, velocity, brake torque on the rotor [N·m] and user torque."""
+        """Update the measured angle, velocity, brake torque and user torque from the true angle
+        [rad], the tick's mean brake torque [N·m] (on the rotor in the device) and the tick's
+        mean grip torque [N·m]."""
         th = self.quantize(theta)
         v_raw = (th - self.theta) / self.dt
         self.velocity += self.vel_alpha * (v_raw - self.velocity)
