@@ -6,8 +6,10 @@ user *protocol* decides, once per control tick, the intent acting on the hand bo
 reference motion; for force-intent protocols only the arm damping remains). Rigs may also apply
 an external torque directly to the rotor (voice-coil chirp rig, seed 000 Fig. 8).
 
-Literature hand impedance (DESIGN §3): arm m 0.55-0.8 kg, b 5.5-6.5 N·s/m, k 30-135 N/m;
-fingertip masses of a few grams. At a handle radius r they become m r^2, b r^2, k r^2.
+Literature hand impedance: arm m 0.55-0.8 kg, b 5.5-6.5 N·s/m, k 30-135 N/m (van Beek et al.
+2015, mass-damper-spring fits of the arm holding a haptic handle); fingertip masses of a few
+grams. At a handle radius r they become m r^2, b r^2, k r^2. Each episode draws the hand's mass,
+natural frequency and damping ratio independently (:func:`scaled_hand`).
 """
 
 from __future__ import annotations
@@ -52,7 +54,15 @@ class UserParams:
     release_time: tuple[float, ...] = param((0.1, 0.4), "s", 0.0, 100.0)
     exit_time: tuple[float, ...] = param((0.3, 0.3), "s", 0.0, 100.0)
     approach_timeout: float = param(1.0, "s", 0.0, 100.0, "end approach without contact")
-    hand_scale: tuple[float, ...] = param((0.8, 1.25), "", 0.0, 100.0, "hand impedance factor")
+    # One hand's impedance varies in three independent ways (van Beek et al. 2015 fitted arm
+    # M 0.55-0.8 kg, B 5.5-6.5 N·s/m, K 30-135 N/m): its mass (x0.83-1.2 about the middle), its
+    # natural frequency sqrt(K/M) (0.97-2.5 Hz: x0.62-1.6) and its damping ratio B/(2 sqrt(KM))
+    # (0.26-0.80: x0.57-1.75). Drawn per episode, applied to the grip and the arm alike.
+    hand_scale: tuple[float, ...] = param((0.8, 1.25), "", 0.0, 100.0, "hand inertia factor")
+    hand_frequency_scale: tuple[float, ...] = param((0.62, 1.6), "", 0.0, 100.0,
+                                                    "hand natural-frequency factor")
+    hand_damping_ratio_scale: tuple[float, ...] = param((0.57, 1.75), "", 0.0, 100.0,
+                                                        "hand damping-ratio factor")
     amplitude: tuple[float, ...] = param((0.3, 0.6), "rad or N·m", 0.0, 100.0,
                                         "free-space motion [rad] / chirp torque [N·m]")
     frequency: tuple[float, ...] = param((0.5, 1.5), "Hz", 0.0, 1e4, "free-space motion")
@@ -62,7 +72,8 @@ class UserParams:
 
     def check(self, where: str) -> None:
         for name in ("approach_torque", "press_torque", "pull_torque", "ramp_time", "hold_time",
-                     "release_time", "exit_time", "hand_scale", "amplitude", "frequency"):
+                     "release_time", "exit_time", "hand_scale", "hand_frequency_scale",
+                     "hand_damping_ratio_scale", "amplitude", "frequency"):
             v = getattr(self, name)
             if len(v) != 2 or v[0] > v[1]:
                 raise ConfigError(f"{where}: {name}: expected [lo, hi] with lo <= hi, got {list(v)}")
@@ -73,16 +84,26 @@ def _draw(rng: np.random.Generator, lohi: tuple[float, float]) -> float:
     return lo if lo == hi else float(rng.uniform(lo, hi))
 
 
+def scaled_hand(hand: HandParams, mass: float, frequency: float, damping_ratio: float
+                ) -> HandParams:
+    """The hand with its inertia times ``mass``, the natural frequencies sqrt(k/m) of its grip and
+    arm times ``frequency`` and their damping ratios b/(2 sqrt(k m)) times ``damping_ratio``:
+    k scales by mass frequency^2, b by mass frequency damping_ratio."""
+    k = mass * frequency * frequency
+    b = mass * frequency * damping_ratio
+    return replace(hand, inertia=hand.inertia * mass, grip_stiffness=hand.grip_stiffness * k,
+                   grip_damping=hand.grip_damping * b, arm_damping=hand.arm_damping * b,
+                   arm_stiffness=hand.arm_stiffness * k)
+
+
 class User:
     """One sampled user: per-tick intent. ``phase`` names the protocol phase."""
 
     def __init__(self, p: UserParams, hand: HandParams, rng: np.random.Generator,
                  wall_position: float = 0.0):
         self.p = p
-        s = _draw(rng, p.hand_scale)
-        self.hand = replace(hand, inertia=hand.inertia * s, grip_stiffness=hand.grip_stiffness * s,
-                            grip_damping=hand.grip_damping * s, arm_damping=hand.arm_damping * s,
-                            arm_stiffness=hand.arm_stiffness * s)
+        self.hand = scaled_hand(hand, _draw(rng, p.hand_scale), _draw(rng, p.hand_frequency_scale),
+                                _draw(rng, p.hand_damping_ratio_scale))
         self.approach = _draw(rng, p.approach_torque)
         self.press = _draw(rng, p.press_torque)
         self.pull = _draw(rng, p.pull_torque)

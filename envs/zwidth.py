@@ -70,7 +70,9 @@ def user_for(test: str, preset, press_fraction: float, hold_time: float) -> dict
     return {"protocol": "press_hold_release", "approach_torque": (approach, approach),
             "press_torque": (press, press), "pull_torque": (0.0, 0.0), "ramp_time": (ramp, ramp),
             "hold_time": (hold_time, hold_time), "release_time": (0.05, 0.05),
-            "exit_time": (0.0, 0.0), "hand_scale": (1.0, 1.0), "approach_timeout": 1.0}
+            "exit_time": (0.0, 0.0), "hand_scale": (1.0, 1.0),
+            "hand_frequency_scale": (1.0, 1.0), "hand_damping_ratio_scale": (1.0, 1.0),
+            "approach_timeout": 1.0}
 
 
 def oscillation(theta: np.ndarray) -> float:

@@ -129,3 +129,26 @@ def test_sensor_noise_does_not_change_the_users(env_id):
     for on, off in zip(runs[True], runs[False]):
         assert on[:4] == off[:4]
         assert on[4] != off[4]
+
+
+def test_hand_damping_ratio_and_natural_frequency_vary_independently():
+    """Across users the grip's natural frequency sqrt(k/m) and damping ratio b/(2 sqrt(k m))
+    spread over the literature's ranges (x0.62-1.6 and x0.57-1.75 of the preset's) and are
+    uncorrelated (one common factor kept both fixed)."""
+    import math
+
+    from hapticgym.envs.users import User, UserParams
+
+    hand = load_preset("rossa_loadcell").hand
+    rng = np.random.default_rng(0)
+    freq, zeta = [], []
+    for _ in range(400):
+        u = User(UserParams(), hand, rng).hand
+        freq.append(math.sqrt(u.grip_stiffness / u.inertia))
+        zeta.append(u.grip_damping / (2 * math.sqrt(u.grip_stiffness * u.inertia)))
+    f0 = math.sqrt(hand.grip_stiffness / hand.inertia)
+    z0 = hand.grip_damping / (2 * math.sqrt(hand.grip_stiffness * hand.inertia))
+    f, z = np.array(freq) / f0, np.array(zeta) / z0
+    assert 0.62 <= f.min() < 0.7 and 1.5 < f.max() <= 1.6
+    assert 0.57 <= z.min() < 0.65 and 1.65 < z.max() <= 1.75
+    assert abs(np.corrcoef(f, z)[0, 1]) < 0.15
