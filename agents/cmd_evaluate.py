@@ -173,7 +173,7 @@ def run(args) -> int:
     print(f"hapticgym evaluate — policy {args.policy} on {args.env}, {args.episodes} episodes "
           f"from seed {args.seed}")
     print(f"{'metric':<22}{'unit':>8}{'mean':>12}{'std':>12}")
-    for k in [m for m in METRICS if m in summary] + ["unstable"]:
+    for k in [m for m in METRICS if m in summary]:
         v = np.array([r.get(k, np.nan) for r in rows], dtype=float)
         v = v[np.isfinite(v)]
         unit = METRICS.get(k, ("share", ""))[0]

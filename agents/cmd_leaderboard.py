@@ -13,7 +13,8 @@ from pathlib import Path
 
 # leaderboard columns: metric -> (header, source scenarios)
 COLUMNS = ("rendering_error", "stiction_impulse", "release_delay", "stuck", "chatter_rate",
-           "hf_share", "motor_dissipation", "energy", "transparency", "bandwidth", "unstable")
+           "hf_share", "motor_dissipation", "energy", "transparency", "bandwidth", "breakthrough",
+           "diverged")
 PRESS = ("press_hold_release", "hold")
 
 

@@ -34,6 +34,8 @@ METRICS: dict[str, tuple[str, str]] = {
     "energy": ("J", "low"),
     "transparency": ("N", "low"),
     "bandwidth": ("Hz", "high"),
+    "breakthrough": ("share", "low"),
+    "diverged": ("share", "low"),
 }
 # display scale from SI to the unit above
 SCALE = {"stiction_impulse": 1e3, "stiction_peak": 1e3, "release_delay": 1e3, "hf_share": 100.0}
@@ -65,6 +67,7 @@ class Episode:
     reason: str | None
     seed: int | None
     info: dict[str, Any] = field(default_factory=dict)
+    surface: float = 0.0  # the virtual object's surface angle [rad]
 
 
 PHASE_CODE = {"approach": 0, "press": 1, "hold": 2, "release": 3, "exit": 4, "free": 5,
@@ -101,7 +104,7 @@ def run_episode(env, policy, seed: int | None = None, options: Mapping | None = 
     return Episode(data=data, energy=M.energy(it.device), protocol=base.user_params.protocol,
                    stiffness=float(getattr(base, "episode_stiffness", it.virtual.stiffness)),
                    terminated=bool(terminated), reason=step_info.get("termination_reason"),
-                   seed=seed, info=dict(info))
+                   seed=seed, info=dict(info), surface=float(base.virtual_params.position))
 
 
 def chirp_band(user_params) -> tuple[float, float] | None:
@@ -117,8 +120,8 @@ def episode_metrics(ep: Episode, preset, chirp_band: tuple[float, float] | None 
     """The metrics that apply to this episode's protocol (SI units, see :data:`METRICS`)."""
     d = ep.data
     dt = preset.dt
-    out: dict[str, float] = {"energy": ep.energy["energy_J"],
-                             "unstable": 1.0 if ep.terminated else 0.0}
+    out: dict[str, float] = {"energy": ep.energy["energy_J"]}
+    out["breakthrough"], out["diverged"] = outcome(ep, preset)
     if d["t"].size == 0:
         return out
     tau_b, tau_m, tau_d = d["tau_brake"], d["tau_motor"], d["tau_d"]
@@ -147,6 +150,43 @@ def episode_metrics(ep: Episode, preset, chirp_band: tuple[float, float] | None 
         lo, hi = chirp_band if chirp_band else (1.0, 100.0)
         out["bandwidth"] = M.bandwidth(f, H, ep.stiffness, lo, hi)
     return out
+
+
+HOLD_SETTLE = 0.15  # s of hold treated as transient by the oscillation test (as in Z-width)
+# ASSUMPTION: a handle pushed through moves out steadily; one that reversed within the last
+# 20 ms before leaving the valid range was oscillating (diverging), whatever the push
+BREAKTHROUGH_WINDOW = 0.02  # s
+
+
+def outcome(ep: Episode, preset) -> tuple[float, float]:
+    """(breakthrough, diverged) flags of an episode, 1.0 or 0.0.
+
+    - ``breakthrough``: the handle left the valid range under the user's push (the push points
+      the way the handle left the object's surface, and the way it moved, without reversing, over
+      the last 20 ms): a press the actuators, as commanded, did not hold. A passive device can
+      end only this way.
+    - ``diverged``: the valid range left in any other way (no push behind it, or against it),
+      or, in a hold, a sustained or growing oscillation by the Z-width test
+      (:func:`hapticgym.envs.zwidth.hold_oscillation`).
+    """
+    d = ep.data
+    if ep.terminated:
+        if d["t"].size:
+            th, push = d["theta"][-1], d["tau_user"][-1]
+            tail = d["omega"][-max(1, round(BREAKTHROUGH_WINDOW / preset.dt)):]
+            if push * (th - ep.surface) > 0.0 and np.all(push * tail >= 0.0):
+                return 1.0, 0.0
+        return 0.0, 1.0
+    if ep.protocol in ("press_hold_release", "hold") and d["t"].size:
+        from .zwidth import hold_oscillation
+
+        hold = np.flatnonzero(d["phase"] == PHASE_CODE["hold"])
+        q = preset.sensors.counts_per_rev
+        judged = hold_oscillation(d["theta"], hold, round(HOLD_SETTLE / preset.dt),
+                                  2 * math.pi / q if q else 0.0, ep.surface)
+        if judged is not None and judged[1] > judged[2]:
+            return 0.0, 1.0
+    return 0.0, 0.0
 
 
 def summarize(rows: list[dict[str, float]]) -> dict[str, float]:

@@ -128,23 +128,33 @@ def run_job(job: ZWidthJob) -> dict:
         out.update(stable=False, amplitude=float("inf"), growth=float("inf"),
                    reason=reason or "terminated")
         return out
-    n_settle = round(job.settle / dt)
-    win = hold[n_settle:] if hold.size > n_settle + 10 else hold
-    if win.size < 10:
+    judged = hold_oscillation(theta, hold, round(job.settle / dt), q,
+                              base.virtual_params.position)
+    if judged is None:
         out.update(stable=False, amplitude=float("nan"), growth=float("nan"),
                    reason="no contact/hold reached")
         return out
-    half = win.size // 2
-    a_early = oscillation(theta[win[:half]])
-    a_late = oscillation(theta[win[half:]])
-    surface = base.virtual_params.position
-    depth = abs(float(np.mean(theta[win])) - surface)
-    thr = max(4.0 * q, 0.02 * depth)
+    a_early, a_late, thr, depth = judged
     stable = a_late <= thr
     out.update(stable=bool(stable), amplitude=a_late, growth=a_late / max(a_early, 1e-15),
                threshold=thr, depth=depth,
                reason="" if stable else "sustained or growing oscillation")
     return out
+
+
+def hold_oscillation(theta: np.ndarray, hold: np.ndarray, n_settle: int, quantum: float,
+                     surface: float) -> tuple[float, float, float, float] | None:
+    """The oscillation test of a hold: the detrended peak-to-peak [rad] of the handle angle in
+    the early and late halves of the hold window after ``n_settle`` transient ticks, the
+    threshold ``max(4 quanta, 2 % of the depth)`` and the depth [rad] below ``surface``. None
+    when the hold is too short to judge (< 10 ticks). Sustained or growing: late > threshold."""
+    win = hold[n_settle:] if hold.size > n_settle + 10 else hold
+    if win.size < 10:
+        return None
+    half = win.size // 2
+    depth = abs(float(np.mean(theta[win])) - surface)
+    return (oscillation(theta[win[:half]]), oscillation(theta[win[half:]]),
+            max(4.0 * quantum, 0.02 * depth), depth)
 
 
 def grid_jobs(policy: str, preset: str, stiffness: Iterable[float], damping: Iterable[float],

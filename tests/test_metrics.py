@@ -176,3 +176,24 @@ def test_bandwidth_is_zero_when_the_lowest_frequency_fails():
     f = np.arange(0.0, 101.0)
     H = np.full(f.shape, 3.0 + 0j)  # +9.5 dB everywhere
     assert M.bandwidth(f, H, 1.0, 1.0, 100.0) == 0.0
+
+
+def test_breakthrough_and_divergence_are_told_apart():
+    """A passive brake pushed beyond its capacity lets the handle through: breakthrough, never
+    divergence. An active wall far above its Z-width (Colgate-Schenkel: K > 2 b / T) oscillates
+    in the hold with no input power behind it: diverged, never breakthrough."""
+    press = {"press_torque": [0.15, 0.2], "hold_time": [0.4, 0.5]}  # > the 0.11 N·m brake
+    env = make_env(preset="rossa_loadcell", user=press)
+    rows, _ = evaluate(make_baseline("brake_only", env), env, episodes=6, seed=0)
+    assert sum(r["breakthrough"] for r in rows) >= 3
+    assert all(r["diverged"] == 0.0 for r in rows)
+    # the same presses within what brake and motor hold together: no breakthrough
+    rows, _ = evaluate(make_baseline("constant_ratio", env, c=0.5), env, episodes=6, seed=0)
+    assert all(r["breakthrough"] == 0.0 for r in rows)
+    # motor-only wall far above the passivity bound 2 (b + b_hand) / T ~ 30 N·m/rad of the
+    # device's and the hand's damping
+    stiff = make_env(preset="rossa_loadcell", sensor_noise=False,
+                     virtual={"kind": "wall", "stiffness": 200.0},
+                     user={"press_torque": [0.05, 0.05], "hold_time": [0.5, 0.5]})
+    rows, _ = evaluate(make_baseline("motor_only", stiff), stiff, episodes=2, seed=0)
+    assert all(r["diverged"] == 1.0 and r["breakthrough"] == 0.0 for r in rows)

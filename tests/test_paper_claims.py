@@ -112,7 +112,7 @@ def test_dills_rendering_bandwidth_of_a_stiff_spring():
     rows, _ = evaluate(make_baseline("dills_model_based", env), env, episodes=1, seed=1000)
     print(f"\n[seed 000] 60 N/mm spring: rendering bandwidth >= {rows[0]['bandwidth']:.0f} Hz "
           f"(paper: at least 100 Hz; the chirp ends at 100 Hz)")
-    assert rows[0]["unstable"] == 0.0
+    assert rows[0]["diverged"] == 0.0 and rows[0]["breakthrough"] == 0.0
     assert rows[0]["bandwidth"] >= 100.0
 
 
