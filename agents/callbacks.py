@@ -30,7 +30,7 @@ from .config import ON_POLICY
 
 # --------------------------------------------------------------------------- evaluation core
 def domain_score(row: dict, vibration_weight: float = 0.0) -> float:
-    """Higher is better: the env's own episode return, i.e. minus the DESIGN §4 weighted sum of
+    """Higher is better: the env's own episode return, i.e. minus the weighted sum (docs/design.md, metrics) of
     rendering error, stiction, chatter and energy terms with the weights the env is configured
     with (one definition: :mod:`hapticgym.envs.metrics`, the env's reward), minus the
     configured vibration penalty (``wrappers.vibration_penalty``) when training uses it, so

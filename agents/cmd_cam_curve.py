@@ -1,4 +1,4 @@
-"""``hapticgym cam-curve``: seed 003's force–angle curve and the servo step responses.
+"""``hapticgym cam-curve``: Ge et al.'s force–angle curve and the servo step responses.
 
 Writes to ``--out``: ``force_angle.csv`` and ``force_angle.png`` (quasi-static short-end force
 vs cam angle from the pymunk cam–forearm geometry, with the paper's measured points), and

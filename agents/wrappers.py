@@ -10,7 +10,7 @@ Applied by :func:`wrap_env` in this fixed order (innermost first), each optional
 | `ActionRepeat`       | `wrappers.action_repeat`  | hold each agent action for k control ticks, rewards summed (shorter horizon) |
 | `CurriculumWrapper`  | `wrappers.curriculum`     | draw the episode's wall stiffness from the soft end of the env's `stiffness_range`, widening (in log K) from `start_fraction` of the range to all of it over `steps` env steps |
 | `ScaleObservation`   | `wrappers.scale_obs`      | divide each SI field by its device scale (torques by the larger actuator rating, currents by their limits, omega by 10 rad/s); clip to ±10 |
-| `HistoryObservation` | `wrappers.history`        | concatenate the last n (scaled) observations, oldest first (the force drop before a release is visible in a history, seed 001's δF) |
+| `HistoryObservation` | `wrappers.history`        | concatenate the last n (scaled) observations, oldest first (the force drop before a release is visible in a history, the load-cell paper's δF) |
 
 The same transforms drive :class:`AgentPolicy`, which turns a trained SB3 model back into a
 policy on the *bare* env (``reset()``/``predict(obs)`` returning the env's action), so the

@@ -1,4 +1,4 @@
-"""The published partitioners as policies (DESIGN §6), one module per paper.
+"""The published partitioners as policies (docs/design.md, baselines), one module per paper.
 
 ``make_baseline(name, env_or_preset, **params)`` builds one; ``BASELINES`` lists the names.
 Every baseline has ``reset()`` and SB3-style ``predict(obs, state=None, episode_start=None,

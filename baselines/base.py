@@ -25,7 +25,7 @@ def sgn(x: float) -> float:
 
 
 def power(tau_d: float, omega: float) -> float:
-    """Interaction power P = -tau_d * omega [W] (seed 001 eq. 2, seed 002 eq. 2): P > 0 means
+    """Interaction power P = -tau_d * omega [W] (Load-cell paper eq. 2, Rossa, Lozada & Micaelli eq. 2): P > 0 means
     the device must dissipate (the user moves against the desired torque)."""
     return -tau_d * omega
 

@@ -1,17 +1,17 @@
 """Model-based passive partitioning with measured-brake-torque feedback, stiffness-based hybrid
-transition and online stiffness estimation (Dills et al., seed 000 §I.B-C, appendix A-B).
+transition and online stiffness estimation (Dills et al. §I.B-C, appendix A-B).
 
 Each control tick (readable top to bottom):
 
 1. The controller's brake model -- the simulator's own :class:`~hapticgym.envs.device.brake.Brake`
-   with the preset's parameters (Dahl mechanical hysteresis, seed 000 eq. 1; PI-loop coil
+   with the preset's parameters (Dahl mechanical hysteresis, Dills et al. eq. 1; PI-loop coil
    electrics, eq. 2; quasi-static current-torque hysteresis, appendix A), one definition of the
    physics -- is moved to the measured angle and gives the open-loop brake torque estimate.
 2. The stiffness of the virtual environment is known (``stiffness``) or estimated online by least
-   squares over the last ``window`` samples of (measured angle, desired torque) (seed 000
+   squares over the last ``window`` samples of (measured angle, desired torque) (Dills et al.
    appendix B, restoring-force surface; an intercept is fitted with K because the controller does
    not know where the surface is -- appendix B's "position error").
-3. Stiffness-based transition (seed 000 §I.C, Fig. 5): the brake's share w rises linearly from 0
+3. Stiffness-based transition (Dills et al. §I.C, Fig. 5): the brake's share w rises linearly from 0
    at ``transition[0]`` to 1 at ``transition[1]`` N/mm at the finger (20-21 N/mm in the paper);
    below it the device renders actively only, which removes the sticky wall at low stiffness.
 4. Passive partitioning (§I.B): the brake is asked for w abs(tau_d) only when the model's torque
@@ -35,7 +35,7 @@ from .base import Partitioner, power
 
 class StiffnessLS:
     """Online stiffness estimate: least-squares slope of tau = -K theta + c over a sliding window
-    (seed 000 appendix B, eq. 3, with an intercept). Running sums, O(1) per sample."""
+    (Dills et al. appendix B, eq. 3, with an intercept). Running sums, O(1) per sample."""
 
     def __init__(self, window: int, min_spread: float):
         self.n_max = max(3, int(window))
@@ -75,7 +75,7 @@ class StiffnessLS:
 
 
 class DillsModelBased(Partitioner):
-    """Seed 000: model-based passive partitioning + measured brake-torque feedback."""
+    """Dills et al.: model-based passive partitioning + measured brake-torque feedback."""
 
     name = "dills_model_based"
     paper = "seed 000 §I.B-C, appendix A-B"
@@ -84,7 +84,7 @@ class DillsModelBased(Partitioner):
     def __init__(self, preset, obs_fields=None, stiffness: float | None = None,
                  transition: tuple[float, float] = (20.0, 21.0), window: int = 25,
                  feasibility: bool = True):
-        # transition 20-21 N/mm: seed 000 §I.C ("hybrid transition points ... 20-21 [N/mm]").
+        # transition 20-21 N/mm: Dills et al. §I.C ("hybrid transition points ... 20-21 [N/mm]").
         lo, hi = float(transition[0]), float(transition[1])
         if not 0.0 <= lo < hi:
             from hapticgym.envs.validation import ConfigError
@@ -114,7 +114,7 @@ class DillsModelBased(Partitioner):
         self.feasible = False
 
     def hybrid_weight(self, k_rot: float) -> float:
-        """Brake share w in [0, 1] at stiffness k_rot [N·m/rad] (seed 000 Fig. 5 transition)."""
+        """Brake share w in [0, 1] at stiffness k_rot [N·m/rad] (Dills et al. Fig. 5 transition)."""
         if k_rot <= self.k_lo:
             return 0.0
         if k_rot >= self.k_hi:

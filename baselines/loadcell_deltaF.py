@@ -1,6 +1,6 @@
-# ruff: noqa: N999  (module name given by the project brief: seed 001 symbol dF)
+# ruff: noqa: N999  (module name given by the project brief: Load-cell paper symbol dF)
 """Drum load-cell release detection with brake saturation split and transient compensation
-(seed 001, "Hybrid actuator with a 1-DOF load cell in the brake housing").
+(Load-cell paper, "Hybrid actuator with a 1-DOF load cell in the brake housing").
 
 Readable top to bottom (CleanRL style); the parameters are the paper's symbols:
 
@@ -17,8 +17,8 @@ Readable top to bottom (CleanRL style); the parameters are the paper's symbols:
   branch is "P < 0 or dF > alpha").
 
 F is the load-cell reading expressed as the brake torque on the rotor (observation field
-``brake_torque``); F = tau_b / r only rescales (seed 001 §II.A), and eq. 6-7 are linear in F.
-The offset (pretension) is removed as in seed 001 §III by averaging the reading while the brake
+``brake_torque``); F = tau_b / r only rescales (Load-cell paper §II.A), and eq. 6-7 are linear in F.
+The offset (pretension) is removed as in Load-cell paper §III by averaging the reading while the brake
 is off before the first contact (the paper averages 2 s before each test).
 """
 
@@ -62,7 +62,7 @@ class DeltaFDetector:
 
 
 class LoadCellDeltaF(Partitioner):
-    """Seed 001 eq. 3-8 on the drum load cell (``brake_torque``)."""
+    """Load-cell paper eq. 3-8 on the drum load cell (``brake_torque``)."""
 
     name = "loadcell_deltaF"
     paper = "seed 001 eq. 3-8"
@@ -71,13 +71,13 @@ class LoadCellDeltaF(Partitioner):
     def __init__(self, preset, obs_fields=None, t0: float = 0.03, delta: float | None = None,
                  alpha: float | None = None, beta: float = 5.0, offset: float | None = None,
                  latch: bool = True):
-        # t0 = 30 ms: seed 001 §III Experiment 2 ("when t0 = 0.03 sec").
+        # t0 = 30 ms: Load-cell paper §III Experiment 2 ("when t0 = 0.03 sec").
         self.t0 = float(t0)
         # ASSUMPTION: the delay term of eq. 6 is not printed; delta = t0 makes k the difference
         # of two adjacent window means (times t0), whose noise averages down as t0 grows
-        # (the SNR trend of seed 001 Fig. 3 and Fig. 5).
+        # (the SNR trend of Load-cell paper Fig. 3 and Fig. 5).
         self.delta = float(delta) if delta is not None else self.t0
-        # ASSUMPTION: seed 001 sets alpha = 0.9 max(dF) of its own step test (§III Exp. 2), a
+        # ASSUMPTION: Load-cell paper sets alpha = 0.9 max(dF) of its own step test (§III Exp. 2), a
         # value in its units that is not printed, and warns that a low threshold disengages the
         # brake too early. Here alpha = a drop of 5 % of the rated brake torque sustained over
         # the window, alpha = 0.05 tau_bm min(t0, delta) [N·m·s], and at least 6 sigma of the dF
@@ -85,18 +85,18 @@ class LoadCellDeltaF(Partitioner):
         # sqrt(2 N0)). Measured trade-off on rossa_loadcell walls (12 users, README): 6 sigma
         # releases during the hold in 12/12 episodes, 5 % in 5/12, 7.5 % in 0/12 but leaves
         # 2/12 users stuck, 10 % 3/12 stuck.
-        self.tau_bm = preset.brake.rated_torque  # seed 001 §III: 110 mN·m (rossa_loadcell)
+        self.tau_bm = preset.brake.rated_torque  # Load-cell paper §III: 110 mN·m (rossa_loadcell)
         s = preset.sensors
         n0 = max(1, round(min(self.t0, self.delta) / preset.dt))
         sigma_k = preset.dt * s.torque_sensor_noise * (2.0 * n0) ** 0.5
         self.alpha = (float(alpha) if alpha is not None else
                       max(6.0 * sigma_k, 0.05 * self.tau_bm * min(self.t0, self.delta)))
-        # beta = 5 1/s: seed 001 §III ("maximum torque of 110 mNm and beta = 5"); beta = inf
-        # disables the transient compensation (seed 001 §II.B remark 4).
+        # beta = 5 1/s: Load-cell paper §III ("maximum torque of 110 mNm and beta = 5"); beta = inf
+        # disables the transient compensation (Load-cell paper §II.B remark 4).
         self.beta = float(beta)
         self.offset_fixed = offset
         # latch: once dF >= alpha released the brake, it stays off until the user moves into
-        # the object again (P > 0) or contact ends. Seed 001 §II.B relies on "the condition
+        # the object again (P > 0) or contact ends. Load-cell paper §II.B relies on "the condition
         # P < 0 ensures that the controller does not switch the brake back on"; that assumes the
         # handle moves as soon as the brake is released, but a lagging coil (beta = 5 1/s) keeps
         # it stuck while dF falls back below alpha, and eq. 8 read literally re-engages the brake

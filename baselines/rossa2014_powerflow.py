@@ -1,6 +1,6 @@
-"""Interaction power flow partitioning (Rossa, Lozada, Micaelli; seed 002).
+"""Interaction power flow partitioning (Rossa, Lozada & Micaelli).
 
-Power P = (-M_h*) theta_dot* (seed 002 eq. 2; here M_h* = tau_d, the desired torque, and
+Power P = (-M_h*) theta_dot* (Rossa, Lozada & Micaelli eq. 2; here M_h* = tau_d, the desired torque, and
 theta_dot* the controller's velocity estimate). Three variants:
 
 | name | brake gets abs(tau_d) when | otherwise |
@@ -15,11 +15,11 @@ to dissipate energy", Fig. 3) the brake renders the desired torque, so its reque
 abs(tau_d) (a brake request is a magnitude). In eq. 3 the factor sgn(theta_dot) makes the brake
 torque zero at exactly zero velocity; ``zero_velocity`` sets the velocity below which the
 estimate counts as zero (default 0: only an exactly zero estimate). In eq. 5-6 the torque
-condition is what decides at zero velocity (seed 002 §3: "define the behavior of the system when
+condition is what decides at zero velocity (Rossa, Lozada & Micaelli §3: "define the behavior of the system when
 the velocity is zero"), so there the request is abs(tau_d). ``M_z >= M_h`` of eq. 5 is read with
 signs: the user pushes against tau_d, -sgn(tau_d) M_z >= abs(tau_d).
 
-The user torque M_z is the series transducer "between the handle and the brake" (seed 002 §2),
+The user torque M_z is the series transducer "between the handle and the brake" (Rossa, Lozada & Micaelli §2),
 the observation field ``user_torque`` (positive pushes towards +theta).
 """
 
@@ -29,7 +29,7 @@ from .base import Partitioner, power, sgn
 
 
 class PowerFlow(Partitioner):
-    """Seed 002 eq. 3: brake when P >= 0, motor when P < 0."""
+    """Rossa, Lozada & Micaelli eq. 3: brake when P >= 0, motor when P < 0."""
 
     name = "power_flow"
     paper = "seed 002 eq. 3"
@@ -50,7 +50,7 @@ class PowerFlow(Partitioner):
 
 
 class PowerFlowMeasurement(Partitioner):
-    """Seed 002 eq. 5: keep the brake only while the measured user torque is at least the
+    """Rossa, Lozada & Micaelli eq. 5: keep the brake only while the measured user torque is at least the
     desired torque (the user still pushes in); otherwise the motor renders tau_d."""
 
     name = "power_flow_measurement"
@@ -58,7 +58,7 @@ class PowerFlowMeasurement(Partitioner):
     requires = ("user_torque",)
 
     def __init__(self, preset, obs_fields=None, motor_limit: bool = True):
-        # seed 002 §3: "if motors and brakes do not have the same torque capacity, the measured
+        # Rossa, Lozada & Micaelli §3: "if motors and brakes do not have the same torque capacity, the measured
         # torque must be compared to the maximum torque of the motor to avoid undesirable
         # vibration at the transition brake/motor": the threshold is min(|tau_d|, motor peak).
         self.motor_limit = bool(motor_limit)
@@ -78,8 +78,8 @@ class PowerFlowMeasurement(Partitioner):
 
 
 class PowerFlowDetection(Partitioner):
-    """Seed 002 eq. 6: keep the brake while any user torque is detected (M_z != 0), so the
-    transition waits until the user lets go (the "inherent delay" of seed 002 §4)."""
+    """Rossa, Lozada & Micaelli eq. 6: keep the brake while any user torque is detected (M_z != 0), so the
+    transition waits until the user lets go (the "inherent delay" of Rossa, Lozada & Micaelli §4)."""
 
     name = "power_flow_detection"
     paper = "seed 002 eq. 6"
@@ -87,7 +87,7 @@ class PowerFlowDetection(Partitioner):
 
     def __init__(self, preset, obs_fields=None, threshold: float = 0.005):
         # ASSUMPTION: detection threshold 5 mN·m (1.25 % of the 400 mN·m brake, 5x the
-        # transducer noise of the rossa_mr preset); seed 002 only says "M_z != 0".
+        # transducer noise of the rossa_mr preset); Rossa, Lozada & Micaelli only says "M_z != 0".
         self.threshold = float(threshold)
         super().__init__(preset, obs_fields)
 

@@ -1,5 +1,5 @@
 """Reference partitioners: motor only (the active device), brake only (the passive device), and
-the constant-ratio split of seed 001 §I (its ref. [11]).
+the constant-ratio split of Load-cell paper §I (its ref. [11]).
 
 | name | brake request [N·m] | motor torque [N·m] |
 |---|---|---|
@@ -7,8 +7,8 @@ the constant-ratio split of seed 001 §I (its ref. [11]).
 | ``brake_only`` | abs(tau_d) | 0 |
 | ``constant_ratio`` | c abs(tau_d) if P > 0 else 0 | (1 - c) tau_d if P > 0 else tau_d |
 
-with P = -tau_d * omega (seed 001 eq. 2): P > 0 when the user moves against the desired torque
-(the device must dissipate). Seed 001 §I: "engage both actuators only when the desired torque
+with P = -tau_d * omega (Load-cell paper eq. 2): P > 0 when the user moves against the desired torque
+(the device must dissipate). Load-cell paper §I: "engage both actuators only when the desired torque
 opposes the actuator's speed ... tau_b = c tau_d and tau_m = (1 - c) tau_d, 0 < c < 1".
 """
 
@@ -47,7 +47,7 @@ class ConstantRatio(Partitioner):
         if not 0.0 <= c <= 1.0:
             from hapticgym.envs.validation import ConfigError
             raise ConfigError(f"baseline constant_ratio: c: must be in [0, 1], got {c:g}")
-        self.c = float(c)  # ASSUMPTION: 0.7 (the demo's default); seed 001 gives no value
+        self.c = float(c)  # ASSUMPTION: 0.7 (the demo's default); Load-cell paper gives no value
         super().__init__(preset, obs_fields)
 
     def partition(self, o):

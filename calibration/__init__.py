@@ -1,4 +1,4 @@
-"""The calibration workflow (DESIGN §5): find where simulation and a recording
+"""The calibration workflow (docs/design.md, named effects): find where simulation and a recording
 disagree, name the missing physical effect, add it, refit, show the held-out gap shrink.
 
 - :mod:`.data` — the CSV formats (brake rig, device rig), loading and validation;

@@ -4,7 +4,7 @@ CSV format (stable): a header row, then one row per sample, columns in SI units,
 increasing time, a constant sample period (jitter up to 10 % of the median period accepted);
 extra columns are ignored, column order is free.
 
-Brake rig (``--rig brake``; prescribed motion, seed 000 Fig. 3 and 12):
+Brake rig (``--rig brake``; prescribed motion, Dills et al. Fig. 3 and 12):
 
 ======================  =======  =============================================================
 column                  unit     meaning
@@ -15,7 +15,7 @@ column                  unit     meaning
 ``tau_brake``           N·m      measured brake torque
 ======================  =======  =============================================================
 
-Device rig (``--rig device``; the device driven by a known external torque, seed 000 Fig. 8):
+Device rig (``--rig device``; the device driven by a known external torque, Dills et al. Fig. 8):
 
 ======================  =======  =============================================================
 ``t``                   s        sample time

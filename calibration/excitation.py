@@ -1,6 +1,6 @@
 """Excitation for the calibration rigs, and simulated "measurements" made from it.
 
-The brake-rig excitation makes every named effect identifiable (DESIGN §5):
+The brake-rig excitation makes every named effect identifiable (docs/design.md, named effects):
 
 =========================  =====================================================  ==========================
 segment                    what it is                                             separates
@@ -18,9 +18,9 @@ rest                       the shaft held still while the current steps         
 =========================  =====================================================  ==========================
 
 Numbers are ASSUMPTIONS chosen for a 0.1-1 N·m brake on a motor-driven rig: speeds up to
-15 rad/s, reversal amplitudes 3 mrad-0.3 rad (several Dahl lengths sigma/tau_c of seed 000
+15 rad/s, reversal amplitudes 3 mrad-0.3 rad (several Dahl lengths sigma/tau_c of Dills et al.
 Fig. 3a and several encoder counts), current levels 0-100 % of rated, 0.4 s per step (a few coil
-time constants of seed 001's beta = 5 1/s would need longer: the staircase also holds 1 s steps).
+time constants of the load-cell paper's beta = 5 1/s would need longer: the staircase also holds 1 s steps).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ Regimes (boolean masks over samples, from the recorded inputs only):
 - ``reversal``: from 10 ms before to 30 ms after a velocity sign change
   (ASSUMPTION: 30 ms covers a Dahl transient of a few mrad at the reversal speeds of the rig);
 - ``current_step``: within 0.3 s after a step of the current command larger than 5 % of its
-  range (ASSUMPTION: a few coil time constants of seed 001's 1/beta = 0.2 s is longer; 0.3 s
+  range (ASSUMPTION: a few coil time constants of the load-cell paper's 1/beta = 0.2 s is longer; 0.3 s
   still catches the start of the transient);
 - ``high_speed``: |omega| above 50 % of the recording's 99th-percentile speed;
 - ``rest``: |omega| below two encoder counts per 10 ms;

@@ -1,13 +1,13 @@
-"""Rig models built from the simulator's own parts (one definition of the physics, DESIGN §5).
+"""Rig models built from the simulator's own parts (one definition of the physics, docs/design.md, named effects).
 
-- :class:`BrakeRigModel` (prescribed motion, seed 000 Fig. 3/12): the measured angle drives
+- :class:`BrakeRigModel` (prescribed motion, Dills et al. Fig. 3/12): the measured angle drives
   :meth:`Brake.prescribed_torque`, the measured current command is fed through
   :meth:`Brake.command_current` (so ``transport_delay`` applies) and
   :meth:`Brake.update_electrical`; the torque reaches the data through the simulator's
   :class:`Sensors` (``sensor_lowpass``, ``sensor_offset``), plus the rotor's viscous term
   ``b·omega`` of :class:`MechanicsParams` when ``viscous_damping`` is on (an in-line torque
   sensor between the drive and the brake sees the bearings too).
-- :class:`DeviceRigModel` (the device driven by a known external torque, seed 000 Fig. 8):
+- :class:`DeviceRigModel` (the device driven by a known external torque, Dills et al. Fig. 8):
   inverse dynamics on the measured motion with the same Brake, the simulator's DCMotor and the
   MechanicsParams (see the class docstring for why not an open-loop replay).
 

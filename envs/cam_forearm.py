@@ -1,9 +1,9 @@
-"""Gymnasium environments for the wearable cam–forearm device of seed 003 (Ge et al.).
+"""Gymnasium environments for the wearable cam–forearm device of Ge et al.
 
 ``hapticgym/CamForearm-v0``: the SG90 servo turns a cam whose short end presses into the
 forearm's soft tissue; the agent drives the armature voltage and must render the target force
 of a scripted virtual-training scenario (collisions on the inner, outer and front side of the
-arm, seed 003 §3.2 and Fig. 27). ``hapticgym/CamForearmHybrid-v0`` adds a brake on the cam shaft
+arm, Ge et al. §3.2 and Fig. 27). ``hapticgym/CamForearmHybrid-v0`` adds a brake on the cam shaft
 (none of the papers has one): e.g. the brake holds a steady press while the motor handles the
 transients. Wrap either in :class:`hapticgym.envs.wrappers.ServoDualLoop` to command a target
 angle or force through the paper's position/current cascade.
@@ -24,7 +24,7 @@ from .presets import DevicePreset, load_preset
 from .spaces import action_to_commands
 from .validation import ConfigError, build, param
 
-# Target forces of the paper's virtual collisions (seed 003 §3.2): inner 11.57 N at 59.4 deg,
+# Target forces of the paper's virtual collisions (Ge et al. §3.2): inner 11.57 N at 59.4 deg,
 # outer 11.86 N at 60.1 deg, front 32.37 N at 90.7 deg. A scenario keeps their *ratios* to the
 # front collision and scales them to the force this device can render (its peak force).
 SIDE_FRACTION = {"inner": 11.57 / 32.37, "outer": 11.86 / 32.37, "front": 1.0}
@@ -92,7 +92,7 @@ class CamForearmEnv(gym.Env):
     """
     ## Description
 
-    The wearable force-feedback device of Ge et al. (seed 003): an SG90 micro servo (DC motor,
+    The wearable force-feedback device of Ge et al.: an SG90 micro servo (DC motor,
     20:1 gears) turns a cam below the forearm. The cam's short end (a parabolic lobe, eq. 1)
     presses into the soft tissue of the forearm (ellipse a = 20, b = 15, scaled to mm) once it
     passes 38°; the tissue is a compliant contact F_N = k (l_θ − l₀), k = E·A/L (eq. 2-3), with
@@ -164,7 +164,7 @@ class CamForearmEnv(gym.Env):
     | schedule | None | fixed list of collisions ``{side, intensity, start, hold}`` (no randomisation) |
     | reward_weights | None | overrides of :class:`RewardWeights` |
     | contact | True | False removes the forearm (free-space servo tests) |
-    | load_torque | 0.0 | constant load torque on the shaft [N·m] (seed 003: 1.5e-3 nominal) |
+    | load_torque | 0.0 | constant load torque on the shaft [N·m] (Ge et al.: 1.5e-3 nominal) |
     | substeps | None | physics substeps per tick (default: preset) |
     | start_noise | 0.0 | uniform noise on the start angle [rad] |
     | tail | 0.3 | time after the last collision [s] |
@@ -176,7 +176,7 @@ class CamForearmEnv(gym.Env):
 
     ## Version History
 
-    * v0: initial version (seed 003 geometry, tangent-blend scale, k = E·A/L = 10.9 N/mm).
+    * v0: initial version (Ge et al. geometry, tangent-blend scale, k = E·A/L = 10.9 N/mm).
     """
 
     metadata: ClassVar[dict] = {"render_modes": ["rgb_array"], "render_fps": 50}
@@ -246,7 +246,7 @@ class CamForearmEnv(gym.Env):
 
     @staticmethod
     def _preset_cam_params(preset) -> CamParams:
-        """The ``cam:`` section of the preset's YAML (defaults = seed 003 if it has none)."""
+        """The ``cam:`` section of the preset's YAML (defaults = Ge et al. if it has none)."""
         from pathlib import Path
 
         from .device.cam import build_cam_params

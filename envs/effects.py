@@ -1,4 +1,4 @@
-"""Named physical effects (DESIGN §5): switchable, parameterized model components.
+"""Named physical effects (docs/design.md, named effects): switchable, parameterized model components.
 
 The simulator is built from these components and the calibration workflow switches them on one
 at a time, so the names are stable API. Each effect lives in exactly one physical part

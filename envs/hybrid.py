@@ -1,4 +1,4 @@
-"""Gymnasium environment for the rotary hybrid (brake + motor) haptic device (DESIGN §1-§4).
+"""Gymnasium environment for the rotary hybrid (brake + motor) haptic device (docs/design.md).
 
 One step is one control tick of the device preset; one episode is one scripted interaction
 (approach, press, hold, release) of a randomized user with a virtual wall, spring, button or
@@ -34,7 +34,7 @@ from .validation import ConfigError, build
 from .virtual import VirtualEnvironment, VirtualParams
 
 # ASSUMPTION: the default UserParams torques (press 0.06-0.20 N·m, ...) are sized for the
-# rossa_loadcell device (110 mN·m brake, seed 001 §III); on other presets the scripted user
+# rossa_loadcell device (110 mN·m brake, Load-cell paper §III); on other presets the scripted user
 # presses with the same share of the brake's rated torque.
 USER_TORQUE_REFERENCE = 0.110  # N·m
 _USER_TORQUE_KEYS = ("approach_torque", "press_torque", "pull_torque")
@@ -49,9 +49,9 @@ _OPTIONS = ("stiffness", "user")
 def default_stiffness_range(preset: DevicePreset) -> tuple[float, float]:
     """Per-episode wall/spring stiffness range [N·m/rad] for a preset.
 
-    The preset's published walls when it has them (rossa_loadcell: 0.4 and 0.8 N·m/rad, seed 001
-    §III); the button's K1 to the hybrid transition stiffness (seed 000: 2 to 20 N/mm, Fig. 10 and
-    §I.C) at the moment arm for dills_particle; otherwise (ASSUMPTION) the seed 001 walls scaled
+    The preset's published walls when it has them (rossa_loadcell: 0.4 and 0.8 N·m/rad, Load-cell paper
+    §III); the button's K1 to the hybrid transition stiffness (Dills et al.: 2 to 20 N/mm, Fig. 10 and
+    §I.C) at the moment arm for dills_particle; otherwise (ASSUMPTION) the load-cell paper walls scaled
     by the brake's rated torque relative to 110 mN·m.
     """
     pub = preset.published or {}
@@ -81,7 +81,7 @@ class HybridEnv(gym.Env):
     ## Description
 
     A 1-DOF rotary haptic device with a particle/MR **brake** and a DC **motor** in parallel on one
-    shaft (DESIGN §3), sampled by a controller at the preset's control rate (1-5 kHz) with
+    shaft (docs/design.md, device physics), sampled by a controller at the preset's control rate (1-5 kHz) with
     zero-order hold. A scripted user's hand (a damped spring on the handle) approaches a virtual
     object, presses, holds and releases it (the force falls *before* the motion reverses, seed
     001). Each tick the virtual object gives a desired torque `tau_d`; the agent decides how much
@@ -540,7 +540,7 @@ class HybridEnv(gym.Env):
 
 class HybridWallEnv(HybridEnv):
     """``hapticgym/HybridWall-v0``: a unilateral virtual wall on the rossa_loadcell device
-    (seed 001: 110 mN·m particle brake, DC motor, drum load cell, 1 kHz), stiffness
+    (Load-cell paper: 110 mN·m particle brake, DC motor, drum load cell, 1 kHz), stiffness
     log-uniform in the paper's walls 0.4-0.8 N·m/rad. Spaces, reward, episode: :class:`HybridEnv`.
     """
 
@@ -554,7 +554,7 @@ class HybridSpringEnv(HybridEnv):
 
 
 class HybridButtonEnv(HybridEnv):
-    """``hapticgym/HybridButton-v0``: the button of seed 000 Fig. 10 (K1 = 2 N/mm, click at
+    """``hapticgym/HybridButton-v0``: the button of Dills et al. Fig. 10 (K1 = 2 N/mm, click at
     2 mm, Fr = 0.1, K2 = 40 N/mm bottoming at 3 mm) on that paper's dills_particle device (5 kHz,
     Dahl particle brake, brake-torque sensor, 3.5 in moment arm). Spaces, reward, episode:
     :class:`HybridEnv`."""
@@ -575,7 +575,7 @@ class HybridUnknownStiffnessEnv(HybridEnv):
 class HybridFreeSpaceEnv(HybridEnv):
     """``hapticgym/HybridFreeSpace-v0``: no virtual object (tau_d = 0), the user moves the handle
     sinusoidally (``free_space`` protocol, 2 s): every brake or motor torque is felt drag
-    (transparency, DESIGN §4). Spaces, reward, episode: :class:`HybridEnv`."""
+    (transparency, docs/design.md, metrics). Spaces, reward, episode: :class:`HybridEnv`."""
 
     DEFAULT_VIRTUAL = {"kind": "free"}
     DEFAULT_USER = {"protocol": "free_space"}

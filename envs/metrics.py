@@ -1,4 +1,4 @@
-"""Metrics (DESIGN §4): one definition each, used by every evaluation and by the env's reward.
+"""Metrics (docs/design.md, metrics): one definition each, used by every evaluation and by the env's reward.
 
 Notation: tau_d desired torque, tau_b and tau_m the actual brake and motor torques on the rotor,
 tau_r = tau_b + tau_m. Per-tick terms are defined here first; episode metrics are built from
@@ -87,7 +87,7 @@ def episode_sums(steps) -> dict[str, float]:
 # (evaluation, leaderboard, paper claims.) Built from the per-tick terms above; each
 # takes per-tick arrays of one episode (SI units, one sample per control tick of length dt).
 
-HF_CUTOFF = 50.0        # Hz, chatter's high-frequency torque share (DESIGN §4: "e.g. 50 Hz")
+HF_CUTOFF = 50.0        # Hz, chatter's high-frequency torque share (docs/design.md, metrics: "e.g. 50 Hz")
 RELEASE_FRACTION = 0.02  # handle "moves out" once it left 2 % of its depth (ASSUMPTION)
 
 
@@ -97,7 +97,7 @@ def _contact(tau_d, contact=None):
 
 
 def rendering_error(tau_r, tau_d, contact=None) -> float:
-    """RMS(tau_r - tau_d) / RMS(tau_d) over contact (DESIGN §4) [-]; NaN without contact."""
+    """RMS(tau_r - tau_d) / RMS(tau_d) over contact (docs/design.md, metrics) [-]; NaN without contact."""
     m = _contact(tau_d, contact)
     td = _np.asarray(tau_d, dtype=float)[m]
     if td.size == 0:
@@ -191,7 +191,7 @@ def high_frequency_share(tau_r, dt: float, contact, cutoff: float = HF_CUTOFF) -
 
 def transparency(tau_r, moment_arm: float, skip: int = 0) -> tuple[float, float]:
     """Free space: mean resistive torque abs(tau_b + tau_m) [N·m] and the force at the moment
-    arm [N] (seed 000 §III.C reports 0.06-0.15 N), after ``skip`` initial samples."""
+    arm [N] (Dills et al. §III.C reports 0.06-0.15 N), after ``skip`` initial samples."""
     a = _np.abs(_np.asarray(tau_r, dtype=float)[skip:])
     m = float(a.mean()) if a.size else float("nan")
     return m, m / moment_arm
@@ -199,7 +199,7 @@ def transparency(tau_r, moment_arm: float, skip: int = 0) -> tuple[float, float]
 
 def impedance(theta, torque, dt: float, segment: float = 1.0):
     """Impedance torque/angle from a chirp: Welch cross-spectral estimate (Hann window, 50 %
-    overlap, scipy.signal; seed 000 Fig. 8), H(f) = P_theta,torque / P_theta,theta [N·m/rad].
+    overlap, scipy.signal; Dills et al. Fig. 8), H(f) = P_theta,torque / P_theta,theta [N·m/rad].
     Returns (f [Hz], H complex)."""
     from scipy.signal import csd, welch
 
@@ -231,7 +231,7 @@ def bandwidth(f, H, stiffness: float, f_lo: float, f_hi: float, tol_db: float = 
 
 
 def motor_dissipation_share(tau_m, tau_b, omega, dt: float) -> float:
-    """Share of the energy absorbed by the actuators that the motor absorbs [-] (seed 002 §5:
+    """Share of the energy absorbed by the actuators that the motor absorbs [-] (Rossa, Lozada & Micaelli §5:
     under power flow "the motor is rarely used to dissipate energy"); NaN if none absorbed."""
     w = _np.asarray(omega, dtype=float)
     pm = _np.maximum(0.0, -_np.asarray(tau_m, dtype=float) * w).sum() * dt

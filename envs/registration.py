@@ -6,12 +6,12 @@ calls :func:`register_envs`; ``gym.make("hapticgym.envs:hapticgym/HybridWall-v0"
 | id                                  | preset         | virtual object                      |
 |-------------------------------------|----------------|-------------------------------------|
 | hapticgym/HybridWall-v0             | rossa_loadcell | unilateral wall, K log-U(0.4, 0.8)  |
-|                                     |                | N·m/rad (seed 001 §III walls)       |
+|                                     |                | N·m/rad (Load-cell paper §III walls)       |
 | hapticgym/HybridSpring-v0           | rossa_loadcell | bilateral spring, same K range      |
-| hapticgym/HybridButton-v0           | dills_particle | button of seed 000 Fig. 10 (that    |
+| hapticgym/HybridButton-v0           | dills_particle | button of Dills et al. Fig. 10 (that    |
 |                                     |                | paper's own demonstration device)   |
 | hapticgym/HybridUnknownStiffness-v0 | rossa_loadcell | wall of unknown K, log-U(0.2, 2.0)  |
-|                                     |                | N·m/rad (seed 000 appendix B)       |
+|                                     |                | N·m/rad (Dills et al. appendix B)       |
 | hapticgym/HybridFreeSpace-v0        | rossa_loadcell | free space, sinusoidal user motion  |
 |                                     |                | (transparency)                      |
 """
@@ -30,7 +30,7 @@ ENVS: dict[str, dict] = {
     "hapticgym/HybridFreeSpace-v0": {"entry_point": _HYBRID + "HybridFreeSpaceEnv"},
 }
 
-# --- wearable cam device (seed 003; envs/cam_forearm.py) -------------------------
+# --- wearable cam device (Ge et al.; envs/cam_forearm.py) -------------------------
 # Kept apart from ENVS: the tests parametrised over ENVS exercise the HybridEnv API (its reward
 # terms, ``interaction``, brake passivity); the cam envs have their own tests (tests/test_cam.py).
 CAM_ENVS: dict[str, dict] = {

@@ -1,12 +1,12 @@
-"""Human operator models and test-rig drivers (DESIGN §3).
+"""Human operator models and test-rig drivers (docs/design.md, device physics).
 
 The hand is a rotary inertia at the output coupled to the handle by a damped spring (grip). A
 user *protocol* decides, once per control tick, the intent acting on the hand body: a torque
 ``force`` plus a servo ``k (ref - theta_h) + b (ref_vel - omega_h)`` (arm impedance about a
 reference motion; for force-intent protocols only the arm damping remains). Rigs may also apply
-an external torque directly to the rotor (voice-coil chirp rig, seed 000 Fig. 8).
+an external torque directly to the rotor (voice-coil chirp rig, Dills et al. Fig. 8).
 
-Literature hand impedance (DESIGN §3): arm m 0.55-0.8 kg, b 5.5-6.5 N·s/m, k 30-135 N/m;
+Literature hand impedance (docs/design.md, hand impedance): arm m 0.55-0.8 kg, b 5.5-6.5 N·s/m, k 30-135 N/m;
 fingertip masses of a few grams. At a handle radius r they become m r^2, b r^2, k r^2.
 """
 
@@ -42,8 +42,8 @@ class UserParams:
                                                           "chirp", "hold"))
     approach_torque: tuple[float, ...] = param((0.005, 0.012), "N·m", 0.0, 100.0)
     # press range spans the brake's rated torque (0.11 N·m) and the motor's peak (0.15 N·m) up to
-    # 80 % of their sum: the hybrid case where the brake saturates and the motor adds (seed 001
-    # Fig. 6c; seed 000 Table II: 10 N symmetric, > 20 N combined). Sized for rossa_loadcell;
+    # 80 % of their sum: the hybrid case where the brake saturates and the motor adds (Load-cell paper
+    # Fig. 6c; Dills et al. Table II: 10 N symmetric, > 20 N combined). Sized for rossa_loadcell;
     # the envs scale it to other presets' brakes.
     press_torque: tuple[float, ...] = param((0.06, 0.20), "N·m", 0.0, 100.0)
     pull_torque: tuple[float, ...] = param((0.01, 0.03), "N·m", 0.0, 100.0)

@@ -1,4 +1,4 @@
-"""Virtual environments rendered by the device controller (DESIGN §3).
+"""Virtual environments rendered by the device controller (docs/design.md, device physics).
 
 Each maps the controller's measured angle theta [rad] and velocity estimate omega [rad/s] to the
 desired torque tau_d [N·m] on the output shaft (positive pushes towards +theta). Linear
@@ -21,7 +21,7 @@ class VirtualParams:
     stiffness: float = param(0.4, "N·m/rad", 0.0, 1e6, "K (wall, spring)")
     damping: float = param(0.0, "N·m·s/rad", -10.0, 10.0, "B (wall, spring, damper)")
     position: float = param(0.1, "rad", -10.0, 10.0, "wall surface / spring rest angle")
-    # button, seed 000 Fig. 10 (K1 = 2 N/mm, Fr = 0.1, K2 = 40 N/mm, m = 2 mm, n = 3 mm),
+    # button, Dills et al. Fig. 10 (K1 = 2 N/mm, Fr = 0.1, K2 = 40 N/mm, m = 2 mm, n = 3 mm),
     # given here in linear units at the moment arm
     button_k1: float = param(2000.0, "N/m", 0.0, 1e7, "seed 000 Fig. 10 K1")
     button_fr: float = param(0.1, "", 0.0, 1.0, "seed 000 Fig. 10 Fr")
@@ -61,7 +61,7 @@ class VirtualEnvironment:
 
     def button_force(self, x: float) -> float:
         """Button force [N] at depth x [m]: rise with K1 to the click at m, fall to Fr of the
-        peak at n (the snap), bottom out with K2 beyond n (shape of seed 000 Fig. 10; the
+        peak at n (the snap), bottom out with K2 beyond n (shape of Dills et al. Fig. 10; the
         breakpoints are the paper's, the piecewise-linear form is an assumption)."""
         p = self.p
         if x <= 0.0:

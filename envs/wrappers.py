@@ -1,12 +1,12 @@
-"""Action wrappers. :class:`ServoDualLoop`: the phase-shift–torque cascade of seed 003 §2.3.
+"""Action wrappers. :class:`ServoDualLoop`: the phase-shift–torque cascade of Ge et al. §2.3.
 
 The agent commands a target angle (the cam's "phase shift") or a target force; the wrapper runs,
-once per env step (one control tick), a position PID (Kp 9.7, Ki 38.7, Kd 0.05, seed 003 §2.3)
+once per env step (one control tick), a position PID (Kp 9.7, Ki 38.7, Kd 0.05, Ge et al. §2.3)
 and — in ``mode="dual"`` — a current PI (Kp 2.6, Ki 0.8) inside it, and sends the resulting
 armature voltage to the env. ``mode="position"`` is the paper's single loop: the PID's output is
 the voltage itself. This is the standard cascade (high-bandwidth current inner loop, position
-outer loop), which seed 003 also describes; its other sentence ("current-regulated outer loop …
-position inner loop") is a slip (seeds/README.md).
+outer loop), which Ge et al. also describes; its other sentence ("current-regulated outer loop …
+position inner loop") is a slip (docs/references.md, misprints).
 
 Interface the wrapped env must offer (``env.unwrapped``) — nothing else is used:
 
@@ -17,7 +17,7 @@ Interface the wrapped env must offer (``env.unwrapped``) — nothing else is use
 | ``action_space`` | Box in [-1, 1]: shape (1,) = ``[motor]`` or (2,) = ``[brake, motor]`` (index 1, as :mod:`~hapticgym.envs.spaces`); the motor entry maps to ``a · motor.max_voltage`` |
 | ``dt`` (optional) | control period of one step [s]; default ``preset.dt`` |
 | ``servo_angle_range`` (optional) | (lo, hi) [rad] that the target action [-1, 1] spans; default ``angle_range`` kwarg |
-| ``angle_for_force(F)``, ``force_range`` (only for ``target="force"``) | the device's force-to-angle model inversion (seed 003 §3.2) |
+| ``angle_for_force(F)``, ``force_range`` (only for ``target="force"``) | the device's force-to-angle model inversion (Ge et al. §3.2) |
 
 Put ``ServoDualLoop`` directly on the env (observation wrappers such as NormalizeObservation
 outside it): it reads SI measurements. The wrapper's action: ``[target]`` for a motor-only env, ``[brake, target]`` for a hybrid env
@@ -39,7 +39,7 @@ from .validation import ConfigError, build, param
 
 @dataclass(frozen=True)
 class ServoLoopParams:
-    """Gains and limits of the cascade (seed 003 §2.3 unless marked)."""
+    """Gains and limits of the cascade (Ge et al. §2.3 unless marked)."""
 
     pos_kp: float = param(9.7, "V/rad | A/rad", 0.0, 1e6, "position PID Kp (seed 003 §2.3)")
     pos_ki: float = param(38.7, "V/(rad·s) | A/(rad·s)", 0.0, 1e7, "position PID Ki")
@@ -87,7 +87,7 @@ class _PI:
 
 
 class ServoDualLoop(gym.ActionWrapper):
-    """Seed 003's position/current cascade as an action wrapper (see the module docstring).
+    """Ge et al.'s position/current cascade as an action wrapper (see the module docstring).
 
     Args:
         env: an env offering the interface in the module docstring (e.g.

@@ -1,4 +1,4 @@
-"""Z-width protocol (DESIGN §4): the range of virtual wall stiffness K x damping B a policy
+"""Z-width protocol (docs/design.md, metrics): the range of virtual wall stiffness K x damping B a policy
 renders stably on a device preset.
 
 The standard stability test is two scripted interactions with the preset's hand impedance:
@@ -10,7 +10,7 @@ A grid point is **stable** when neither test diverges (the env terminates on lea
 range) and the handle shows no sustained or growing oscillation after the transient: in the
 late half of the hold window (the first ``settle`` seconds of hold are the transient) the
 peak-to-peak of the linearly detrended handle angle stays below ``max(4 encoder counts,
-2 % of the depth)`` (ASSUMPTION: "no discernible vibration", seed 000 §III.A).
+2 % of the depth)`` (ASSUMPTION: "no discernible vibration", Dills et al. §III.A).
 
 Reported: the stable/unstable map, the max stable K at B = 0 (the largest K whose grid points up
 to it are all stable), and its ratio to the active-only device (``motor_only``). The

@@ -1,4 +1,4 @@
-"""Each baseline's equations on hand-made inputs (seeds 000-002), and the policy interface."""
+"""Each baseline's equations on hand-made inputs (Dills et al., the load-cell paper, Rossa, Lozada & Micaelli), and the policy interface."""
 
 import math
 
@@ -52,13 +52,13 @@ def test_power_flow_measurement_transfers_when_user_torque_falls_below_tau_d():
     p = make_baseline("power_flow_measurement", MR)
     # at rest against the wall (P = 0): the user pushes in (+) harder than |tau_d| -> brake
     assert p.partition(obs(tau_d=-0.1, user_torque=0.12)) == (0.1, 0.0)
-    # the user's torque falls below |tau_d|: motor renders tau_d (seed 002 §3, Fig. 3)
+    # the user's torque falls below |tau_d|: motor renders tau_d (Rossa, Lozada & Micaelli §3, Fig. 3)
     assert p.partition(obs(tau_d=-0.1, user_torque=0.08)) == (0.0, -0.1)
 
 
 def test_power_flow_detection_waits_for_zero_user_torque():
     p = make_baseline("power_flow_detection", MR, threshold=0.005)
-    # below |tau_d| but still detected: the brake stays (the inherent delay, seed 002 §4)
+    # below |tau_d| but still detected: the brake stays (the inherent delay, Rossa, Lozada & Micaelli §4)
     assert p.partition(obs(tau_d=-0.1, user_torque=0.08)) == (0.1, 0.0)
     assert p.partition(obs(tau_d=-0.1, user_torque=0.002)) == (0.0, -0.1)
 
@@ -167,7 +167,7 @@ def test_predict_interface_and_sensor_requirements():
             assert a2.shape == (1, 2)
             assert np.all(np.abs(a) <= 1.0)
     assert not supports("loadcell_deltaF", MR)          # no load cell on the MR device
-    assert not supports("power_flow_measurement", LC)   # no handle transducer on seed 001's
+    assert not supports("power_flow_measurement", LC)   # no handle transducer on the load-cell paper's
     assert supports("dills_model_based", DILLS)
     # the action maps back to the partition's commands
     pol = make_baseline("constant_ratio", LC, c=0.5)

@@ -1,6 +1,6 @@
-"""The cam–forearm device of seed 003 (Ge et al.): geometry, compliant contact, envs.
+"""The cam–forearm device of Ge et al.: geometry, compliant contact, envs.
 
-Paper numbers (seed 003 §2.2.2, §3): no force before 38°; 11.57 / 11.86 N at 59.4° / 60.1°;
+Paper numbers (Ge et al. §2.2.2, §3): no force before 38°; 11.57 / 11.86 N at 59.4° / 60.1°;
 32.37 N at 90.7°. Our geometry (tangent-blend scale, envs/device/cam.py) reproduces the first
 contact and the *shape* of the curve but renders ~30 % less force than the paper; that is a
 finding (the paper's 32.37 N = sqrt(1+μ²)·11.2·(13.8 − 11) takes the lobe tip at q = 13.8 mm over
@@ -39,7 +39,7 @@ def curve(cam):
 def test_tissue_stiffness_is_E_A_over_L():
     p = load_cam_params()
     assert p.stiffness == pytest.approx(0.12e6 * 100e-6 / 1.1e-3, rel=1e-12)  # 10.909 N/mm
-    # the paper prints 11.2 N/mm (seed 003 eq. 3): the override reproduces it
+    # the paper prints 11.2 N/mm (Ge et al. eq. 3): the override reproduces it
     assert CamParams(stiffness_override=11.2e3).stiffness == 11.2e3
 
 
@@ -60,7 +60,7 @@ def test_no_force_before_first_contact_at_38_deg(cam, curve):
     assert np.all(f[deg < 38.0] == 0.0)
     assert f[deg == 38.2][0] > 0.0
     onset = deg[np.nonzero(f > 0)[0][0]]
-    assert abs(onset - 38.0) <= 0.1  # seed 003: first contact at 38°
+    assert abs(onset - 38.0) <= 0.1  # Ge et al.: first contact at 38°
 
 
 def test_peak_is_the_tip_penetration(cam, curve):
@@ -140,7 +140,7 @@ def test_frictionless_contact_conserves_energy_and_torque_is_smooth():
 
 def test_reaction_torque_loads_the_motor():
     """Constant voltage into the arm, frictionless: the cam settles where the tissue's reaction
-    torque balances the motor's stall torque Cm·N·η·V/R (seed 003 eq. 6-7)."""
+    torque balances the motor's stall torque Cm·N·η·V/R (Ge et al. eq. 6-7)."""
     env = CamForearmEnv(cam={"friction": 0.0}, duration=1.5)
     env.reset(seed=0)
     m = env.preset.motor

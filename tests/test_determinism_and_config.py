@@ -40,12 +40,15 @@ def test_same_seed_same_trajectory_across_processes():
     assert out3 != outs[0]  # the seed matters (sensor noise and the sampled user)
 
 
-TAGS = ("seed", "ASSUMPTION", "SI", "DESIGN", "valid range", "numerical")
+# A number cites its paper by the key of docs/references.md (plus section, equation or figure),
+# the design notes (docs/design.md), SI identities, the simulation's valid range, or says ASSUMPTION.
+TAGS = ("Dills et al.", "Load-cell paper", "Rossa, Lozada & Micaelli", "Ge et al.",
+        "ASSUMPTION", "SI", "docs/design.md", "valid range", "numerical")
 
 
 @pytest.mark.parametrize("name", PRESET_NAMES)
 def test_presets_load_and_cite_sources(name):
-    """Every numeric parameter line of a preset cites a seed or says it is an assumption."""
+    """Every numeric parameter line of a preset cites a paper by its key or says it is an assumption."""
     p = load_preset(name)
     assert p.control_rate >= 1000.0
     text = (Path(__file__).parents[1] / "configs" / "devices" / f"{name}.yaml").read_text()

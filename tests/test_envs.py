@@ -163,7 +163,7 @@ def test_reward_terms_follow_the_physics():
 
 
 def test_saturating_split_scores_better_than_random():
-    """A sensible hybrid partition (brake takes what it can while dissipating, seed 001 eq. 3-4
+    """A sensible hybrid partition (brake takes what it can while dissipating, Load-cell paper eq. 3-4
     without the transient term; the motor the rest) scores O(1) per episode and beats random."""
     env = gym.make(WALL)
     u = env.unwrapped
@@ -283,7 +283,7 @@ def test_randomization_ranges_and_reset_options():
     env = gym.make(WALL)
     u = env.unwrapped
     lo, hi = u.stiffness_range
-    assert (lo, hi) == (0.4, 0.8)  # seed 001 §III walls
+    assert (lo, hi) == (0.4, 0.8)  # Load-cell paper §III walls
     ks = set()
     for seed in range(12):
         _, info = env.reset(seed=seed)

@@ -1,4 +1,4 @@
-"""Episode metrics (DESIGN §4) on hand-made signals, and the evaluation protocol end to end."""
+"""Episode metrics (docs/design.md, metrics) on hand-made signals, and the evaluation protocol end to end."""
 
 import math
 
@@ -76,7 +76,7 @@ def test_bandwidth_of_an_ideal_and_a_delayed_spring():
     K = 100.0
     f, H = M.impedance(th, K * th, 1 / fs)
     assert np.allclose(np.abs(H[1:200]), K, rtol=1e-9)
-    assert M.bandwidth(f, H, K, 1.0, 100.0) == 100.0  # "at least 100 Hz" (seed 000 Table II)
+    assert M.bandwidth(f, H, K, 1.0, 100.0) == 100.0  # "at least 100 Hz" (Dills et al. Table II)
     d = 12  # samples: 2.4 ms delay -> phase -45 deg at fs / (8 d) = 52 Hz
     f, H = M.impedance(th, K * np.r_[np.zeros(d), th[:-d]], 1 / fs)
     assert M.bandwidth(f, H, K, 1.0, 100.0) == pytest.approx(fs / (8 * d), abs=1.5)
@@ -90,7 +90,7 @@ def test_motor_dissipation_share():
 
 
 def test_motor_only_renders_the_wall_and_brake_only_sticks():
-    # users pressing within the 150 mN·m motor peak and the 110 mN·m brake (seed 001 §III)
+    # users pressing within the 150 mN·m motor peak and the 110 mN·m brake (Load-cell paper §III)
     env = make_env(preset="rossa_loadcell", virtual={"kind": "wall"},
                    user={"press_torque": (0.05, 0.09), "pull_torque": (0.01, 0.03)})
     rows, eps = evaluate(make_baseline("motor_only", env), env, episodes=2, seed=3, keep=True)

@@ -1,4 +1,4 @@
-"""The papers' claims reproduced in simulation, with stated tolerances (seeds 000-002).
+"""The papers' claims reproduced in simulation, with stated tolerances (Dills et al., the load-cell paper, Rossa, Lozada & Micaelli).
 
 Every test prints its measured numbers next to the paper's (``pytest -s``); the README lists
 them. Short versions run by default; ``HAPTICGYM_FULL=1`` runs finer grids and more users.
@@ -24,7 +24,7 @@ USERS = list(range(1000, 1012 if FULL else 1006))
 
 def users(preset_name: str) -> dict:
     """The scripted users of these checks, fixed here (independent of the env's defaults):
-    press 50-90 mN·m on the 110 mN·m brake of seed 001 (inside its rating, as in seed 001
+    press 50-90 mN·m on the 110 mN·m brake of the load-cell paper (inside its rating, as in the load-cell paper
     Fig. 6a), pull 10-30 mN·m, scaled to other presets by their rated brake torque."""
     s = load_preset(preset_name).brake.rated_torque / 0.110
     return {"protocol": "press_hold_release", "approach_torque": (0.005 * s, 0.012 * s),
@@ -41,9 +41,9 @@ def brake_off_time(d) -> float:
     return float(d["t"][on[-1]]) if on.size else float("nan")
 
 
-# ---------------------------------------------------------------------------- seed 000 (Dills)
+# ---------------------------------------------------------------------------- Dills et al.
 def test_dills_hybrid_max_stable_wall_exceeds_active_only():
-    """Seed 000 §III.A, Table II: max stable wall 60 N/mm hybrid vs 30 N/mm active only, 5 kHz.
+    """Dills et al. §III.A, Table II: max stable wall 60 N/mm hybrid vs 30 N/mm active only, 5 kHz.
     Claim checked: hybrid >= 1.5 x active only ("clearly above"; the paper's ratio is 2)."""
     assert DILLS.control_rate == 5000.0
     grid = [10, 15, 20, 30, 45, 60, 90] if not FULL else [10, 15, 20, 25, 30, 40, 50, 60, 75,
@@ -61,7 +61,7 @@ def test_dills_hybrid_max_stable_wall_exceeds_active_only():
 
 
 def test_dills_stiffness_transition_removes_the_sticky_wall_at_low_stiffness():
-    """Seed 000 §I.C: at low stiffness the hybrid "displays undesirable sticky wall effects";
+    """Dills et al. §I.C: at low stiffness the hybrid "displays undesirable sticky wall effects";
     rendering actively below the 20-21 N/mm transition removes them. Checked on a 2 N/mm wall:
     with the transition the brake's torque against tau_d (stiction peak) is at most half of the
     always-hybrid controller's, and the brake does not chatter."""
@@ -84,7 +84,7 @@ def test_dills_stiffness_transition_removes_the_sticky_wall_at_low_stiffness():
 
 
 def test_dills_free_space_transparency():
-    """Seed 000 §III.C: 0.06-0.15 N of resistive force in free space with the torque feedback
+    """Dills et al. §III.C: 0.06-0.15 N of resistive force in free space with the torque feedback
     masking the latent brake drag. Tolerance: at most the paper's 0.15 N, at least a tenth of its
     0.06 N, and at most a third of the uncompensated device's drag force."""
     env = make_env(preset="dills_particle", virtual={"kind": "free"},
@@ -100,7 +100,7 @@ def test_dills_free_space_transparency():
 
 
 def test_dills_rendering_bandwidth_of_a_stiff_spring():
-    """Seed 000 §III.B, Fig. 8, Table II: a 60 N/mm virtual spring is rendered "up to at least
+    """Dills et al. §III.B, Fig. 8, Table II: a 60 N/mm virtual spring is rendered "up to at least
     100 Hz with minimal magnitude or phase distortion" (chirp 0.1-100 Hz, Welch, Hann, 50 %).
     Checked: the rendered impedance -tau_r/theta stays within 3 dB and 45 deg of K over the whole
     chirp band, 1-100 Hz (chirp torque 5 % of the rated brake torque, ASSUMPTION)."""
@@ -116,9 +116,9 @@ def test_dills_rendering_bandwidth_of_a_stiff_spring():
     assert rows[0]["bandwidth"] >= 100.0
 
 
-# ------------------------------------------------------------------- seed 001 (drum load cell)
+# ------------------------------------------------------------------- Load-cell paper (drum load cell)
 def test_seed001_deltaF_removes_the_release_stiction_of_power_flow():
-    """Seed 001 §I-II: power-flow partitioning cannot tell at zero velocity that the user wants
+    """Load-cell paper §I-II: power-flow partitioning cannot tell at zero velocity that the user wants
     out (stiction); dF detection releases the brake. Checked on rossa_loadcell walls with the
     same users: power flow leaves users stuck or releases later; dF leaves nobody stuck and
     releases sooner on average."""
@@ -138,7 +138,7 @@ def test_seed001_deltaF_removes_the_release_stiction_of_power_flow():
 
 
 def test_seed001_deltaF_snr_and_delay_grow_with_window():
-    """Seed 001 Fig. 3/5 trend: a larger window t0 raises the SNR of dF and the delay to cross
+    """Load-cell paper Fig. 3/5 trend: a larger window t0 raises the SNR of dF and the delay to cross
     alpha = 0.9 max(dF). The paper's Exp. 2 on the rossa_loadcell device: brake at its rated
     110 mN·m, the motor steps its torque down (80 -> 20 mN·m, square input), the load cell
     (140 Hz, noise) is read at 1 kHz."""
@@ -171,7 +171,7 @@ def test_seed001_deltaF_snr_and_delay_grow_with_window():
 
 
 def test_seed001_brake_released_before_the_force_changes_sign():
-    """Seed 001 Fig. 6: on 400 and 800 mN·m/rad walls "the brake is turned off before ... the
+    """Load-cell paper Fig. 6: on 400 and 800 mN·m/rad walls "the brake is turned off before ... the
     input force changes sign". Checked for every user on both walls."""
     lines = []
     for K in (0.4, 0.8):
@@ -194,9 +194,9 @@ def test_seed001_brake_released_before_the_force_changes_sign():
     print("\n[seed 001] " + "; ".join(lines))
 
 
-# ---------------------------------------------------------------- seed 002 (Rossa power flow)
+# ---------------------------------------------------------------- Rossa, Lozada & Micaelli (power flow)
 def test_seed002_torque_detection_releases_later_than_measurement():
-    """Seed 002 §4: torque detection "imposes an inherent delay in the transition brake/motor"
+    """Rossa, Lozada & Micaelli §4: torque detection "imposes an inherent delay in the transition brake/motor"
     compared with torque measurement (§3). Paired users on the rossa_mr spring: the final
     brake->motor transition comes later with detection, on average and for most users."""
     env = make_env(preset="rossa_mr", virtual={"kind": "spring"}, user=users("rossa_mr"))
@@ -214,7 +214,7 @@ def test_seed002_torque_detection_releases_later_than_measurement():
 
 
 def test_seed002_motor_rarely_dissipates_under_power_flow():
-    """Seed 002 §5: "the motor is rarely used to dissipate energy". Tolerance: under power flow
+    """Rossa, Lozada & Micaelli §5: "the motor is rarely used to dissipate energy". Tolerance: under power flow
     the motor absorbs < 5 % of the energy the actuators absorb (motor only: all of it)."""
     out = {}
     for kind in ("spring", "wall"):
@@ -244,7 +244,7 @@ def test_dills_zwidth_stable_region_with_damping():
 
 
 def test_dills_online_stiffness_estimate_tracks_unknown_walls():
-    """Seed 000 appendix B: the least-squares restoring-force estimate of an unknown wall's
+    """Dills et al. appendix B: the least-squares restoring-force estimate of an unknown wall's
     stiffness drives the hybrid transition. Closed loop on dills_particle walls of 5, 25 and
     40 N/mm: the median estimate in contact is within 2 % of the truth and the brake share
     w is 0 below and 1 above the 20-21 N/mm transition."""

@@ -83,7 +83,7 @@ def test_current_step_follows_electrical_model(model):
     t = (np.arange(n) + 1) * dt
     if model == "first_order":
         expected = target * (1 - np.exp(-t / p.coil_time_constant))
-    else:  # seed 000 eq. 2
+    else:  # Dills et al. eq. 2
         num = [p.amp_kp, p.amp_ki]
         den = [p.coil_inductance, p.coil_resistance + p.amp_kp, p.amp_ki]
         _, y = sg.step((num, den), T=t)

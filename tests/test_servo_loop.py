@@ -1,4 +1,4 @@
-"""ServoDualLoop: seed 003 §2.3's position PID (Kp 9.7, Ki 38.7, Kd 0.05) and current PI
+"""ServoDualLoop: Ge et al. §2.3's position PID (Kp 9.7, Ki 38.7, Kd 0.05) and current PI
 (Kp 2.6, Ki 0.8) as an action wrapper.
 
 Paper (1 rad step, nominal load 0.15 N·cm): single loop settles within 2 s with overshoot
@@ -21,7 +21,7 @@ from hapticgym.envs.cam_forearm import CamForearmEnv, CamForearmHybridEnv
 from hapticgym.envs.validation import ConfigError
 from hapticgym.envs.wrappers import ServoDualLoop, servo_step_response, step_metrics
 
-LOAD = 1.5e-3  # seed 003 §2.3: nominal load torque 0.15 N·cm
+LOAD = 1.5e-3  # Ge et al. §2.3: nominal load torque 0.15 N·cm
 
 
 def free_env(duration=2.5, **kw):
@@ -34,7 +34,7 @@ def steps():
 
 
 def test_motor_constants_match_the_sg90_not_the_printed_600x_pair():
-    """Seed 003 prints Ce = 1.2 V·s/rad and Cm = 0.2 N·cm/A (600× apart; an ideal DC motor has
+    """Ge et al. prints Ce = 1.2 V·s/rad and Cm = 0.2 N·cm/A (600× apart; an ideal DC motor has
     Ce = Cm in SI). The preset's Ce = Cm = 0.023 reproduce the SG90 datasheet at 4.8 V with the
     paper's R = 10 Ω, N = 20, η = 0.8: stall torque 1.8 kgf·cm = 0.177 N·m and no-load speed
     60°/0.1 s = 10.5 rad/s, each within 10 %; the printed pair misses both by > 10×."""
@@ -98,7 +98,7 @@ def test_current_limit_bounds_the_current_reference():
 
 
 def test_force_target_renders_the_requested_press():
-    """target="force": the wrapper inverts the device's force–angle model (seed 003 §3.2)
+    """target="force": the wrapper inverts the device's force–angle model (Ge et al. §3.2)
     and the cascade holds the cam there; at rest the friction vanishes, so the rendered force
     is F_N = F*/sqrt(1+μ²) at the worst: within 4 %."""
     env = ServoDualLoop(CamForearmEnv(duration=1.5), mode="dual", target="force")

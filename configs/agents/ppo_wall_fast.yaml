@@ -1,5 +1,5 @@
 # FAST config (CI): PPO learns the partition on the default wall in ~1-2 min on one core.
-# Task: hapticgym/HybridWall-v0, rossa_loadcell (seed 001 walls K = 0.4-0.8 N·m/rad), raw
+# Task: hapticgym/HybridWall-v0, rossa_loadcell (Load-cell paper walls K = 0.4-0.8 N·m/rad), raw
 # action space (the agent must find "brake off, motor = tau_d" itself: a random policy and the
 # brake-only device both score far lower, see tests/test_train_fast.py).
 # Hyperparameters, and why:

@@ -1,12 +1,12 @@
-# Variant of ppo_wall_full.yaml with the brake-torque feedback of seed 000 §I.B (Dills'
+# Variant of ppo_wall_full.yaml with the brake-torque feedback of Dills et al. §I.B (Dills'
 # model-based partitioner): the motor renders tau_d minus the MEASURED brake torque (drum load
 # cell) plus the agent's residual, so brake lag and brake stiction are compensated by the motor
 # and the agent only decides the brake's share f of |tau_d|. Same env, hyperparameters,
 # training distribution and held-out set as ppo_wall_full.yaml.
 # Hyperparameters, and why:
-#  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (seed 001 beta = 5),
+#  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (Load-cell paper beta = 5),
 #    so a decision matters for ~40 decisions; gamma 0.99 gives a ~0.5 s horizon at this rate.
-#  - history 4 (20 ms): the force drop that announces a release (seed 001 δF) is a change
+#  - history 4 (20 ms): the force drop that announces a release (Load-cell paper δF) is a change
 #    over time, not visible in one sample.
 #  - n_steps 2048, batch 256, 10 epochs, lr 3e-4: SB3/rl-zoo defaults for continuous control;
 #    2048 decisions = ~7 episodes per rollout, enough to average over users.

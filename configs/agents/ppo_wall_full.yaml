@@ -1,5 +1,5 @@
 # FULL config: the real result. PPO learns the partition on STIFF walls of the rossa_loadcell
-# device (seed 001) where the motor alone starts to oscillate (K >= ~20 N·m/rad at 1 kHz) and
+# device (Load-cell paper) where the motor alone starts to oscillate (K >= ~20 N·m/rad at 1 kHz) and
 # the published hybrids pay with stiction and brake chatter.
 # Training distribution: K log-U(15, 50) N·m/rad, press 0.05-0.08 N·m, release 0.15-0.4 s,
 # hand impedance x0.85-1.15. The held-out set (section `heldout`) is disjoint in all four:
@@ -10,9 +10,9 @@
 # how much of the desired torque the brake takes (f in [0, 1]; 0 = motor only) and may add
 # up to ±20 % of the motor's peak torque (damping / stiction compensation).
 # Hyperparameters, and why:
-#  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (seed 001 beta = 5),
+#  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (Load-cell paper beta = 5),
 #    so a decision matters for ~40 decisions; gamma 0.99 gives a ~0.5 s horizon at this rate.
-#  - history 4 (20 ms): the force drop that announces a release (seed 001 δF) is a change
+#  - history 4 (20 ms): the force drop that announces a release (Load-cell paper δF) is a change
 #    over time, not visible in one sample.
 #  - n_steps 2048, batch 256, 10 epochs, lr 3e-4: SB3/rl-zoo defaults for continuous control;
 #    2048 decisions = ~7 episodes per rollout, enough to average over users.

@@ -5,9 +5,9 @@
 # runs/ppo_wall_light_s0`): the agent reads only its light fields, each baseline keeps the
 # sensors its paper's device has (loadcell_deltaF the load cell).
 # Hyperparameters, and why:
-#  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (seed 001 beta = 5),
+#  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (Load-cell paper beta = 5),
 #    so a decision matters for ~40 decisions; gamma 0.99 gives a ~0.5 s horizon at this rate.
-#  - history 4 (20 ms): the force drop that announces a release (seed 001 δF) is a change
+#  - history 4 (20 ms): the force drop that announces a release (Load-cell paper δF) is a change
 #    over time, not visible in one sample.
 #  - n_steps 2048, batch 256, 10 epochs, lr 3e-4: SB3/rl-zoo defaults for continuous control;
 #    2048 decisions = ~7 episodes per rollout, enough to average over users.

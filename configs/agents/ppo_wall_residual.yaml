@@ -1,5 +1,5 @@
 # Residual RL on the best published partitioner of the full task: the env action is the
-# load-cell delta-F partitioner's (seed 001 eq. 3-8, baselines/loadcell_deltaF.py, with its own
+# load-cell delta-F partitioner's (Load-cell paper eq. 3-8, baselines/loadcell_deltaF.py, with its own
 # delta-F window state) plus 0.3 x the agent's action (brake ±15 % of rated torque, motor ±30 %
 # of peak torque). A zero action IS the baseline, so the agent starts where the baseline is and
 # only learns corrections. Training objective: the env reward + the vibration penalty of
@@ -7,9 +7,9 @@
 # ppo_wall_full.yaml; 400k decisions (the delta-F baseline costs per-tick Python time).
 #  - log_std_init -1.5: exploration noise of ±0.07 in env action units around the baseline.
 # Hyperparameters, and why:
-#  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (seed 001 beta = 5),
+#  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (Load-cell paper beta = 5),
 #    so a decision matters for ~40 decisions; gamma 0.99 gives a ~0.5 s horizon at this rate.
-#  - history 4 (20 ms): the force drop that announces a release (seed 001 δF) is a change
+#  - history 4 (20 ms): the force drop that announces a release (Load-cell paper δF) is a change
 #    over time, not visible in one sample.
 #  - n_steps 2048, batch 256, 10 epochs, lr 3e-4: SB3/rl-zoo defaults for continuous control;
 #    2048 decisions = ~7 episodes per rollout, enough to average over users.

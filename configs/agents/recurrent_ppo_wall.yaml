@@ -2,7 +2,7 @@
 # ppo_wall_full.yaml): an LSTM replaces the 4-frame history, so the policy can integrate the
 # press/hold phase it is in (what the load-cell baseline does with its delta-F window).
 # Hyperparameters, and why:
-#  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (seed 001 beta = 5),
+#  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (Load-cell paper beta = 5),
 #    so a decision matters for ~40 decisions; gamma 0.99 gives a ~0.5 s horizon at this rate.
 #  - history 1 + LSTM 64 units: the recurrent state carries the past instead of the stack.
 #  - batch 256, 10 epochs, lr 3e-4: SB3/rl-zoo defaults for continuous control.

@@ -4,7 +4,7 @@
 # Hyperparameters, and why:
 #  - action_repeat 5 + history 4: as ppo_wall_full (5 ms decisions, 20 ms of history).
 #  - gamma 0.98: ~50 decisions = 0.25 s horizon, the brake coil's time constant (0.2 s,
-#    seed 001 beta = 5); longer horizons slow critic learning with little gain here.
+#    Load-cell paper beta = 5); longer horizons slow critic learning with little gain here.
 #  - buffer 200k (the whole run), batch 256, lr 3e-4, tau 0.005: SB3 / rl-zoo defaults.
 #  - learning_starts 5000 decisions (~17 episodes): the buffer holds every phase of the
 #    press/hold/release protocol before the first update.

@@ -1,6 +1,6 @@
 """PI current amplifier driving an R-L load (motor armature or brake coil).
 
-``L di/dt + R i + emf = v``, ``v = Kp (i* - i) + Ki ∫(i* - i) dt``: the closed loop of seed 000
+``L di/dt + R i + emf = v``, ``v = Kp (i* - i) + Ki ∫(i* - i) dt``: the closed loop of Dills et al.
 eq. 2, ``I/I* = (Kp s + Ki) / (L s^2 + (R + Kp) s + Ki)`` (plus the back-EMF disturbance).
 Stepped fully implicitly (backward Euler in current and integrator), so it is stable and
 non-oscillating for any substep, even one much longer than L/R; on voltage saturation the

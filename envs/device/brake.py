@@ -1,16 +1,16 @@
 """Particle / MR brake: coil electrics, quasi-static current-torque map with magnetic hysteresis,
 Dahl mechanical hysteresis or Karnopp stick-slip, off-state drag, saturation, backlash, delay.
 
-Sources (``../shared/seeds``):
-- electrical dynamics: seed 000 eq. 2, the amplifier's PI current loop on the coil,
-  ``I/I* = (Kp s + Ki) / (L s^2 + (R + Kp) s + Ki)``; seed 001 drives its brake with a voltage
-  (H-bridge), a first-order lag of rate beta (seed 001 eq. 5, beta = 5 1/s). Optionally an
+Sources (full citations in docs/references.md):
+- electrical dynamics: Dills et al. eq. 2, the amplifier's PI current loop on the coil,
+  ``I/I* = (Kp s + Ki) / (L s^2 + (R + Kp) s + Ki)``; the load-cell paper drives its brake with a voltage
+  (H-bridge), a first-order lag of rate beta (Load-cell paper eq. 5, beta = 5 1/s). Optionally an
   eddy-current flux lag behind the coil current (``eddy_time_constant``, an ASSUMPTION).
 - quasi-static current->torque with rate-independent magnetic hysteresis between a rising and a
-  falling third-order polynomial: seed 000 appendix A and Fig. 12.
-- mechanical hysteresis at velocity reversals, modified Dahl model, seed 000 eq. 1 with the slip
-  noted in seeds/README.md corrected: ``dtau/dtheta = sigma (1 - (tau/tau_c) sgn(dtheta))^alpha``.
-- stick-slip at zero velocity, Karnopp's model (seed 001 eq. 1): a stuck brake opposes the sum of
+  falling third-order polynomial: Dills et al. appendix A and Fig. 12.
+- mechanical hysteresis at velocity reversals, modified Dahl model, Dills et al. eq. 1 with the slip
+  noted in docs/references.md (misprints) corrected: ``dtau/dtheta = sigma (1 - (tau/tau_c) sgn(dtheta))^alpha``.
+- stick-slip at zero velocity, Karnopp's model (Load-cell paper eq. 1): a stuck brake opposes the sum of
   the other torques up to its capacity tau_c.
 
 Sign convention: ``friction`` (N·m) is the torque the brake transmits to its housing, positive when
@@ -159,7 +159,7 @@ class Brake:
 
     def command(self, torque: float) -> None:
         """Brake torque command [N·m], clipped to [0, rated]; the driver inverts the mean
-        quasi-static curve (seed 000 Fig. 11) into a coil current command."""
+        quasi-static curve (Dills et al. Fig. 11) into a coil current command."""
         self.command_current(self.current_for_torque(torque))
 
     def command_current(self, i_cmd: float) -> None:
@@ -188,7 +188,7 @@ class Brake:
                 tc = p.coil_time_constant
                 self._lag_k = 1.0 - math.exp(-dt / tc) if tc > 0 else 1.0
             self.current += (i_cmd - self.current) * self._lag_k
-        else:  # seed 000 eq. 2: PI current loop on the R-L coil
+        else:  # Dills et al. eq. 2: PI current loop on the R-L coil
             self.current, self.integrator, self.voltage = pi_current_step(
                 self.current, self.integrator, i_cmd, 0.0, dt, p.coil_inductance,
                 p.coil_resistance, p.amp_kp, p.amp_ki, p.amp_max_voltage)

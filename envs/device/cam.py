@@ -1,6 +1,6 @@
-"""Cam–forearm contact of the wearable device of seed 003 (Ge et al., §2.2.2), in pymunk.
+"""Cam–forearm contact of the wearable device of Ge et al. (§2.2.2), in pymunk.
 
-Geometry (seed 003 §2.2.2 and eq. 1). The paper gives the shapes in *dimensionless* units:
+Geometry (Ge et al. §2.2.2 and eq. 1). The paper gives the shapes in *dimensionless* units:
 the forearm cross-section is the ellipse x²/a² + y²/b² = 1 (a = 20, b = 15); the cam is a
 central circle plus parabolic lobes y = x²/(4p) − q (p = 3.3, q = 13.8). Its force model uses
 millimetres: l₀ = 11 mm is both "the radius of the cam base circle" and the profile distance at
@@ -17,15 +17,15 @@ first contact (38°). We build:
   no base circle of 11 units can join it; with ``scale_mm = 1`` the lobe is closed by straight
   flanks tangent to an 11 mm circle (convex hull, a kink in the profile) — available for
   comparison;
-- the **long end** (seed 003 eq. 5, Fig. 17) as the mirrored parabola with its tip at
+- the **long end** (Ge et al. eq. 5, Fig. 17) as the mirrored parabola with its tip at
   L = 0.028 m, closed by flanks tangent to the base circle. It acts on the side of the arm
   through the strap (eq. 5, :func:`long_end_force`), not through the tissue contact;
 - the **forearm** as a static convex polygon inscribed in the ellipse, resting on the base
-  circle (zero preload: the base circle is tangent to the arm, seed 003 eq. 2 "l₀ = radius of
+  circle (zero preload: the base circle is tangent to the arm, Ge et al. eq. 2 "l₀ = radius of
   the cam base circle"); the cam's mounting angle is placed so that the short end first touches
-  the arm at ``first_contact_deg`` = 38° (seed 003 §2.2.2).
+  the arm at ``first_contact_deg`` = 38° (Ge et al. §2.2.2).
 
-Contact (seed 003 eq. 2–4): compliant soft tissue, never a rigid pymunk contact. The forearm
+Contact (Ge et al. eq. 2–4): compliant soft tissue, never a rigid pymunk contact. The forearm
 shape is a pymunk *sensor* (no collision response); every physics substep a
 ``space.shape_query`` of the cam shapes gives the penetration depth δ = l_θ − l₀, the contact
 point and normal, and the penalty force F_N = k δ with k = E·A/L (eq. 3). Coulomb friction
@@ -52,7 +52,7 @@ from ..validation import ConfigError, param
 
 @dataclass(frozen=True)
 class LongEndParams:
-    """Seed 003 eq. 5, F_t = k_t N η U / (L R), with the paper's printed numbers."""
+    """Ge et al. eq. 5, F_t = k_t N η U / (L R), with the paper's printed numbers."""
 
     torque_constant: float = param(0.39, "N·m/A", 0.0, 100.0, "k_t (seed 003 eq. 5)", lo_open=True)
     gear_ratio: float = param(20.0, "", 0.0, 1000.0, "N (seed 003 eq. 5)", lo_open=True)
@@ -95,7 +95,7 @@ class CamParams:
                                  "ASSUMPTION: Coulomb regularisation width", lo_open=True)
     nominal_load_torque: float = param(1.5e-3, "N·m", 0.0, 10.0,
                                        "τ_load,nom = 0.15 N·cm (seed 003 §2.3)")
-    long_end: LongEndParams = field(default_factory=LongEndParams)  # seed 003 eq. 5
+    long_end: LongEndParams = field(default_factory=LongEndParams)  # Ge et al. eq. 5
 
     def check(self, where: str) -> None:
         if self.ellipse_b > self.ellipse_a:
@@ -126,7 +126,7 @@ class CamParams:
 
     @property
     def stiffness(self) -> float:
-        """Tissue stiffness k [N/m]: E·A/L = 10.9 N/mm (seed 003 eq. 3; the paper prints 11.2)."""
+        """Tissue stiffness k [N/m]: E·A/L = 10.9 N/mm (Ge et al. eq. 3; the paper prints 11.2)."""
         if self.stiffness_override > 0:
             return self.stiffness_override
         return self.tissue_modulus * self.tissue_area / self.tissue_thickness
@@ -144,13 +144,13 @@ def load_cam_params(preset_name: str = "ge_cam") -> CamParams:
     from ..presets import load_raw
 
     raw = load_raw(preset_name)
-    if not raw.get("cam") and preset_name != "ge_cam":  # no cam on this device: seed 003's
+    if not raw.get("cam") and preset_name != "ge_cam":  # no cam on this device: Ge et al.'s
         return load_cam_params("ge_cam")
     return build_cam_params(raw.get("cam"), f"configs/devices/{preset_name}.yaml: cam")
 
 
 def long_end_force(voltage: float, p: LongEndParams) -> float:
-    """Long-end lateral force [N] for an effective voltage U [V], seed 003 eq. 5."""
+    """Long-end lateral force [N] for an effective voltage U [V], Ge et al. eq. 5."""
     return p.torque_constant * p.gear_ratio * p.efficiency * voltage / (p.lever * p.resistance)
 
 
@@ -331,7 +331,7 @@ class CamForearm:
 
     def stiffness_at(self, alpha: float, h: float = 1e-2) -> float:
         """Linearised contact stiffness k_θ = −dτ_N/dα [N·m/rad] of the normal force (the k_θ
-        of seed 003 eq. 7 is this, evaluated at the operating point; zero in free space)."""
+        of Ge et al. eq. 7 is this, evaluated at the operating point; zero in free space)."""
         def tau(a):
             self.set_angle(a)
             return self.contact(a, 0.0, 1.0)[0]
@@ -339,11 +339,11 @@ class CamForearm:
 
 
 class CamDevice:
-    """The wearable device: SG90 DC servo motor (voltage drive, seed 003 eq. 6-8) turning the cam
+    """The wearable device: SG90 DC servo motor (voltage drive, Ge et al. eq. 6-8) turning the cam
     against the forearm, optionally a brake on the cam shaft (hybrid variant, not in the paper),
     with the preset's sensors; ``tick(brake_cmd, voltage)`` once per control tick.
 
-    Output-shaft dynamics (seed 003 eq. 7 with the contact as the load): J α̈ = τ_motor + τ_contact
+    Output-shaft dynamics (Ge et al. eq. 7 with the contact as the load): J α̈ = τ_motor + τ_contact
     − B α̇ − τ_load + τ_brake, integrated by pymunk over ``substeps`` per tick; the motor's
     armature (eq. 6) is :class:`~hapticgym.envs.device.motor.DCMotor`, the brake
     :class:`~hapticgym.envs.device.brake.Brake` (Karnopp stick on the shaft).

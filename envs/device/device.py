@@ -1,6 +1,6 @@
 """The rotary hybrid device: brake and DC motor in parallel on one shaft, a hand on the handle,
 sampled by a controller at ``control_rate`` with zero-order hold and optional one-sample
-computational delay; ``substeps`` physics steps per control tick (DESIGN §3).
+computational delay; ``substeps`` physics steps per control tick (docs/design.md, device physics).
 
 :meth:`HybridDevice.tick` is the hot path (millions of calls): plain floats, no numpy.
 """

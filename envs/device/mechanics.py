@@ -1,4 +1,4 @@
-"""Rigid-body mechanics of the rotary hybrid device on one pymunk space (DESIGN §3).
+"""Rigid-body mechanics of the rotary hybrid device on one pymunk space (docs/design.md, device physics).
 
 Two bodies rotate about fixed pivots: the rotor/handle (brake and motor rotors reflected through
 their ratios, plus the handle) and the user's hand, expressed as an equivalent rotary inertia at

@@ -1,11 +1,11 @@
-"""DC motor with armature dynamics and its amplifier (DESIGN §3).
+"""DC motor with armature dynamics and its amplifier (docs/design.md, device physics).
 
 Armature: ``L di/dt + R i + Ce omega_m = v``, torque ``Cm i`` at the motor shaft, ``ratio`` times
-that at the output (seed 003 eq. 6-8 give one set of numbers). Two amplifier modes:
+that at the output (Ge et al. eq. 6-8 give one set of numbers). Two amplifier modes:
 
 - ``current``: the usual haptic mode. The command is an output torque; a PI current loop
-  (the same closed loop as seed 000 eq. 2) drives the armature, against the back-EMF.
-- ``voltage``: the command is the armature voltage (seed 003's dual loop closes position and
+  (the same closed loop as Dills et al. eq. 2) drives the armature, against the back-EMF.
+- ``voltage``: the command is the armature voltage (Ge et al.'s dual loop closes position and
   current loops around it).
 
 Current and voltage saturate; the amplifier is :mod:`.amplifier` (implicit, stable for any dt).

@@ -1,11 +1,11 @@
-"""Sensors of the device controller (DESIGN §3), each driven by a seeded RNG.
+"""Sensors of the device controller (docs/design.md, device physics), each driven by a seeded RNG.
 
 - encoder: quantization to ``counts_per_rev`` at the output (0 = ideal);
 - velocity estimate: backward difference of the measured angle, optional first-order filter;
-- brake-torque sensor: an ATI Nano43 on the brake (seed 000) or a load cell on the brake drum
-  (seed 001: ~140 Hz bandwidth, noise, offset from pretension), measuring the torque the brake
+- brake-torque sensor: an ATI Nano43 on the brake (Dills et al.) or a load cell on the brake drum
+  (Load-cell paper: ~140 Hz bandwidth, noise, offset from pretension), measuring the torque the brake
   transmits to its housing; effects ``sensor_lowpass`` and ``sensor_offset``;
-- user-torque transducer in series with the handle (seed 002), measuring the grip torque.
+- user-torque transducer in series with the handle (Rossa, Lozada & Micaelli), measuring the grip torque.
 """
 
 from __future__ import annotations
