@@ -19,8 +19,8 @@ eddy-current flux lag as a fraction of ``brake.coil_time_constant``).
 
 ASSUMPTION (fitting model): the coil is modelled by the simulator's first-order lag
 (``coil_model: first_order``) followed by its eddy-current flux lag, two time constants,
-whatever the preset says: two real poles are identifiable from current steps, a PI loop (seed
-000 eq. 2) is then approximated by its dominant poles. The rated current of the model is
+whatever the preset says: two real poles are identifiable from current steps, a PI loop (Dills
+et al. eq. 2) is then approximated by its dominant poles. The rated current of the model is
 raised to the largest commanded current so that the fitted quasi-static curve covers the data
 (``rated_torque`` is then the torque at that current).
 """

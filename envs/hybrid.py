@@ -83,8 +83,8 @@ class HybridEnv(gym.Env):
     A 1-DOF rotary haptic device with a particle/MR **brake** and a DC **motor** in parallel on one
     shaft (docs/design.md, device physics), sampled by a controller at the preset's control rate (1-5 kHz) with
     zero-order hold. A scripted user's hand (a damped spring on the handle) approaches a virtual
-    object, presses, holds and releases it (the force falls *before* the motion reverses, seed
-    001). Each tick the virtual object gives a desired torque `tau_d`; the agent decides how much
+    object, presses, holds and releases it (the force falls *before* the motion reverses, Load-cell
+    paper). Each tick the virtual object gives a desired torque `tau_d`; the agent decides how much
     of it the brake and the motor render. The brake can only resist: it makes stiff, stable,
     cheap walls but sticks when the user wants out (stiction) and lags its command (coil
     dynamics); the motor renders any sign but costs energy and is limited in stiffness by
@@ -565,8 +565,8 @@ class HybridButtonEnv(HybridEnv):
 
 class HybridUnknownStiffnessEnv(HybridEnv):
     """``hapticgym/HybridUnknownStiffness-v0``: a wall whose stiffness the controller is not told
-    (log-uniform in ``virtual.stiffness_range``, default 0.2-2.0 N·m/rad; the setting of seed
-    000 appendix B's online estimate). ``info["stiffness"]`` at reset is privileged. Spaces,
+    (log-uniform in ``virtual.stiffness_range``, default 0.2-2.0 N·m/rad; the setting of Dills
+    et al. appendix B's online estimate). ``info["stiffness"]`` at reset is privileged. Spaces,
     reward, episode: :class:`HybridEnv`."""
 
     DEFAULT_VIRTUAL = {"kind": "unknown_stiffness"}
