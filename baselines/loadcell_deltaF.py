@@ -1,4 +1,4 @@
-# ruff: noqa: N999  (module name given by the project brief: Load-cell paper symbol dF)
+# ruff: noqa: N999  (module name: the Load-cell paper's symbol dF)
 """Drum load-cell release detection with brake saturation split and transient compensation
 (Load-cell paper, "Hybrid actuator with a 1-DOF load cell in the brake housing").
 
