@@ -1,13 +1,13 @@
-"""Rig models built from the simulator's own parts (one definition of the physics, DESIGN §5).
+"""Rig models built from the simulator's own parts (one definition of the physics, docs/design.md, named effects).
 
-- :class:`BrakeRigModel` (prescribed motion, seed 000 Fig. 3/12): the measured angle drives
+- :class:`BrakeRigModel` (prescribed motion, Dills et al. Fig. 3/12): the measured angle drives
   :meth:`Brake.prescribed_torque`, the measured current command is fed through
   :meth:`Brake.command_current` (so ``transport_delay`` applies) and
   :meth:`Brake.update_electrical`; the torque reaches the data through the simulator's
   :class:`Sensors` (``sensor_lowpass``, ``sensor_offset``), plus the rotor's viscous term
   ``b·omega`` of :class:`MechanicsParams` when ``viscous_damping`` is on (an in-line torque
   sensor between the drive and the brake sees the bearings too).
-- :class:`DeviceRigModel` (the device driven by a known external torque, seed 000 Fig. 8):
+- :class:`DeviceRigModel` (the device driven by a known external torque, Dills et al. Fig. 8):
   inverse dynamics on the measured motion with the same Brake, the simulator's DCMotor and the
   MechanicsParams (see the class docstring for why not an open-loop replay).
 
@@ -19,8 +19,8 @@ eddy-current flux lag as a fraction of ``brake.coil_time_constant``).
 
 ASSUMPTION (fitting model): the coil is modelled by the simulator's first-order lag
 (``coil_model: first_order``) followed by its eddy-current flux lag, two time constants,
-whatever the preset says: two real poles are identifiable from current steps, a PI loop (seed
-000 eq. 2) is then approximated by its dominant poles. The rated current of the model is
+whatever the preset says: two real poles are identifiable from current steps, a PI loop (Dills
+et al. eq. 2) is then approximated by its dominant poles. The rated current of the model is
 raised to the largest commanded current so that the fitted quasi-static curve covers the data
 (``rated_torque`` is then the torque at that current).
 """

@@ -1,14 +1,14 @@
-"""Sensors of the device controller (DESIGN §3), each driven by a seeded RNG.
+"""Sensors of the device controller (docs/design.md, device physics), each driven by a seeded RNG.
 
 - encoder: quantization to ``counts_per_rev`` at the output (0 = ideal);
 - velocity estimate: backward difference of the measured angle, optional first-order filter;
-- brake-torque sensor: an ATI Nano43 on the brake (seed 000) or a load cell on the brake drum
-  (seed 001: ~140 Hz bandwidth, noise, offset from pretension); effects ``sensor_lowpass`` and
+- brake-torque sensor: an ATI Nano43 on the brake (Dills et al.) or a load cell on the brake drum
+  (Load-cell paper: ~140 Hz bandwidth, noise, offset from pretension); effects ``sensor_lowpass`` and
   ``sensor_offset``. Sign: the device reports the brake's torque *on the rotor* (N·m, positive
   towards +theta; negative while the brake resists positive rotation), i.e. the housing's
   reaction ``Brake.friction`` with its sign flipped, as the controllers use it. (A calibration
   brake-rig recording keeps the housing sign, see ``hapticgym.calibration.data``.);
-- user-torque transducer in series with the handle (seed 002), measuring the grip torque.
+- user-torque transducer in series with the handle (Rossa, Lozada & Micaelli), measuring the grip torque.
 """
 
 from __future__ import annotations
