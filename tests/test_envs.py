@@ -201,7 +201,8 @@ def motor_episode(env, seed):
 
 
 def test_truncation_at_end_of_protocol():
-    env = gym.make(WALL)
+    # presses the motor alone can hold (its peak is 0.15 N·m): the protocol runs to its end
+    env = gym.make(WALL, user={"press_torque": [0.06, 0.12]})
     for seed in (0, 1):
         infos = motor_episode(env, seed)
         u = env.unwrapped
