@@ -156,6 +156,12 @@ HOLD_SETTLE = 0.15  # s of hold treated as transient by the oscillation test (as
 # ASSUMPTION: a handle pushed through moves out steadily; one that reversed within the last
 # 20 ms before leaving the valid range was oscillating (diverging), whatever the push
 BREAKTHROUGH_WINDOW = 0.02  # s
+# ASSUMPTION: an oscillation that keeps at least 80 % of its early-hold amplitude in the late
+# half is sustained or growing; a decaying grip transient of a lightly damped hand is not
+SUSTAINED = 0.8
+# ASSUMPTION: an oscillation crosses its trend line at least six times (three periods) in the
+# late half of the hold; a slow drift there (a brake released mid-hold) does not
+MIN_CROSSINGS = 6
 
 
 def outcome(ep: Episode, preset) -> tuple[float, float]:
@@ -166,8 +172,9 @@ def outcome(ep: Episode, preset) -> tuple[float, float]:
       the last 20 ms): a press the actuators, as commanded, did not hold. A passive device can
       end only this way.
     - ``diverged``: the valid range left in any other way (no push behind it, or against it),
-      or, in a hold, a sustained or growing oscillation by the Z-width test
-      (:func:`hapticgym.envs.zwidth.hold_oscillation`).
+      or, in a hold, a sustained or growing oscillation: above the Z-width test's threshold
+      (:func:`hapticgym.envs.zwidth.hold_oscillation`) in the late half of the hold and at least
+      80 % of the early half's amplitude, crossing its trend at least six times.
     """
     d = ep.data
     if ep.terminated:
@@ -184,9 +191,21 @@ def outcome(ep: Episode, preset) -> tuple[float, float]:
         q = preset.sensors.counts_per_rev
         judged = hold_oscillation(d["theta"], hold, round(HOLD_SETTLE / preset.dt),
                                   2 * math.pi / q if q else 0.0, ep.surface)
-        if judged is not None and judged[1] > judged[2]:
-            return 0.0, 1.0
+        if judged is not None:
+            early, late, threshold, _ = judged
+            if late > threshold and late >= SUSTAINED * early and \
+                    _mean_crossings(d["theta"][hold[len(hold) // 2:]]) >= MIN_CROSSINGS:
+                return 0.0, 1.0
     return 0.0, 0.0
+
+
+def _mean_crossings(x: np.ndarray) -> int:
+    """How often the linearly detrended ``x`` changes sign."""
+    if x.size < 3:
+        return 0
+    k = np.arange(x.size, dtype=float)
+    r = x - np.polyval(np.polyfit(k, x, 1), k)
+    return int(np.count_nonzero(np.diff(np.signbit(r))))
 
 
 def summarize(rows: list[dict[str, float]]) -> dict[str, float]:

@@ -197,3 +197,7 @@ def test_breakthrough_and_divergence_are_told_apart():
                      user={"press_torque": [0.05, 0.05], "hold_time": [0.5, 0.5]})
     rows, _ = evaluate(make_baseline("motor_only", stiff), stiff, episodes=2, seed=0)
     assert all(r["diverged"] == 1.0 and r["breakthrough"] == 0.0 for r in rows)
+    # a brake released mid-hold lets the handle drift (no oscillation): not diverged
+    wall = make_env(preset="rossa_loadcell")
+    rows, _ = evaluate(make_baseline("loadcell_deltaF", wall), wall, episodes=8, seed=0)
+    assert all(r["diverged"] == 0.0 for r in rows)
