@@ -11,6 +11,7 @@ angle or force through the paper's position/current cascade.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import ClassVar
@@ -362,18 +363,26 @@ class CamForearmEnv(gym.Env):
         return self._obs(), self._info({"tracking": 0.0, "overshoot": 0.0, "energy": 0.0}, False)
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (len(self.action_fields),):
-            raise ValueError(f"action: expected shape ({len(self.action_fields)},), got "
-                             f"{np.shape(action)}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action: must be finite, got {a.tolist()}")
-        clipped = bool(np.any(np.abs(a) > 1.0))
-        a = np.clip(a, -1.0, 1.0)
-        if self.with_brake:
-            brake_cmd, voltage = action_to_commands(float(a[0]), float(a[1]), self.preset)
+        n = len(self.action_fields)
+        if type(action) is np.ndarray and action.shape == (n,) and action.dtype.kind == "f":
+            a = action.tolist()  # the usual case: Python floats from here on
         else:
-            brake_cmd, voltage = 0.0, float(a[0]) * self.preset.motor.max_voltage
+            arr = np.asarray(action, dtype=np.float64).reshape(-1)
+            if arr.shape != (n,):
+                raise ValueError(f"action: expected shape ({n},), got {np.shape(action)}")
+            a = arr.tolist()
+        clipped = False
+        for x in a:
+            if not math.isfinite(x):
+                raise ValueError(f"action: must be finite, got {a}")
+            if x > 1.0 or x < -1.0:
+                clipped = True
+        if clipped:
+            a = [-1.0 if x < -1.0 else (1.0 if x > 1.0 else x) for x in a]
+        if self.with_brake:
+            brake_cmd, voltage = action_to_commands(a[0], a[1], self.preset)
+        else:
+            brake_cmd, voltage = 0.0, a[0] * self.preset.motor.max_voltage
         dev = self.device
         dev.tick(brake_cmd, voltage)
         self.last_action = a
@@ -393,11 +402,12 @@ class CamForearmEnv(gym.Env):
 
         m = self.preset.mechanics
         reason = ""
-        if not (math.isfinite(dev.alpha) and math.isfinite(dev.omega)):
+        alpha, omega = dev.alpha, dev.omega
+        if not (math.isfinite(alpha) and math.isfinite(omega)):
             reason = "non-finite state"
-        elif abs(dev.alpha) > m.max_angle:
+        elif abs(alpha) > m.max_angle:
             reason = f"|theta| > max_angle {m.max_angle:g} rad"
-        elif abs(dev.omega) > m.max_speed:
+        elif abs(omega) > m.max_speed:
             reason = f"|omega| > max_speed {m.max_speed:g} rad/s"
         terminated = bool(reason)
         truncated = bool(not terminated and dev.t >= self.t_end - 1e-9)
@@ -421,8 +431,14 @@ class CamForearmEnv(gym.Env):
                 "brake_current": dev.brake.current if dev.brake is not None else 0.0,
                 "last_brake": float(self.last_action[0]) if self.with_brake else 0.0,
                 "last_motor": float(self.last_action[-1])}
-        obs = np.array([vals[f] for f in self.obs_fields], dtype=np.float32)
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+        return np.array([lo if v < lo else (hi if v > hi else v)
+                         for v, lo, hi in zip([vals[f] for f in self.obs_fields],
+                                              *self._obs_bounds)], dtype=np.float32)
+
+    @functools.cached_property
+    def _obs_bounds(self) -> tuple[list[float], list[float]]:
+        """The observation space's bounds as floats (the observation is clipped to them)."""
+        return self.observation_space.low.tolist(), self.observation_space.high.tolist()
 
     def _info(self, terms: dict, clipped: bool) -> dict:
         dev = self.device

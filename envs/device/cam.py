@@ -46,8 +46,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk_cffi import lib as _cp
 
 from ..validation import ConfigError, param
+
+# pymunk's C functions behind Body.angle, Body.angular_velocity, Body.torque and Space.step
+_GET_ANGLE = _cp.cpBodyGetAngle
+_GET_W = _cp.cpBodyGetAngularVelocity
+_SET_TORQUE = _cp.cpBodySetTorque
+_STEP = _cp.cpSpaceStep
 
 
 @dataclass(frozen=True)
@@ -172,14 +179,22 @@ def _lobe_vertices(p: float, q: float, scale: float, r_base: float, n: int,
 
 
 class CamForearm:
-    """pymunk space: the cam body on a pivot (dynamic) and the forearm (static sensor polygon).
+    """pymunk spaces: the cam body on a pivot (dynamic, stepped) and the cam and forearm shapes
+    (geometry, queried).
 
     The cam angle ``alpha`` [rad] is the servo angle; ``alpha = 0`` is the mounting orientation
     fixed by the first contact at ``first_contact_deg``. Positive alpha turns the short end into
     the arm.
+
+    ``space`` holds the dynamic ``body`` and its pivot only: pymunk integrates the cam, and with
+    no shapes its step does no collision detection (the contact is a compliant penalty, never a
+    pymunk collision). The shapes live in ``geometry_space`` on a kinematic copy of the body that
+    :meth:`query_at_body_angle` poses at any angle: the live pymunk queries that define the
+    contact. With ``contact_table`` (default) :meth:`contact` evaluates a
+    :class:`ContactTable` built from those queries at construction instead (see there).
     """
 
-    def __init__(self, p: CamParams, inertia: float = 4e-4):
+    def __init__(self, p: CamParams, inertia: float = 4e-4, contact_table: bool = True):
         self.p = p
         s = p.scale
         self.r_base = p.base_radius * 1e3  # mm
@@ -189,12 +204,15 @@ class CamForearm:
         space.iterations = 1
         body = pymunk.Body(1.0, inertia)
         space.add(body, pymunk.PivotJoint(space.static_body, body, (0.0, 0.0)))
-        self.short_lobe = pymunk.Poly(body, _lobe_vertices(p.parabola_p, p.parabola_q, s,
-                                                           self.r_base, p.arc_points, 1.0))
+        self.space, self.body = space, body
+        geo = pymunk.Space()
+        self._pose = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        self.short_lobe = pymunk.Poly(self._pose, _lobe_vertices(
+            p.parabola_p, p.parabola_q, s, self.r_base, p.arc_points, 1.0))
         q_long = p.long_end_length * 1e3 / s
-        self.long_lobe = pymunk.Poly(body, _lobe_vertices(p.parabola_p, q_long, s, self.r_base,
-                                                          p.arc_points, -1.0))
-        self.base_circle = pymunk.Circle(body, self.r_base)
+        self.long_lobe = pymunk.Poly(self._pose, _lobe_vertices(p.parabola_p, q_long, s,
+                                                                self.r_base, p.arc_points, -1.0))
+        self.base_circle = pymunk.Circle(self._pose, self.r_base)
         cam_filter = pymunk.ShapeFilter(categories=0b01, mask=0b10)  # cam shapes see the arm only
         for sh in (self.short_lobe, self.long_lobe, self.base_circle):
             sh.sensor = True
@@ -204,43 +222,35 @@ class CamForearm:
         t = np.concatenate([np.linspace(math.pi, 2.0 * math.pi, p.ellipse_points,
                                         endpoint=False), np.linspace(0.0, math.pi, 16,
                                                                      endpoint=False)])
-        self.forearm = pymunk.Poly(space.static_body, [
+        self.forearm = pymunk.Poly(geo.static_body, [
             (a_mm * math.cos(u), self.forearm_center[1] + b_mm * math.sin(u)) for u in t])
         self.forearm.sensor = True
         self.forearm.filter = pymunk.ShapeFilter(categories=0b10, mask=0b01)
-        space.add(self.short_lobe, self.long_lobe, self.base_circle, self.forearm)
-        self.space, self.body = space, body
-        # probe: a kinematic copy of the short lobe and the forearm in a second space, posed at
-        # any angle without touching the dynamic body (virtual-work derivative, static curve)
-        probe = pymunk.Space()
-        self._probe_body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        self._probe_lobe = pymunk.Poly(self._probe_body, self.short_lobe.get_vertices())
-        self._probe_forearm = pymunk.Poly(probe.static_body, self.forearm.get_vertices())
-        self._probe_lobe.sensor = self._probe_forearm.sensor = True
-        self._probe_lobe.filter, self._probe_forearm.filter = cam_filter, self.forearm.filter
-        probe.add(self._probe_body, self._probe_lobe, self._probe_forearm)
-        self._probe_space = probe
+        geo.add(self._pose, self.short_lobe, self.long_lobe, self.base_circle, self.forearm)
+        self.geometry_space = geo
         self.fd_step = 2e-3  # [rad] central difference of the depth (virtual work)
         self.tip_mm = p.parabola_q * s
         self.offset = 0.0
         self.offset = self._mounting_offset()
         lo, hi = self._contact_window()
         self.window = (lo, hi)
+        self.table = ContactTable.of(self) if contact_table else None
 
     # ---------------------------------------------------------------- geometry
     def set_angle(self, alpha: float) -> None:
         """Place the cam at servo angle alpha [rad] (static evaluation)."""
         self.body.angle = alpha + self.offset
         self.body.angular_velocity = 0.0
-        self.space.reindex_shapes_for_body(self.body)
 
-    def query(self, lobe=None) -> tuple[float, float, float, float, float]:
-        """Deepest penetration of the short end into the forearm at the current pose:
-        (depth [mm], contact x, y [mm] w.r.t. the cam axis, normal nx, ny pointing into the arm)."""
-        lobe = self.short_lobe if lobe is None else lobe
+    def query_at_body_angle(self, beta: float) -> tuple[float, float, float, float, float]:
+        """Deepest penetration of the short end into the forearm with the cam body at angle beta
+        [rad], a pymunk ``shape_query``: (depth [mm], contact x, y [mm] w.r.t. the cam axis,
+        normal nx, ny pointing into the arm); (0, 0, 0, 0, 1) without contact."""
+        self._pose.angle = beta
+        self.geometry_space.reindex_shapes_for_body(self._pose)
         best = (0.0, 0.0, 0.0, 0.0, 1.0)
-        for info in lobe.space.shape_query(lobe):
-            if info.shape is not self.forearm and info.shape is not self._probe_forearm:
+        for info in self.geometry_space.shape_query(self.short_lobe):
+            if info.shape is not self.forearm:
                 continue
             cps = info.contact_point_set
             for c in cps.points:
@@ -250,11 +260,13 @@ class CamForearm:
                             cps.normal.x, cps.normal.y)
         return best
 
+    def query(self) -> tuple[float, float, float, float, float]:
+        """:meth:`query_at_body_angle` at the pose of the dynamic body (``body.angle``)."""
+        return self.query_at_body_angle(self.body.angle)
+
     def depth_at_body_angle(self, beta: float) -> float:
-        """Penetration [mm] of the short end with the cam body at angle beta [rad] (probe)."""
-        self._probe_body.angle = beta
-        self._probe_space.reindex_shapes_for_body(self._probe_body)
-        return self.query(self._probe_lobe)[0]
+        """Penetration [mm] of the short end with the cam body at angle beta [rad]."""
+        return self.query_at_body_angle(beta)[0]
 
     def depth(self, alpha: float) -> float:
         """Penetration l_θ − l₀ [mm] of the short end at servo angle alpha [rad]."""
@@ -294,7 +306,7 @@ class CamForearm:
 
     def static_force(self, alpha: float, sliding: bool = True) -> float:
         """Quasi-static contact force magnitude [N] at servo angle alpha: k δ (eq. 2), times
-        sqrt(1 + μ²) with fully developed sliding friction (eq. 4)."""
+        sqrt(1 + μ²) with fully developed sliding friction (eq. 4); δ from the live query."""
         fn = self.k * self.depth(alpha)
         return fn * math.sqrt(1.0 + self.mu * self.mu) if sliding else fn
 
@@ -303,8 +315,34 @@ class CamForearm:
 
     # ----------------------------------------------------------------- dynamics
     def contact(self, alpha: float, omega: float, slip_velocity: float):
-        """Contact at the pose of the dynamic body (``body.angle``; pymunk updates its shapes
-        when it steps, :meth:`set_angle` when placed by hand).
+        """Contact at servo angle alpha [rad] turning at omega [rad/s]: from the table if there
+        is one (:class:`ContactTable`), else :meth:`contact_live`. Same return values."""
+        table = self.table
+        if table is None:
+            return self.contact_live(alpha, omega, slip_velocity)
+        x = (alpha - table.lo) % _TWO_PI
+        if x > table.width:  # short end away from the arm (any turn)
+            return 0.0, 0.0, 0.0, 0.0, 0.0
+        u = x * table.inv_dx
+        i = int(u)
+        if i >= table.n:
+            i = table.n - 1
+        t = u - i
+        c0, c1, c2, c3, l0, dl, nx0, dnx, ny0, dny = table.rows[i]
+        d = c0 + t * (c1 + t * (c2 + t * c3))
+        if d <= 0.0:
+            return 0.0, 0.0, 0.0, 0.0, 0.0
+        ddelta = (c1 + t * (2.0 * c2 + 3.0 * t * c3)) * table.inv_dx
+        lever_f = l0 + t * dl
+        nx = nx0 + t * dnx
+        ny = ny0 + t * dny
+        fn = self.k * d
+        ff = self.mu * fn * math.tanh(omega * lever_f * 1e-3 / slip_velocity)
+        tau = (-fn * ddelta - ff * lever_f) * 1e-3
+        return tau, fn, fn * nx - ff * ny, fn * ny + ff * nx, d
+
+    def contact_live(self, alpha: float, omega: float, slip_velocity: float):
+        """Contact at servo angle alpha [rad] from live pymunk queries (the definition).
 
         Returns (torque on the cam [N·m], normal force [N], force on the arm fx, fy [N], depth
         [mm]). The normal force is the penalty F_N = k δ; its torque on the cam is the virtual
@@ -314,13 +352,13 @@ class CamForearm:
         μ F_N tanh(v_t / slip_velocity) acts along the skin against the slip v_t = ω (c·n) of
         the cam surface; its lever c·n (≈ the contact radius) is insensitive to the facets."""
         lo, hi = self.window
-        if (alpha - lo) % (2.0 * math.pi) > hi - lo:  # short end away from the arm (any turn)
+        if (alpha - lo) % _TWO_PI > hi - lo:  # short end away from the arm (any turn)
             return 0.0, 0.0, 0.0, 0.0, 0.0
-        d, cx, cy, nx, ny = self.query()
+        beta, h = alpha + self.offset, self.fd_step
+        d, cx, cy, nx, ny = self.query_at_body_angle(beta)
         if d <= 0.0:
             return 0.0, 0.0, 0.0, 0.0, 0.0
         fn = self.k * d
-        beta, h = self.body.angle, self.fd_step
         ddelta = (self.depth_at_body_angle(beta + h) - self.depth_at_body_angle(beta - h)) / (2 * h)
         lever_f = cx * nx + cy * ny  # c × t with t = (−ny, nx) [mm]
         ff = self.mu * fn * math.tanh(omega * lever_f * 1e-3 / slip_velocity)
@@ -338,6 +376,82 @@ class CamForearm:
         return -(tau(alpha + h) - tau(alpha - h)) / (2.0 * h)
 
 
+_TWO_PI = 2.0 * math.pi
+_TABLES: dict = {}  # CamParams -> ContactTable (the geometry depends on the parameters only)
+
+
+class ContactTable:
+    """The short end's contact against the servo angle, tabulated from live pymunk queries.
+
+    pymunk depths every ``fd_step`` / 4 = 0.5 mrad across the contact window
+    (``CamForearm.window``, ± ``fd_step`` beyond) give, at nodes every ``dx`` = 1 mrad:
+
+    - the live path's dδ/dα, the central difference (δ(α + h) − δ(α − h)) / 2h, h = ``fd_step``;
+    - the depth that this is the exact derivative of, the mean depth over [α − h, α + h]
+      (Simpson's rule on the samples). It differs from the pointwise depth by < 1e-4 mm (the
+      depth of polygons has kinks where the deepest feature changes facet; the mean smooths
+      them over ± h as the live central difference does);
+    - the friction lever c·n [mm] and the normal (nx, ny) of the query at the node.
+
+    Between nodes the depth is the cubic Hermite interpolant of (δ, dδ/dα) and the normal-force
+    torque −k δ dδ/dα uses that interpolant's exact derivative: the torque is the derivative of
+    the interpolated energy ½ k max(δ, 0)², so the tabulated contact is conservative (no energy
+    gain from the table). Lever and normal are interpolated linearly; a node without contact
+    repeats the nearest contact node's. Built once per :class:`CamParams` and shared.
+    """
+
+    SAMPLES_PER_STEP = 4  # depth samples per fd_step
+    SAMPLES_PER_NODE = 2  # nodes every 2 samples: dx = fd_step / 2
+
+    def __init__(self, cam: CamForearm):
+        lo, hi = cam.window
+        m, every = self.SAMPLES_PER_STEP, self.SAMPLES_PER_NODE
+        h = cam.fd_step
+        q = h / m                                   # sample spacing [rad]
+        dx = q * every                              # node spacing [rad]
+        n = math.ceil((hi - lo) / dx - 1e-9)        # intervals; the last node lies at or past hi
+        j = np.arange(-m, n * every + 1 + m)        # samples from lo - h to the last node + h
+        rows = np.array([cam.query_at_body_angle(lo + cam.offset + q * float(i)) for i in j])
+        dall = rows[:, 0]
+        slope = (dall[2 * m:] - dall[:-2 * m]) / (2.0 * h)  # [mm/rad] at the samples
+        w = np.ones(2 * m + 1)
+        w[1:-1:2], w[2:-1:2] = 4.0, 2.0
+        mean = np.convolve(dall, w * (q / 3.0) / (2.0 * h), mode="valid")  # [mm] (symmetric w)
+        at = slice(0, None, every)                  # the nodes among the samples
+        d, slope = mean[at], slope[at]
+        node_rows = rows[m:-m][at]
+        lever = node_rows[:, 1] * node_rows[:, 3] + node_rows[:, 2] * node_rows[:, 4]
+        nx, ny = node_rows[:, 3], node_rows[:, 4]
+        touch = np.nonzero(node_rows[:, 0] > 0.0)[0]
+        if touch.size:  # no-contact nodes take the nearest contact node's lever and normal
+            idx = np.arange(n + 1)
+            pos = np.searchsorted(touch, idx)
+            right = touch[np.minimum(pos, touch.size - 1)]
+            left = touch[np.maximum(pos - 1, 0)]
+            near = np.where(np.abs(left - idx) <= np.abs(right - idx), left, right)
+            lever, nx, ny = lever[near], nx[near], ny[near]
+        s = slope * dx  # slopes per interval length
+        d0, d1, s0, s1 = d[:-1], d[1:], s[:-1], s[1:]
+        c2 = 3.0 * (d1 - d0) - 2.0 * s0 - s1
+        c3 = 2.0 * (d0 - d1) + s0 + s1
+        cols = (d0, s0, c2, c3, lever[:-1], np.diff(lever), nx[:-1], np.diff(nx), ny[:-1],
+                np.diff(ny))
+        self.rows = [tuple(r) for r in np.stack(cols, axis=1).tolist()]
+        self.lo, self.dx, self.inv_dx, self.n = lo, dx, 1.0 / dx, n
+        self.width = hi - lo
+        self.depth_nodes, self.slope_nodes = d, slope  # [mm], [mm/rad] at lo + i dx
+        self.lever_nodes, self.normal_nodes = lever, np.stack([nx, ny], axis=1)
+
+    @classmethod
+    def of(cls, cam: CamForearm) -> ContactTable:
+        """The table of ``cam``'s parameters (built on first use)."""
+        key = (cam.p, cam.fd_step)
+        table = _TABLES.get(key)
+        if table is None:
+            table = _TABLES[key] = cls(cam)
+        return table
+
+
 class CamDevice:
     """The wearable device: SG90 DC servo motor (voltage drive, seed 003 eq. 6-8) turning the cam
     against the forearm, optionally a brake on the cam shaft (hybrid variant, not in the paper),
@@ -347,10 +461,13 @@ class CamDevice:
     − B α̇ − τ_load + τ_brake, integrated by pymunk over ``substeps`` per tick; the motor's
     armature (eq. 6) is :class:`~hapticgym.envs.device.motor.DCMotor`, the brake
     :class:`~hapticgym.envs.device.brake.Brake` (Karnopp stick on the shaft).
+    ``contact_table=False`` evaluates the contact from live pymunk queries instead of the
+    :class:`ContactTable` (the reference the table is tested against; ~20x slower).
     """
 
     def __init__(self, preset, cam: CamParams, brake: bool = False, contact: bool = True,
-                 load_torque: float = 0.0, substeps: int | None = None):
+                 load_torque: float = 0.0, substeps: int | None = None,
+                 contact_table: bool = True):
         from .brake import Brake
         from .motor import DCMotor
         from .sensors import Sensors
@@ -362,7 +479,7 @@ class CamDevice:
         self.dt = preset.dt
         self.substeps = substeps or preset.substeps
         self.h = self.dt / self.substeps
-        self.geom = CamForearm(cam, preset.mechanics.inertia)
+        self.geom = CamForearm(cam, preset.mechanics.inertia, contact_table=contact_table)
         self.motor = DCMotor(preset.motor)
         self.brake = Brake(preset.brake, self.dt) if brake else None
         self.sensors = Sensors(preset.sensors, self.dt)
@@ -396,11 +513,13 @@ class CamDevice:
 
     @property
     def alpha(self) -> float:
-        return self.geom.body.angle - self.geom.offset
+        """Servo angle [rad]."""
+        return _GET_ANGLE(self.geom.body._body) - self.geom.offset
 
     @property
     def omega(self) -> float:
-        return self.geom.body.angular_velocity
+        """Servo angular velocity [rad/s]."""
+        return _GET_W(self.geom.body._body)
 
     def _contact(self, alpha: float, omega: float) -> float:
         tau, fn, fx, fy, d = self.geom.contact(alpha, omega, self.cam.slip_velocity)
@@ -410,41 +529,56 @@ class CamDevice:
         return tau
 
     def tick(self, brake_cmd: float, voltage: float) -> None:
-        """One control tick: latch the commands (zero-order hold), integrate the substeps."""
-        motor, brake, body, space = self.motor, self.brake, self.geom.body, self.geom.space
+        """One control tick: latch the commands (zero-order hold), integrate the substeps.
+
+        Each substep takes the torques from the substep-start state (angle, velocity), then
+        pymunk steps the body. The body and space are read and written through pymunk's C
+        functions (the calls behind ``Body.angle``, ``Body.angular_velocity``, ``Body.torque``
+        and ``Space.step``, minus their Python wrappers)."""
+        motor, brake = self.motor, self.brake
         motor.command(voltage)
         if brake is not None:
             brake.command(brake_cmd)
-        J = body.moment
+        geom = self.geom
+        body, space = geom.body._body, geom.space._space
+        J = geom.body.moment
         h = self.h
         b = self.damping
+        load = self.load_torque
         R = motor.p.resistance
         rc = brake.p.coil_resistance if brake is not None else 0.0
-        off = self.geom.offset
+        off = geom.offset
+        contact = geom.contact if self.contact_on else None
+        slip = self.cam.slip_velocity
         e_el = e_cu = e_bc = 0.0
+        peak = self.peak_current
+        tau_m = tau_b = 0.0
         for _ in range(self.substeps):
-            th = body.angle - off
-            w = body.angular_velocity
+            th = _GET_ANGLE(body) - off
+            w = _GET_W(body)
             tau_m = motor.torque(h, w, th)
-            tau_c = self._contact(th, w) if self.contact_on else 0.0
-            tau_other = tau_m + tau_c - b * w - self.load_torque
+            tau_c = contact(th, w, slip)[0] if contact is not None else 0.0
+            tau_other = tau_m + tau_c - b * w - load
             tau_b = 0.0
             if brake is not None:
                 brake.update_electrical(h)
                 tau_b = brake.rotor_torque(th, w, tau_other, J, h)
                 ic = brake.current
                 e_bc += rc * ic * ic * h
-            body.torque = tau_other + tau_b
-            space.step(h)
+            _SET_TORQUE(body, tau_other + tau_b)
+            _STEP(space, h)
             i = motor.current
             e_el += motor.voltage * i * h
             e_cu += R * i * i * h
-            self.peak_current = max(self.peak_current, abs(i))
-            self.tau_motor, self.tau_brake = tau_m, tau_b
-        if self.contact_on:
-            self._contact(self.alpha, self.omega)
+            if abs(i) > peak:
+                peak = abs(i)
+        self.tau_motor, self.tau_brake = tau_m, tau_b
+        self.peak_current = peak
+        th = _GET_ANGLE(body) - off
+        if contact is not None:
+            self._contact(th, _GET_W(body))
         self.motor_electrical += e_el
         self.motor_copper += e_cu
         self.brake_copper += e_bc
         self.t += self.dt
-        self.sensors.measure(self.alpha, self.tau_brake, 0.0)
+        self.sensors.measure(th, tau_b, 0.0)
