@@ -324,3 +324,88 @@ def test_cam_curve_cli_writes_outputs(tmp_path):
         assert (tmp_path / name).stat().st_size > 0
     assert main(["cam-curve", "--out", str(tmp_path / "x"), "--step", "5"]) == 2
     assert not (tmp_path / "x").exists()
+
+
+# ---------------------------------------------------------------- contact table vs live queries
+@pytest.mark.parametrize("params", [load_cam_params(), CamParams(scale_mm=1.0)],
+                         ids=["tangent_blend", "hull"])
+def test_contact_table_matches_live_pymunk_queries(params):
+    """The tabulated contact (what the envs step) against live pymunk queries (``contact_live``,
+    the definition) at 2000 random angles across the contact window and 0.1 rad beyond it.
+    Stated tolerances: depth 2e-3 mm (0.1 % of the ~2-3 mm peak penetration; the kink-free
+    tangent-blend profile stays under 1e-4 mm, the hull's flank-arc kink sets the bound); torque
+    at rest and sliding 3e-4 N·m (0.5 % of the peak contact torque); friction lever 0.03 mm
+    (0.3 % of the ~11 mm radius); force on the arm: magnitude 0.02 N, direction within one facet
+    of the forearm polygon (the live normal is a facet normal, the table's is interpolated)."""
+    cam = CamForearm(params)
+    assert cam.table is not None and not cam.space.shapes  # the stepped space has no shapes
+    lo, hi = cam.window
+    rng = np.random.default_rng(7)
+    facet = math.pi / params.ellipse_points * params.ellipse_a / params.ellipse_b  # [rad]
+
+    def evaluate(contact, a):
+        tau0, fn, fx, fy, d = contact(a, 0.0, 1e-3)
+        tau_slide = contact(a, 100.0, 1e-3)[0]  # tanh -> 1: torque - μ F_N lever
+        lever = (tau0 - tau_slide) * 1e3 / (MU * fn) if fn > 0 else math.nan
+        return tau0, tau_slide, fn, fx, fy, d, lever
+
+    n_contact = 0
+    for a in rng.uniform(lo - 0.1, hi + 0.1, 2000):
+        t_tab, s_tab, fn_tab, fx_tab, fy_tab, d_tab, lev_tab = evaluate(cam.contact, a)
+        t_live, s_live, fn_live, fx_live, fy_live, d_live, lev_live = evaluate(
+            cam.contact_live, a)
+        assert abs(d_tab - d_live) <= 2e-3, a
+        assert abs(fn_tab - fn_live) <= cam.k * 2e-3, a
+        assert abs(t_tab - t_live) <= 3e-4, a
+        assert abs(s_tab - s_live) <= 3e-4, a
+        f_tab, f_live = math.hypot(fx_tab, fy_tab), math.hypot(fx_live, fy_live)
+        assert abs(f_tab - f_live) <= 0.02, a
+        if fn_tab > 0 and fn_live > 0:
+            n_contact += 1
+            assert abs(lev_tab - lev_live) <= 0.03, a
+            if f_live > 0.5:  # N: below, the deepest feature may be a lobe vertex's
+                ang = math.atan2(fx_tab * fy_live - fy_tab * fx_live,
+                                 fx_tab * fx_live + fy_tab * fy_live)
+                assert abs(ang) <= facet, a
+    assert n_contact > 1000  # most samples are in contact: the comparison is not vacuous
+
+
+@pytest.mark.parametrize("cls", [CamForearmEnv, CamForearmHybridEnv])
+def test_episode_on_the_contact_table_matches_live_queries(cls):
+    """A full open-loop episode pressing into the arm and back (and braking, hybrid), stepped
+    on the table and on live pymunk queries (``CamDevice(contact_table=False)``). Stated
+    tolerances: true angle 2e-5 rad; measured angle within one encoder count and velocity
+    estimate within what one count does through the 50 Hz filter (0.41 rad/s); motor current
+    1e-4 A; force 5e-3 N (0.03 % of the ~18 N peak); contact torque 2e-4 N·m; reward 5e-3 per
+    step and 1e-5 of the return."""
+    from hapticgym.envs.device.cam import CamDevice
+
+    def run(table: bool):
+        env = cls(schedule=[{"side": "front", "intensity": 0.8, "start": 0.2, "hold": 0.6}],
+                  duration=2.0)
+        if not table:
+            env.device = CamDevice(env.preset, env.cam_params, brake=env.with_brake,
+                                   contact_table=False)
+        env.reset(seed=0)
+        rows = []
+        for k in range(2000):
+            t = k * env.dt
+            v = 0.3 + 0.25 * math.sin(2.0 * math.pi * t / 0.7)
+            a = [-0.6 + 0.4 * math.sin(2.0 * math.pi * t / 0.5), v] if env.with_brake else [v]
+            obs, r, term, trunc, info = env.step(np.array(a, dtype=np.float32))
+            rows.append([*obs, r, info["force"], info["alpha"], info["tau_contact"]])
+            assert not term
+        return np.array(rows), env
+
+    tab, env = run(True)
+    live, _ = run(False)
+    f = {name: i for i, name in enumerate(env.obs_fields)}
+    n = len(env.obs_fields)
+    assert live[:, n + 1].max() > 10.0  # N: the cam really pressed into the arm
+    d = np.abs(tab - live).max(axis=0)
+    quantum = 2.0 * math.pi / env.preset.sensors.counts_per_rev
+    assert d[f["theta"]] <= quantum + 1e-6  # (float32 observation)
+    assert d[f["omega"]] <= 0.5
+    assert d[f["motor_current"]] <= 1e-4
+    assert d[n] <= 5e-3 and d[n + 1] <= 5e-3 and d[n + 2] <= 2e-5 and d[n + 3] <= 2e-4
+    assert tab[:, n].sum() == pytest.approx(live[:, n].sum(), rel=1e-5)
