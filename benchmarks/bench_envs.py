@@ -9,7 +9,8 @@ Robust to other load on the machine: the envs are measured in interleaved rounds
 env 1, env 2, ..., then again), each figure is the best round, and a round lasts ~``--seconds``
 (``--steps`` steps at most, at least 2000).
 
-Target: default ``hapticgym/HybridWall-v0`` >= 0.6x Pendulum-v1 and >= 4x real time.
+Targets: default ``hapticgym/HybridWall-v0`` >= 0.6x Pendulum-v1 and >= 4x real time;
+``hapticgym/CamForearm-v0`` and ``hapticgym/CamForearmHybrid-v0`` >= 0.5x Pendulum-v1.
 
     .venv/bin/python benchmarks/bench_envs.py [--rounds 5] [--steps 20000] [--env ID ...]
 """
@@ -60,7 +61,8 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--steps", type=int, default=20000, help="max steps per env and round")
     ap.add_argument("--seconds", type=float, default=0.5, help="target length of a round [s]")
-    ap.add_argument("--env", nargs="*", default=None, help="env ids (default: all registered)")
+    ap.add_argument("--env", nargs="+", action="extend", default=None,
+                    help="env ids, repeatable (default: all registered)")
     args = ap.parse_args(argv)
     ids = args.env or [*ENVS, *CAM_ENVS]
     runners = {i: Runner(i, args.steps, args.seconds) for i in [REFERENCE, *ids]}
@@ -71,6 +73,7 @@ def main(argv=None) -> int:
     print(f"{'env':<38}{'steps/s':>10}{'us/step':>9}{'x Pendulum':>12}{'rate [Hz]':>11}"
           f"{'x real time':>13}")
     ok = None
+    cam = {}
     for env_id, r in runners.items():
         sps = r.best
         if env_id == REFERENCE:
@@ -81,9 +84,13 @@ def main(argv=None) -> int:
               f"{rtf:>13.1f}")
         if env_id == "hapticgym/HybridWall-v0":
             ok = ratio >= 0.6 and rtf >= 4.0
+        if env_id in CAM_ENVS:
+            cam[env_id] = ratio >= 0.5
     if ok is not None:
         print(f"target HybridWall-v0 >= 0.6x {REFERENCE} and >= 4x real time: "
               f"{'met' if ok else 'NOT met'}")
+    for env_id, met in cam.items():
+        print(f"target {env_id.split('/')[-1]} >= 0.5x {REFERENCE}: {'met' if met else 'NOT met'}")
     return 0
 
 

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import functools
 import math
+import operator
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -97,8 +98,9 @@ class CamForearmEnv(gym.Env):
     20:1 gears) turns a cam below the forearm. The cam's short end (a parabolic lobe, eq. 1)
     presses into the soft tissue of the forearm (ellipse a = 20, b = 15, scaled to mm) once it
     passes 38°; the tissue is a compliant contact F_N = k (l_θ − l₀), k = E·A/L (eq. 2-3), with
-    Coulomb friction μ = 0.25 (eq. 4), computed from a pymunk penetration query every physics
-    substep; the contact's reaction torque loads the motor (eq. 6-7). An episode is a
+    Coulomb friction μ = 0.25 (eq. 4), evaluated every physics substep from a table of pymunk
+    penetration queries (:class:`~hapticgym.envs.device.cam.ContactTable`); the contact's
+    reaction torque loads the motor (eq. 6-7). An episode is a
     virtual-training scenario (§3.2, Fig. 27): a scripted schedule of collisions on the inner,
     outer or front side of the arm, each asking the device to render a target force for a while.
     The long end of the cam acts on the side of the arm through the strap (eq. 5); it has no
@@ -394,11 +396,13 @@ class CamForearmEnv(gym.Env):
         e = (dev.force - self.force_d) / FORCE_SCALE
         o = max(dev.force - self.force_d, 0.0) / FORCE_SCALE
         w = self.weights
-        terms = {"tracking": w.tracking * e * e, "overshoot": w.overshoot * o * o,
-                 "energy": w.energy * power / POWER_SCALE}
-        for k, v in terms.items():
-            self.episode_terms[k] += v
-        reward = -float(sum(terms.values()))
+        tr, ov, en = w.tracking * e * e, w.overshoot * o * o, w.energy * power / POWER_SCALE
+        terms = {"tracking": tr, "overshoot": ov, "energy": en}
+        ep = self.episode_terms
+        ep["tracking"] += tr
+        ep["overshoot"] += ov
+        ep["energy"] += en
+        reward = -(tr + ov + en)
 
         m = self.preset.mechanics
         reason = ""
@@ -431,14 +435,16 @@ class CamForearmEnv(gym.Env):
                 "brake_current": dev.brake.current if dev.brake is not None else 0.0,
                 "last_brake": float(self.last_action[0]) if self.with_brake else 0.0,
                 "last_motor": float(self.last_action[-1])}
-        return np.array([lo if v < lo else (hi if v > hi else v)
-                         for v, lo, hi in zip([vals[f] for f in self.obs_fields],
-                                              *self._obs_bounds)], dtype=np.float32)
+        get, lo, hi = self._obs_layout
+        return np.array([b if v < b else (c if v > c else v) for v, b, c in zip(get(vals), lo, hi)],
+                        dtype=np.float32)
 
     @functools.cached_property
-    def _obs_bounds(self) -> tuple[list[float], list[float]]:
-        """The observation space's bounds as floats (the observation is clipped to them)."""
-        return self.observation_space.low.tolist(), self.observation_space.high.tolist()
+    def _obs_layout(self):
+        """The fields' getter and the observation space's bounds as floats (the observation is
+        clipped to them)."""
+        return (operator.itemgetter(*self.obs_fields), self.observation_space.low.tolist(),
+                self.observation_space.high.tolist())
 
     def _info(self, terms: dict, clipped: bool) -> dict:
         dev = self.device

@@ -25,15 +25,18 @@ first contact (38°). We build:
   the cam base circle"); the cam's mounting angle is placed so that the short end first touches
   the arm at ``first_contact_deg`` = 38° (seed 003 §2.2.2).
 
-Contact (seed 003 eq. 2–4): compliant soft tissue, never a rigid pymunk contact. The forearm
-shape is a pymunk *sensor* (no collision response); every physics substep a
-``space.shape_query`` of the cam shapes gives the penetration depth δ = l_θ − l₀, the contact
-point and normal, and the penalty force F_N = k δ with k = E·A/L (eq. 3). Coulomb friction
-μ F_N (μ = 0.25) opposes the cam surface's slip along the skin, regularised over
-``slip_velocity``; when sliding, |F| = sqrt(1 + μ²) F_N (eq. 4). The reaction torque acts on
-the cam body, so the contact loads the motor: the normal part as the virtual work of the penalty
-energy ½ k δ² (−k δ dδ/dα, dδ/dα from pymunk depths at α ± 2 mrad on a kinematic probe copy of
-the shapes), the friction part as μ F_N times the contact radius.
+Contact (seed 003 eq. 2–4): compliant soft tissue, never a rigid pymunk contact. The shapes
+are pymunk *sensors* (no collision response) in a geometry space of their own; a
+``space.shape_query`` of the short lobe against the forearm gives the penetration depth
+δ = l_θ − l₀, the contact point and normal, and the penalty force F_N = k δ with k = E·A/L
+(eq. 3). Coulomb friction μ F_N (μ = 0.25) opposes the cam surface's slip along the skin,
+regularised over ``slip_velocity``; when sliding, |F| = sqrt(1 + μ²) F_N (eq. 4). The reaction
+torque acts on the cam body, so the contact loads the motor: the normal part as the virtual work
+of the penalty energy ½ k δ² (−k δ dδ/dα, dδ/dα from pymunk depths at α ± 2 mrad), the friction
+part as μ F_N times the contact radius. Those queries are the definition
+(:meth:`CamForearm.contact_live`); the envs step a :class:`ContactTable` built from them at
+construction (cubic Hermite in the cam angle, conservative, tested against the live queries),
+and the stepped space holds only the cam body on its pivot, which pymunk integrates.
 
 Units: pymunk coordinates are in millimetres (chipmunk's collision tolerances are absolute, so
 millimetre-sized numbers keep them negligible); forces in N, torques returned in N·m.
