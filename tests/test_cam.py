@@ -409,3 +409,23 @@ def test_episode_on_the_contact_table_matches_live_queries(cls):
     assert d[f["motor_current"]] <= 1e-4
     assert d[n] <= 5e-3 and d[n + 1] <= 5e-3 and d[n + 2] <= 2e-5 and d[n + 3] <= 2e-4
     assert tab[:, n].sum() == pytest.approx(live[:, n].sum(), rel=1e-5)
+
+
+def test_contact_table_torque_is_the_derivative_of_its_energy():
+    """No energy from the table: with μ = 0 the work of the tabulated contact torque over any
+    angle interval equals the drop of the penalty energy ½ k δ² between its ends (within 1e-9 J
+    of ~2e-2 J; the trapezoid rule on a 25 µrad grid). The live path pairs a pointwise depth with
+    a central-difference slope and misses this identity by ~1e-7 J."""
+    cam = CamForearm(CamParams(friction=0.0))
+    lo, hi = cam.window
+    rng = np.random.default_rng(3)
+    largest = 0.0
+    for _ in range(3):
+        a, b = np.sort(rng.uniform(lo, hi, 2))
+        x = np.linspace(a, b, int((b - a) / 2.5e-5) + 1)
+        tau = np.array([cam.contact(float(v), 0.0, 1e-3)[0] for v in x])
+        work = float(np.sum(0.5 * (tau[1:] + tau[:-1]) * np.diff(x)))  # [J]
+        da, db = cam.contact(float(a), 0.0, 1e-3)[4], cam.contact(float(b), 0.0, 1e-3)[4]
+        assert work == pytest.approx(0.5 * cam.k * (da * da - db * db) * 1e-3, abs=1e-9)
+        largest = max(largest, abs(work))
+    assert largest > 1e-3  # J: the intervals cross the contact
