@@ -324,7 +324,7 @@ class CamForearm:
         if table is None:
             return self.contact_live(alpha, omega, slip_velocity)
         x = (alpha - table.lo) % _TWO_PI
-        if x > table.width:  # short end away from the arm (any turn)
+        if not x <= table.width:  # short end away from the arm (any turn), or a NaN angle
             return 0.0, 0.0, 0.0, 0.0, 0.0
         u = x * table.inv_dx
         i = int(u)
