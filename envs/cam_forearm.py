@@ -11,7 +11,9 @@ angle or force through the paper's position/current cascade.
 
 from __future__ import annotations
 
+import functools
 import math
+import operator
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -97,8 +99,9 @@ class CamForearmEnv(gym.Env):
     20:1 gears) turns a cam below the forearm. The cam's short end (a parabolic lobe, eq. 1)
     presses into the soft tissue of the forearm (ellipse a = 20, b = 15, scaled to mm) once it
     passes 38°; the tissue is a compliant contact F_N = k (l_θ − l₀), k = E·A/L (eq. 2-3), with
-    Coulomb friction μ = 0.25 (eq. 4), computed from a pymunk penetration query every physics
-    substep; the contact's reaction torque loads the motor (eq. 6-7). An episode is a
+    Coulomb friction μ = 0.25 (eq. 4), evaluated every physics substep from a table of pymunk
+    penetration queries (:class:`~hapticgym.envs.device.cam.ContactTable`); the contact's
+    reaction torque loads the motor (eq. 6-7). An episode is a
     virtual-training scenario (§3.2, Fig. 27): a scripted schedule of collisions on the inner,
     outer or front side of the arm, each asking the device to render a target force for a while.
     The long end of the cam acts on the side of the arm through the strap (eq. 5); it has no
@@ -363,18 +366,26 @@ class CamForearmEnv(gym.Env):
         return self._obs(), self._info({"tracking": 0.0, "overshoot": 0.0, "energy": 0.0}, False)
 
     def step(self, action):
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (len(self.action_fields),):
-            raise ValueError(f"action: expected shape ({len(self.action_fields)},), got "
-                             f"{np.shape(action)}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action: must be finite, got {a.tolist()}")
-        clipped = bool(np.any(np.abs(a) > 1.0))
-        a = np.clip(a, -1.0, 1.0)
-        if self.with_brake:
-            brake_cmd, voltage = action_to_commands(float(a[0]), float(a[1]), self.preset)
+        n = len(self.action_fields)
+        if type(action) is np.ndarray and action.shape == (n,) and action.dtype.kind == "f":
+            a = action.tolist()  # the usual case: Python floats from here on
         else:
-            brake_cmd, voltage = 0.0, float(a[0]) * self.preset.motor.max_voltage
+            arr = np.asarray(action, dtype=np.float64).reshape(-1)
+            if arr.shape != (n,):
+                raise ValueError(f"action: expected shape ({n},), got {np.shape(action)}")
+            a = arr.tolist()
+        clipped = False
+        for x in a:
+            if not math.isfinite(x):
+                raise ValueError(f"action: must be finite, got {a}")
+            if x > 1.0 or x < -1.0:
+                clipped = True
+        if clipped:
+            a = [-1.0 if x < -1.0 else (1.0 if x > 1.0 else x) for x in a]
+        if self.with_brake:
+            brake_cmd, voltage = action_to_commands(a[0], a[1], self.preset)
+        else:
+            brake_cmd, voltage = 0.0, a[0] * self.preset.motor.max_voltage
         dev = self.device
         dev.tick(brake_cmd, voltage)
         self.last_action = a
@@ -386,19 +397,22 @@ class CamForearmEnv(gym.Env):
         e = (dev.force - self.force_d) / FORCE_SCALE
         o = max(dev.force - self.force_d, 0.0) / FORCE_SCALE
         w = self.weights
-        terms = {"tracking": w.tracking * e * e, "overshoot": w.overshoot * o * o,
-                 "energy": w.energy * power / POWER_SCALE}
-        for k, v in terms.items():
-            self.episode_terms[k] += v
-        reward = -float(sum(terms.values()))
+        tr, ov, en = w.tracking * e * e, w.overshoot * o * o, w.energy * power / POWER_SCALE
+        terms = {"tracking": tr, "overshoot": ov, "energy": en}
+        ep = self.episode_terms
+        ep["tracking"] += tr
+        ep["overshoot"] += ov
+        ep["energy"] += en
+        reward = -(tr + ov + en)
 
         m = self.preset.mechanics
         reason = ""
-        if not (math.isfinite(dev.alpha) and math.isfinite(dev.omega)):
+        alpha, omega = dev.alpha, dev.omega
+        if not (math.isfinite(alpha) and math.isfinite(omega)):
             reason = "non-finite state"
-        elif abs(dev.alpha) > m.max_angle:
+        elif abs(alpha) > m.max_angle:
             reason = f"|theta| > max_angle {m.max_angle:g} rad"
-        elif abs(dev.omega) > m.max_speed:
+        elif abs(omega) > m.max_speed:
             reason = f"|omega| > max_speed {m.max_speed:g} rad/s"
         terminated = bool(reason)
         truncated = bool(not terminated and dev.t >= self.t_end - 1e-9)
@@ -422,8 +436,16 @@ class CamForearmEnv(gym.Env):
                 "brake_current": dev.brake.current if dev.brake is not None else 0.0,
                 "last_brake": float(self.last_action[0]) if self.with_brake else 0.0,
                 "last_motor": float(self.last_action[-1])}
-        obs = np.array([vals[f] for f in self.obs_fields], dtype=np.float32)
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+        get, lo, hi = self._obs_layout
+        return np.array([b if v < b else (c if v > c else v) for v, b, c in zip(get(vals), lo, hi)],
+                        dtype=np.float32)
+
+    @functools.cached_property
+    def _obs_layout(self):
+        """The fields' getter and the observation space's bounds as floats (the observation is
+        clipped to them)."""
+        return (operator.itemgetter(*self.obs_fields), self.observation_space.low.tolist(),
+                self.observation_space.high.tolist())
 
     def _info(self, terms: dict, clipped: bool) -> dict:
         dev = self.device
