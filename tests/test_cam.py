@@ -429,3 +429,35 @@ def test_contact_table_torque_is_the_derivative_of_its_energy():
         assert work == pytest.approx(0.5 * cam.k * (da * da - db * db) * 1e-3, abs=1e-9)
         largest = max(largest, abs(work))
     assert largest > 1e-3  # J: the intervals cross the contact
+
+
+@pytest.mark.parametrize("substeps", [1, 4])
+def test_cam_device_bounce_keeps_its_energy_at_any_substep_count(substeps):
+    """CamDevice's Verlet substeps: a frictionless cam (μ = 0, no viscous damping, the motor's
+    circuit open: R = 100 MΩ) thrown into the tissue comes back out with its energy
+    ½Jω² + ½kδ² kept within 0.1 % (measured 1e-4 at one substep; the substep-start torques of explicit Euler gained 1.2 % at
+    h = 0.25 ms, scaling with h)."""
+    import dataclasses
+
+    from hapticgym.envs.device.cam import CamDevice
+    from hapticgym.envs.presets import load_preset
+
+    p = load_preset("ge_cam")
+    p = dataclasses.replace(p, substeps=substeps,
+                            mechanics=dataclasses.replace(p.mechanics, effects=()),
+                            motor=dataclasses.replace(p.motor, resistance=1e8))
+    dev = CamDevice(p, dataclasses.replace(load_cam_params(), friction=0.0))
+    dev.reset(math.radians(36.0), np.random.default_rng(0))
+    dev.geom.body.angular_velocity = 4.0
+    J, k = dev.geom.body.moment, dev.geom.k
+
+    def energy():
+        return 0.5 * J * dev.omega ** 2 + 0.5 * k * dev.depth ** 2 * 1e-3
+
+    e0, energies, d_max = energy(), [], 0.0
+    for _ in range(800):
+        dev.tick(0.0, 0.0)
+        energies.append(energy())
+        d_max = max(d_max, dev.depth)
+    assert d_max > 0.5 and dev.omega < 0  # into the tissue and back out
+    assert max(abs(e - e0) for e in energies) / e0 < 1e-3

@@ -116,6 +116,7 @@ class Brake:
         self.delay_ticks = (int(round(p.transport_delay / control_dt))
                             if "transport_delay" in eff else 0)
         self.a1, self.a2, self.a3 = p.qs_poly
+        self._linear = tuple(p.qs_poly) == (1.0, 0.0, 0.0)
         self.drag = p.drag_torque if self.has_drag else 0.0
         self._lag_dt = None
         self.has_eddy = self.has_lag and p.eddy_time_constant > 0
@@ -161,7 +162,12 @@ class Brake:
     def command(self, torque: float) -> None:
         """Brake torque command [N·m], clipped to [0, rated]; the driver inverts the mean
         quasi-static curve (Dills et al. Fig. 11) into a coil current command."""
-        self.command_current(self.current_for_torque(torque))
+        if self._linear:  # Newton's iteration would return its start value exactly
+            y = torque / self.p.rated_torque
+            y = 0.0 if y < 0.0 else (1.0 if y > 1.0 else y)
+            self.command_current(y * self.p.rated_current if y != 0.0 else 0.0)
+        else:
+            self.command_current(self.current_for_torque(torque))
 
     def command_current(self, i_cmd: float) -> None:
         """Coil current command [A] (e.g. a measured one), through the ``transport_delay``

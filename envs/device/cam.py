@@ -56,7 +56,7 @@ from ..validation import ConfigError, param
 # pymunk's C functions behind Body.angle, Body.angular_velocity, Body.torque and Space.step
 _GET_ANGLE = _cp.cpBodyGetAngle
 _GET_W = _cp.cpBodyGetAngularVelocity
-_SET_TORQUE = _cp.cpBodySetTorque
+_SET_W = _cp.cpBodySetAngularVelocity
 _STEP = _cp.cpSpaceStep
 
 
@@ -534,10 +534,13 @@ class CamDevice:
     def tick(self, brake_cmd: float, voltage: float) -> None:
         """One control tick: latch the commands (zero-order hold), integrate the substeps.
 
-        Each substep takes the torques from the substep-start state (angle, velocity), then
-        pymunk steps the body. The body and space are read and written through pymunk's C
-        functions (the calls behind ``Body.angle``, ``Body.angular_velocity``, ``Body.torque``
-        and ``Space.step``, minus their Python wrappers)."""
+        Each substep is velocity Verlet, as in :meth:`HybridDevice.tick`: a half kick with the
+        torques at the substep's start, pymunk drifting the cam angle with the half-step
+        velocity, then a half kick with the contact evaluated at the new angle (its friction at
+        the held velocity). Motor, load and viscous torques are held over the substep; a brake's
+        Karnopp stick is resolved in each half kick. The body and space are read and written
+        through pymunk's C functions (the calls behind ``Body.angle``,
+        ``Body.angular_velocity`` and ``Space.step``, minus their Python wrappers)."""
         motor, brake = self.motor, self.brake
         motor.command(voltage)
         if brake is not None:
@@ -546,6 +549,8 @@ class CamDevice:
         body, space = geom.body._body, geom.space._space
         J = geom.body.moment
         h = self.h
+        hh = 0.5 * h
+        kr = hh / J
         b = self.damping
         load = self.load_torque
         R = motor.p.resistance
@@ -555,33 +560,64 @@ class CamDevice:
         slip = self.cam.slip_velocity
         e_el = e_cu = e_bc = 0.0
         peak = self.peak_current
-        tau_m = tau_b = 0.0
+        sm = sb = 0.0
+        plain = brake is not None and not (brake.has_dahl or brake.has_backlash)
+        th = _GET_ANGLE(body) - off
+        w = _GET_W(body)
         for _ in range(self.substeps):
-            th = _GET_ANGLE(body) - off
-            w = _GET_W(body)
             tau_m = motor.torque(h, w, th)
-            tau_c = contact(th, w, slip)[0] if contact is not None else 0.0
-            tau_other = tau_m + tau_c - b * w - load
+            held = tau_m - b * w - load
+            tau_other = held + (contact(th, w, slip)[0] if contact is not None else 0.0)
             tau_b = 0.0
+            stuck = False
             if brake is not None:
                 brake.update_electrical(h)
-                tau_b = brake.rotor_torque(th, w, tau_other, J, h)
+                if plain:  # Karnopp without backlash, inlined (Brake.rotor_torque's rule)
+                    cap = brake.capacity
+                    tau_b = -(tau_other + J * w / hh)
+                    stuck = -cap <= tau_b <= cap
+                    if not stuck:
+                        tau_b = -cap if w + tau_other * hh / J > 0 else cap
+                else:
+                    tau_b = brake.rotor_torque(th, w, tau_other, J, hh, h)
+                    stuck = brake.stuck
                 ic = brake.current
                 e_bc += rc * ic * ic * h
-            _SET_TORQUE(body, tau_other + tau_b)
-            _STEP(space, h)
+            w1 = 0.0 if stuck else w + kr * (tau_other + tau_b)
+            sb += tau_b
+            _SET_W(body, w1)
+            _STEP(space, h)  # drift
+            th = _GET_ANGLE(body) - off
+            tau_other = held + (contact(th, w, slip)[0] if contact is not None else 0.0)
+            if brake is not None:
+                if plain:
+                    tau_b = -(tau_other + J * w1 / hh)
+                    stuck = -cap <= tau_b <= cap
+                    if not stuck:
+                        tau_b = -cap if w1 + tau_other * hh / J > 0 else cap
+                else:
+                    tau_b = brake.rotor_torque(th, w1, tau_other, J, hh, 0.0)
+                    stuck = brake.stuck
+                w = 0.0 if stuck else w1 + kr * (tau_other + tau_b)
+            else:
+                w = w1 + kr * tau_other
+            sb += tau_b
+            sm += tau_m
             i = motor.current
             e_el += motor.voltage * i * h
             e_cu += R * i * i * h
             if abs(i) > peak:
                 peak = abs(i)
-        self.tau_motor, self.tau_brake = tau_m, tau_b
+        _SET_W(body, w)
+        if plain:  # the state Brake.rotor_torque would have left
+            brake.friction, brake.stuck = -tau_b, stuck
+        n = self.substeps
+        self.tau_motor, self.tau_brake = sm / n, sb / (2 * n)
         self.peak_current = peak
-        th = _GET_ANGLE(body) - off
         if contact is not None:
-            self._contact(th, _GET_W(body))
+            self._contact(th, w)
         self.motor_electrical += e_el
         self.motor_copper += e_cu
         self.brake_copper += e_bc
         self.t += self.dt
-        self.sensors.measure(th, tau_b, 0.0)
+        self.sensors.measure(th, self.tau_brake, 0.0)

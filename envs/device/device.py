@@ -65,6 +65,14 @@ class HybridDevice:
         self.k_grip, self.b_grip = hp.grip_stiffness, hp.grip_damping
         self.mech.reset(theta)
         self._Jh = self.mech.hand.moment
+        h = self.h
+        # what tick reads, in one tuple: bodies, space, J, h, h/2, h/4, half-kick gains (rotor,
+        # hand), brake mode, damping, grip k and b, the per-substep part methods
+        self._tick_constants = (
+            self._rb, self._hb, self._sp, self._J, h, 0.5 * h, 0.5 * (0.5 * h),
+            (0.5 * h) / self._J, (0.5 * h) / self._Jh, self._brake_mode, self._damping,
+            self.k_grip, self.b_grip, self.motor.torque, self.brake.update_electrical,
+            self.brake.rotor_torque, self.brake._dahl)
         self.brake.reset()
         self.brake.set_angle(theta)
         self.motor.reset()
@@ -138,21 +146,9 @@ class HybridDevice:
         else:
             brake.command(brake_cmd)
         motor.command_value = motor_cmd
-        rb, hb, sp = self._rb, self._hb, self._sp
+        (rb, hb, sp, J, h, hh, hq, kr, kh, mode, b, kg, bg, m_torque, b_elec, b_rotor,
+         b_dahl) = self._tick_constants
         get_a, get_w, set_w, step = _GET_ANGLE, _GET_W, _SET_W, _STEP
-        J = self._J
-        h = self.h
-        hh = 0.5 * h
-        hq = 0.5 * hh
-        kr = hh / J                       # half-kick velocity change per N·m (rotor)
-        kh = hh / self._Jh                # (hand)
-        mode = self._brake_mode
-        b = self._damping
-        kg, bg = self.k_grip, self.b_grip
-        m_torque = motor.torque
-        b_elec = brake.update_electrical
-        b_rotor = brake.rotor_torque
-        b_dahl = brake._dahl
         wb = wm = wg = wd = wgd = dist = 0.0  # works [J], distance [rad]
         e_el = e_cu = e_bc = 0.0
         sb = sm = ss = sgd = 0.0  # sums of the kicks' torques (tick means)
