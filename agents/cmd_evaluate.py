@@ -149,6 +149,8 @@ def run(args) -> int:
     kwargs = parse_kwargs(args.env_kwargs)
     try:
         env = make_env(args.env, **kwargs)
+    except TypeError as exc:  # an unknown kwarg: the env's message names the allowed ones
+        raise UsageError(f"--env-kwargs: {str(exc).splitlines()[0]}") from None
     except Exception as exc:
         from hapticgym.envs.validation import ConfigError
         if isinstance(exc, ConfigError):

@@ -22,13 +22,15 @@ from gymnasium import spaces
 from .device.cam import CamDevice, CamParams, load_cam_params, long_end_force
 from .presets import DevicePreset, load_preset
 from .spaces import action_to_commands
-from .validation import ConfigError, build, param
+from .validation import ConfigError, build, param, reject_unknown_kwargs
 
 # Target forces of the paper's virtual collisions (seed 003 §3.2): inner 11.57 N at 59.4 deg,
 # outer 11.86 N at 60.1 deg, front 32.37 N at 90.7 deg. A scenario keeps their *ratios* to the
 # front collision and scales them to the force this device can render (its peak force).
 SIDE_FRACTION = {"inner": 11.57 / 32.37, "outer": 11.86 / 32.37, "front": 1.0}
 SIDES = tuple(SIDE_FRACTION)
+_KWARGS = ("preset", "cam", "scenario", "schedule", "reward_weights", "contact", "load_torque",
+           "substeps", "start_noise", "tail", "duration", "render_mode")
 
 
 @dataclass(frozen=True)
@@ -171,6 +173,10 @@ class CamForearmEnv(gym.Env):
     | duration | None | fixed episode length [s] instead (e.g. servo step tests) |
     | render_mode | None | ``"rgb_array"``: forearm, cam and force bars as uint8 frames |
 
+    A bad value raises one ``ConfigError`` naming the key and allowed range; an unknown kwarg
+    raises Python's usual ``TypeError`` ("got an unexpected keyword argument") followed by the
+    allowed names.
+
     ``gym.make("hapticgym/CamForearm-v0", scenario={"n_collisions": 5})``; ``reset(options=
     {"schedule": [...]})`` fixes one episode's collisions.
 
@@ -187,7 +193,8 @@ class CamForearmEnv(gym.Env):
                  reward_weights: dict | None = None, contact: bool = True,
                  load_torque: float = 0.0, substeps: int | None = None,
                  start_noise: float = 0.0, tail: float = 0.3, duration: float | None = None,
-                 render_mode: str | None = None):
+                 render_mode: str | None = None, **unknown):
+        reject_unknown_kwargs(type(self).__name__, unknown, _KWARGS)
         if render_mode not in (None, "rgb_array"):
             raise ConfigError(f"render_mode: must be None or 'rgb_array', got {render_mode!r}")
         self.render_mode = render_mode

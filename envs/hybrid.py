@@ -30,7 +30,7 @@ from .metrics import (
 from .presets import DevicePreset, load_preset
 from .spaces import ALL_OBS_FIELDS, action_to_commands, observation_fields
 from .users import UserParams
-from .validation import ConfigError, build
+from .validation import ConfigError, build, reject_unknown_kwargs
 from .virtual import VirtualEnvironment, VirtualParams
 
 # ASSUMPTION: the default UserParams torques (press 0.06-0.20 N·m, ...) are sized for the
@@ -190,7 +190,9 @@ class HybridEnv(gym.Env):
     (*) Each env id is a subclass with its own `DEFAULT_PRESET`, `DEFAULT_VIRTUAL` and
     `DEFAULT_USER`; the `virtual` and `user` kwargs are merged over them key by key (so
     `gym.make("hapticgym/HybridButton-v0", virtual={"damping": 0.01})` is still a button).
-    Invalid kwargs raise one `ConfigError` (a `ValueError`) naming the key and allowed range.
+    A bad value raises one `ConfigError` (a `ValueError`) naming the key and allowed range; an
+    unknown kwarg raises Python's usual `TypeError` ("got an unexpected keyword argument")
+    followed by the allowed names.
 
     ```python
     >>> import gymnasium as gym
@@ -220,9 +222,7 @@ class HybridEnv(gym.Env):
                  reward_weights: Mapping[str, float] | None = None,
                  stiffness_range: tuple[float, float] | None = None, record_trace: bool = False,
                  render_mode: str | None = None, **unknown: Any):
-        if unknown:
-            key = sorted(unknown)[0]
-            raise ConfigError(f"HybridEnv: unknown kwarg {key!r}; allowed: " + ", ".join(_KWARGS))
+        reject_unknown_kwargs(type(self).__name__, unknown, _KWARGS)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError(f"HybridEnv: render_mode: must be None or 'rgb_array', "
                               f"got {render_mode!r}")

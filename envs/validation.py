@@ -12,7 +12,7 @@ import dataclasses
 import math
 import re
 import typing
-from typing import Any, Mapping, TypeVar
+from typing import Any, Iterable, Mapping, TypeVar
 
 T = TypeVar("T")
 _YAML11_FLOAT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
@@ -20,6 +20,19 @@ _YAML11_FLOAT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
 
 class ConfigError(ValueError):
     """A bad parameter: the message is one line naming where, which key, and what is allowed."""
+
+
+def reject_unknown_kwargs(owner: str, unknown: Mapping[str, Any], allowed: Iterable[str]) -> None:
+    """Raise Python's own ``TypeError`` for an unknown constructor kwarg, listing the allowed ones.
+
+    The wording is the interpreter's ("... got an unexpected keyword argument 'x'"), which
+    callers such as TorchRL's ``GymEnv`` rely on to drop a kwarg the env does not take. A bad
+    *value* of a known kwarg is a :class:`ConfigError` instead.
+    """
+    if unknown:
+        key = sorted(unknown)[0]
+        raise TypeError(f"{owner}.__init__() got an unexpected keyword argument {key!r}; "
+                        "allowed: " + ", ".join(allowed))
 
 
 def param(default: Any, unit: str = "", lo: float | None = None, hi: float | None = None,

@@ -27,6 +27,7 @@ range linearly.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -34,7 +35,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .validation import ConfigError, build, param
+from .validation import ConfigError, build, param, reject_unknown_kwargs
 
 
 @dataclass(frozen=True)
@@ -60,6 +61,9 @@ class ServoLoopParams:
                                  "direction of the error")
     back_calculation_gain: float = param(1.0, "1/s per unit", 0.0, 1e6,
                                          "tracking gain of back-calculation anti-windup")
+
+
+_GAINS = tuple(f.name for f in dataclasses.fields(ServoLoopParams))
 
 
 class _PI:
@@ -98,13 +102,15 @@ class ServoDualLoop(gym.ActionWrapper):
             ``angle_for_force``).
         angle_range: (lo, hi) [rad] spanned by the target action; default the env's
             ``servo_angle_range``, else ±``preset.mechanics.max_angle``.
-        **gains: overrides of :class:`ServoLoopParams`.
+        **gains: overrides of :class:`ServoLoopParams` (another name raises ``TypeError``).
 
     ``info["servo"]`` carries the reference angle, current reference and voltage of the step.
     """
 
     def __init__(self, env: gym.Env, mode: str = "dual", target: str = "angle",
                  angle_range: tuple[float, float] | None = None, **gains):
+        reject_unknown_kwargs("ServoDualLoop", {k: v for k, v in gains.items() if k not in _GAINS},
+                              ("env", "mode", "target", "angle_range") + _GAINS)
         super().__init__(env)
         if mode not in ("dual", "position"):
             raise ConfigError(f"ServoDualLoop: mode: must be 'dual' or 'position', got {mode!r}")

@@ -4,6 +4,7 @@ path equivalence (HybridDevice.tick vs its readable specification), rendering, w
 from __future__ import annotations
 
 import functools
+import inspect
 import json
 import math
 import subprocess
@@ -16,7 +17,7 @@ import pytest
 from hapticgym.envs.device.device import HybridDevice
 from hapticgym.envs.metrics import REWARD_TERMS
 from hapticgym.envs.presets import PRESET_NAMES, load_preset
-from hapticgym.envs.registration import ENVS, register_envs
+from hapticgym.envs.registration import CAM_ENVS, ENVS, register_envs
 from hapticgym.envs.spaces import action_to_commands
 from hapticgym.envs.users import User, UserParams
 from hapticgym.envs.validation import ConfigError
@@ -313,8 +314,29 @@ def test_user_torques_scale_with_the_preset_brake():
 
 
 # ------------------------------------------------------------------------- kwargs
+@pytest.mark.parametrize("env_id", [*ENVS, *CAM_ENVS])
+def test_unknown_kwarg_raises_pythons_type_error_naming_the_allowed_ones(env_id):
+    with pytest.raises(TypeError) as exc:
+        gym.make(env_id, frameskip=4)  # what TorchRL's GymEnv tries first
+    msg = str(exc.value)
+    assert not isinstance(exc.value, ValueError)
+    assert "__init__() got an unexpected keyword argument 'frameskip'; allowed: " in msg
+    init = type(gym.make(env_id).unwrapped).__init__
+    named = [p.name for p in inspect.signature(init).parameters.values()
+             if p.kind is p.POSITIONAL_OR_KEYWORD and p.name != "self"]
+    assert msg.split("; allowed: ")[1].startswith(", ".join(named))  # every kwarg, in order
+
+
+def test_cli_reports_an_unknown_env_kwarg_in_one_line(capsys):
+    from hapticgym.agents.cli import main
+
+    assert main(["evaluate", "--policy", "brake_only", "--env-kwargs", "{presett: rossa_mr}"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("hapticgym evaluate: error: --env-kwargs: ")
+    assert "unexpected keyword argument 'presett'; allowed: preset, " in err[0]
+
+
 @pytest.mark.parametrize("kwargs, match", [
-    ({"nonsense": 1}, "unknown kwarg 'nonsense'"),
     ({"preset": "no_such_device"}, "unknown; known presets"),
     ({"virtual": {"kind": "wall", "stifness": 1.0}}, "unknown key 'stifness'"),
     ({"virtual": {"kind": "trampoline"}}, "kind"),

@@ -154,7 +154,9 @@ def test_rejects_envs_without_the_interface():
         ServoDualLoop(gym.make("hapticgym/HybridWall-v0"))  # current-driven rossa_loadcell
     with pytest.raises(ConfigError, match="mode"):
         ServoDualLoop(CamForearmEnv(), mode="cascade")
-    with pytest.raises(ConfigError, match="unknown key"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'pos_gain'; allowed: env, "):
         ServoDualLoop(CamForearmEnv(), pos_gain=1.0)
+    with pytest.raises(ConfigError, match="pos_kp"):  # a known gain with a bad value
+        ServoDualLoop(CamForearmEnv(), pos_kp=-1.0)
     with pytest.raises(ConfigError, match="angle_for_force"):
         ServoDualLoop(gym.make("hapticgym/HybridWall-v0", preset="ge_cam"), target="force")
