@@ -19,9 +19,14 @@ import pytest
 FULL = bool(os.environ.get("HAPTICGYM_FULL"))
 
 
+def command(n: int) -> list[str]:
+    """The plain command (docs/rl-libraries.md shows it with ``-n 4000``)."""
+    return ["python", "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "hapticgym/HybridWall-v0",
+            "--gym-packages", "hapticgym.envs", "-n", str(n)]
+
+
 def _train(tmp_path, n: int) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env",
-           "hapticgym/HybridWall-v0", "--gym-packages", "hapticgym.envs", "-n", str(n)]
+    cmd = [sys.executable, *command(n)[1:]]
     return subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=900)
 
 
