@@ -158,9 +158,10 @@ def test_backlash_engagement_slides_with_friction(speed):
     """A rotor coasting across the dead band hits the edge and the brake stops it: it travels
     the free half-band plus the Coulomb stopping distance J w^2 / (2 cap), and the work the
     brake absorbs is its capacity times the distance the brake rotor slid. Contact is resolved
-    to within one drift: the brake engages in the half kick before the drift that reaches the
-    edge (engaging only once the shaft is past it would let the shaft drag the massless brake
-    rotor without friction), so slide and work / cap agree to within w h."""
+    to within one drift: the brake acts only while the shaft bears on an edge, from the half
+    kick after the drift that reached it (engaging before the edge would let the brake act
+    inside the band). Work is booked per half kick over half a drift, so slide and work / cap
+    agree to within w h either way."""
     gap = 4e-3
     dev = bare_device(1000.0, 0.0, inertia=1e-4, substeps=4, backlash=gap)
     dev.reset(0.0, np.random.default_rng(0))

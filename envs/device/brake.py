@@ -343,9 +343,8 @@ class Brake:
             self._play(theta)
             half = 0.5 * self.p.backlash
             w_free = omega + tau_other * dt / inertia
-            # the shaft touches an edge within the coming drift when its free motion passes it,
-            # and the brake acts from then on; waiting until the shaft is past the edge would
-            # let it drag the massless brake rotor through a drift without friction
+            # the brake acts while the shaft bears on an edge and is pushed outwards (with a
+            # reach_time > 0 also when its free motion reaches the edge within it)
             reach = theta - self.theta_b + w_free * (dt if reach_time is None else reach_time)
             if not ((reach >= half - 1e-12 and w_free > 0) or
                     (reach <= -half + 1e-12 and w_free < 0)):

@@ -125,7 +125,8 @@ class HybridDevice:
         hand force) are integrated exactly, velocity-dependent ones (viscous and grip damping)
         are held from the substep's start, and the scheme is symplectic for the springs.
         Karnopp's stick is resolved in each half kick (the brake stops the rotor at its end if
-        its capacity suffices). Work is booked per half kick as torque times the mean velocity
+        its capacity suffices); with backlash the brake acts only in the kicks where the shaft
+        bears on an edge of the dead band. Work is booked per half kick as torque times the mean velocity
         (so the kinetic-energy books close exactly); when the brake stops the rotor inside a half
         kick, the work is that of the slide at capacity up to the stop.
 
@@ -176,7 +177,7 @@ class HybridDevice:
                 brake.friction = f
                 tau_b = -f
             else:
-                tau_b = b_rotor(th, w, tau_other, J, hh, h)
+                tau_b = b_rotor(th, w, tau_other, J, hh, 0.0)
                 stuck = brake.stuck
             if stuck:
                 w1, d1 = 0.0, _stick_slide(w, tau_other, cap, J)
