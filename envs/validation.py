@@ -14,12 +14,10 @@ import re
 import typing
 from typing import Any, Mapping, TypeVar
 
+from .errors import ConfigError  # also importable from here
+
 T = TypeVar("T")
 _YAML11_FLOAT = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)[eE][-+]?\d+$")
-
-
-class ConfigError(ValueError):
-    """A bad parameter: the message is one line naming where, which key, and what is allowed."""
 
 
 def param(default: Any, unit: str = "", lo: float | None = None, hi: float | None = None,
