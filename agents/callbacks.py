@@ -18,73 +18,19 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 from abc import abstractmethod
 from pathlib import Path
 
 import numpy as np
+from hapticgym.envs import zwidth as Z
 from stable_baselines3.common.callbacks import BaseCallback
 
-from .config import ON_POLICY
-
-
-# --------------------------------------------------------------------------- evaluation core
-def domain_score(row: dict, vibration_weight: float = 0.0) -> float:
-    """Higher is better: the env's own episode return, i.e. minus the DESIGN §4 weighted sum of
-    rendering error, stiction, chatter and energy terms with the weights the env is configured
-    with (one definition: :mod:`hapticgym.envs.metrics`, the env's reward), minus the
-    configured vibration penalty (``wrappers.vibration_penalty``) when training uses it, so
-    model selection scores the objective that was trained."""
-    return float(row["return"]) - vibration_weight * float(row.get("vibration", 0.0))
-
-
-def evaluate_agent(policy, env, episodes: int, seed: int) -> list[dict]:
-    """Seeded episodes of ``policy`` on the bare ``env`` through the evaluation protocol of
-    :func:`hapticgym.envs.evaluation.evaluate` (the same code path as ``hapticgym evaluate``);
-    each row gets the episode ``return`` too (recorded by ``RecordEpisodeStatistics``)."""
-    import gymnasium as gym
-    from hapticgym.envs.evaluation import evaluate
-
-    rec = gym.wrappers.RecordEpisodeStatistics(env, buffer_length=episodes)
-    if not hasattr(env.unwrapped, "user_params"):  # not a hapticgym env: the return only
-        rows = []
-        for k in range(episodes):
-            obs, _ = rec.reset(seed=seed + k)
-            policy.reset()
-            done = False
-            while not done:
-                obs, _, term, trunc, _ = rec.step(policy.predict(obs, deterministic=True)[0])
-                done = term or trunc
-            rows.append({"seed": seed + k})
-    else:
-        from .wrappers import vibration_term
-
-        rows, eps = evaluate(policy, rec, episodes=episodes, seed=seed, keep=True)
-        rated = env.unwrapped.preset.brake.rated_torque
-        for r, ep in zip(rows, eps):
-            tau_r = ep.data["tau_brake"] + ep.data["tau_motor"]
-            prev = np.concatenate(([0.0], tau_r[:-1]))
-            r["vibration"] = float(sum(vibration_term(a, b, rated) for a, b in zip(tau_r, prev)))
-    for r, ret in zip(rows, list(rec.return_queue)[-episodes:]):
-        r["return"] = float(ret)
-    return rows
-
-
-def mean_rows(rows: list[dict]) -> dict[str, float]:
-    """Mean of each numeric column over the finite values (NaN when none is finite)."""
-    keys: list[str] = []
-    for r in rows:
-        keys += [k for k in r if k not in keys and k != "seed" and not isinstance(r[k], str)]
-    out = {}
-    for k in keys:
-        vals = [float(r[k]) for r in rows if _is_number(r.get(k))]
-        out[k] = float(np.mean(vals)) if vals else float("nan")
-    return out
-
-
-def _is_number(v) -> bool:
-    return isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool) \
-        and math.isfinite(float(v))
+from .atomic import atomic_save_model, atomic_save_replay, atomic_write_json, atomic_write_text
+from .config import ON_POLICY, AgentConfig
+from .factories import env_contract, eval_env_kwargs, make_bare_env
+from .loading import agent_factory
+from .scoring import domain_score, evaluate_agent, mean_rows
+from .wrappers import AgentPolicy
 
 
 # ------------------------------------------------------------------------------- callbacks
@@ -127,8 +73,6 @@ class CheckpointCallback(_Periodic):
         self.keep = cfg.train.keep_checkpoints
 
     def fire(self) -> None:
-        from .train import atomic_save_model, atomic_save_replay, atomic_write_json
-
         d = self.run_dir / "checkpoints"
         d.mkdir(parents=True, exist_ok=True)
         n = int(self.num_timesteps)
@@ -155,9 +99,6 @@ class DomainEvalCallback(_Periodic):
         self.env = None
 
     def _evaluate(self, model) -> dict[str, float]:
-        from .train import env_contract, eval_env_kwargs, make_bare_env
-        from .wrappers import AgentPolicy
-
         if self.env is None:
             self.env = make_bare_env(self.cfg.env.id, eval_env_kwargs(self.cfg))
         fields, preset = env_contract(self.env)
@@ -166,8 +107,6 @@ class DomainEvalCallback(_Periodic):
         return mean_rows(rows)
 
     def fire(self, model=None) -> None:
-        from .train import atomic_save_model, atomic_write_json
-
         model = model or self.model
         m = self._evaluate(model)
         score = domain_score(m, self.cfg.wrappers.vibration_penalty)
@@ -190,8 +129,6 @@ class DomainEvalCallback(_Periodic):
             self.fire(model)
 
     def _append_csv(self, row: dict) -> None:
-        from .train import atomic_write_text
-
         self.state["last_eval_timesteps"] = row["timesteps"]
         path = self.run_dir / "evaluations.csv"
         rows = []
@@ -218,12 +155,25 @@ class ZWidthCallback(_Periodic):
         self.cfg = cfg
 
     def fire(self) -> None:
-        from .train import zwidth_probe
-
         res = zwidth_probe(self.model, self.cfg, self.run_dir)
         for k, v in res.items():
             self.model.logger.record(f"zwidth/{k}", v)
         self.model.logger.dump(int(self.num_timesteps))
+
+
+def zwidth_probe(model, cfg: AgentConfig, run_dir: Path) -> dict[str, float]:
+    """Z-width of the current model on the small grid ``eval.zwidth_stiffness`` x
+    ``eval.zwidth_damping`` (both stability tests, in this process) with
+    :mod:`hapticgym.envs.zwidth`; returns max stable K at B = 0 and the stable share."""
+    preset = cfg.env.kwargs.get("preset", "rossa_loadcell")
+    tmp = Path(run_dir) / "zwidth_probe_model.zip"
+    atomic_save_model(model, tmp)
+    jobs = Z.grid_jobs(str(tmp), preset, cfg.eval.zwidth_stiffness, cfg.eval.zwidth_damping,
+                       factory=agent_factory)
+    res = Z.run_jobs(jobs, max_workers=1)
+    smap = Z.stability_map(res)
+    return {"max_stable_k": float(Z.max_stable_k(smap, 0.0)),
+            "stable_share": float(np.mean(list(smap.values()))) if smap else float("nan")}
 
 
 class TrainInfoCallback(BaseCallback):

@@ -1,7 +1,7 @@
 """The ``hapticgym`` command line: one entry point, one module per subcommand.
 
 Each subcommand module in :data:`COMMANDS` defines ``add_parser(subparsers)`` and
-``run(args) -> int``. Bad input raises :class:`hapticgym.envs.validation.ConfigError` (or
+``run(args) -> int``. Bad input raises :class:`hapticgym.envs.errors.ConfigError` (or
 ``UsageError``): the CLI prints one line ``hapticgym <cmd>: error: ...`` and exits with code 2.
 Heavy imports (torch, SB3, matplotlib) happen inside ``run``.
 """
@@ -11,6 +11,8 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+
+from hapticgym.envs.errors import ConfigError, UsageError
 
 # subcommand name -> module (relative to hapticgym.agents)
 COMMANDS: dict[str, str] = {
@@ -23,10 +25,6 @@ COMMANDS: dict[str, str] = {
     "leaderboard": ".cmd_leaderboard",
     "cam-curve": ".cmd_cam_curve",
 }
-
-
-class UsageError(ValueError):
-    """Bad command-line input (reported as one line, exit code 2)."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -46,8 +44,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from hapticgym.envs.validation import ConfigError
-
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "_run", None):

@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import argparse
 
+from hapticgym.envs.errors import UsageError
+from hapticgym.envs.presets import load_preset
+
 
 def _names(text: str | None):
     if text is None:
@@ -44,12 +47,10 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
+    # the workflow's fits import scipy.optimize (~0.3 s): only when calibrating
     from hapticgym.calibration import report
     from hapticgym.calibration.data import load_csv
     from hapticgym.calibration.workflow import Calibration
-    from hapticgym.envs.presets import load_preset
-
-    from .cli import UsageError
 
     if args.workers < 1:
         raise UsageError(f"--workers: must be >= 1, got {args.workers}")

@@ -14,6 +14,12 @@ import math
 from pathlib import Path
 
 import numpy as np
+from hapticgym.envs.cam_forearm import CamForearmEnv
+from hapticgym.envs.errors import UsageError
+from hapticgym.envs.trace import write_csv
+from hapticgym.envs.wrappers import servo_step_response
+
+from .atomic import atomic_write_text
 
 PAPER_POINTS = ((59.4, 11.57, "inner"), (60.1, 11.86, "outer"), (90.7, 32.37, "front"))
 
@@ -34,9 +40,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def compute(scale_mm=None, stiffness=None, step=1.0, duration=3.0) -> dict:
     """All numbers of the command (also used by the tests)."""
-    from hapticgym.envs.cam_forearm import CamForearmEnv
-    from hapticgym.envs.wrappers import servo_step_response
-
     cam = {}
     if scale_mm is not None:
         cam["scale_mm"] = scale_mm
@@ -70,9 +73,6 @@ def run(args) -> int:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from hapticgym.envs.trace import write_csv
-
-    from .cli import UsageError
 
     if args.scale_mm is not None and not 0 <= args.scale_mm <= 100:
         raise UsageError(f"--scale-mm: must be in [0, 100] mm/unit, got {args.scale_mm:g}")
@@ -128,9 +128,7 @@ def run(args) -> int:
                                                                 "90.7": 32.37},
                         "single_loop": "overshoot < 6.3 %, settling within 2 s",
                         "dual_loop": "settling within 0.5 s, negligible overshoot"}
-    tmp = out / "summary.json.tmp"
-    tmp.write_text(json.dumps(summary, indent=2))
-    tmp.replace(out / "summary.json")
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
 
     print(f"hapticgym cam-curve — ge_cam, scale {r['scale_mm_per_unit']:.4f} mm/unit, "
           f"k = {r['k_N_per_mm']:.3f} N/mm, base {r['base_mm']:.2f} mm, tip {r['tip_mm']:.2f} mm")

@@ -6,6 +6,10 @@ import argparse
 from pathlib import Path
 
 import numpy as np
+from hapticgym.envs.errors import UsageError
+from hapticgym.envs.interaction import make_interaction
+from hapticgym.envs.presets import load_preset
+from hapticgym.envs.trace import TraceRecorder, plot_trace, write_csv
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -22,12 +26,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from hapticgym.envs.interaction import make_interaction
-    from hapticgym.envs.presets import load_preset
-    from hapticgym.envs.trace import TraceRecorder, plot_trace, write_csv
-
-    from .cli import UsageError
-
     if not 0.0 <= args.ratio <= 1.0:
         raise UsageError(f"--ratio: must be in [0, 1], got {args.ratio:g}")
     if not args.stiffness > 0:

@@ -4,9 +4,20 @@ directory) on a registered env for N seeded episodes; prints a metrics table, wr
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import math
 from pathlib import Path
+
+import numpy as np
+import yaml
+from hapticgym.baselines import BASELINES, baseline_class, make_baseline
+from hapticgym.envs.errors import ConfigError, UsageError
+from hapticgym.envs.evaluation import METRICS, SCALE, evaluate, make_env, summarize
+from hapticgym.envs.trace import write_csv
+
+from .atomic import atomic_write_text
+from .loading import load_agent
 
 SB3_ALGOS = ("PPO", "SAC", "TD3", "A2C", "DDPG", "TQC", "RecurrentPPO")
 
@@ -29,10 +40,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def parse_policy_spec(spec: str) -> tuple[str, dict]:
     """``name:key=value,key=value`` -> (name, params) with YAML-typed values."""
-    import yaml
-
-    from .cli import UsageError
-
     name, _, rest = spec.partition(":")
     params = {}
     for item in filter(None, rest.split(",")):
@@ -49,10 +56,6 @@ def parse_policy_spec(spec: str) -> tuple[str, dict]:
 def _load_sb3_zip(path: Path):
     """A bare SB3 .zip (no run directory): the algorithm from a sidecar JSON (``algo``) next to
     it, else the first SB3/sb3-contrib class that loads it."""
-    import importlib
-
-    from hapticgym.envs.validation import ConfigError
-
     side = [path.with_suffix(".json"), path.parent / "run.json"]
     algo = None
     for s in side:
@@ -81,9 +84,6 @@ def _load_sb3_zip(path: Path):
 def load_policy(spec: str, env):
     """A policy for ``env``: a baseline ``NAME[:k=v,...]``, a training run directory, or an SB3
     .zip (SB3 imported lazily)."""
-    from hapticgym.baselines import BASELINES, make_baseline
-    from hapticgym.envs.validation import ConfigError
-
     name, params = parse_policy_spec(spec)
     if name in BASELINES:
         return make_baseline(name, env, **params)
@@ -96,7 +96,6 @@ def load_policy(spec: str, env):
         torch.set_num_threads(1)
         run_dir = path if path.is_dir() else path.parent
         if (run_dir / "config.yaml").exists():
-            from .train import load_agent
             return load_agent(path, env)
         if path.suffix == ".zip" and path.exists():
             return _load_sb3_zip(path)
@@ -106,10 +105,6 @@ def load_policy(spec: str, env):
 
 
 def parse_kwargs(text: str | None) -> dict:
-    import yaml
-
-    from .cli import UsageError
-
     if not text:
         return {}
     try:
@@ -122,22 +117,13 @@ def parse_kwargs(text: str | None) -> dict:
 
 
 def fmt(key: str, v: float) -> str:
-    from hapticgym.envs.evaluation import SCALE
-
     if v is None or (isinstance(v, float) and math.isnan(v)):
         return "—"
     return f"{v * SCALE.get(key, 1.0):.4g}"
 
 
 def run(args) -> int:
-    import numpy as np
-    from hapticgym.envs.evaluation import METRICS, evaluate, make_env, summarize
-    from hapticgym.envs.trace import write_csv
-
-    from .cli import UsageError
-
     if args.list:
-        from hapticgym.baselines import BASELINES, baseline_class
         for n in BASELINES:
             c = baseline_class(n)
             print(f"{n:<24} {c.paper:<34} needs: {', '.join(c.requires) or '-'}")
@@ -150,7 +136,6 @@ def run(args) -> int:
     try:
         env = make_env(args.env, **kwargs)
     except Exception as exc:
-        from hapticgym.envs.validation import ConfigError
         if isinstance(exc, ConfigError):
             raise
         raise UsageError(f"--env {args.env}: {str(exc).splitlines()[0]}") from None
@@ -165,11 +150,9 @@ def run(args) -> int:
     keys = sorted({k for r in rows for k in r})
     write_csv(out / "episodes.csv", {k: np.array([r.get(k, np.nan) for r in rows], dtype=float)
                                      for k in keys})
-    tmp = out / "summary.json.tmp"
-    tmp.write_text(json.dumps({"policy": args.policy, "env": args.env, "env_kwargs": kwargs,
-                               "episodes": args.episodes, "seed": args.seed,
-                               "summary": summary}, indent=2, default=float))
-    tmp.replace(out / "summary.json")
+    atomic_write_text(out / "summary.json", json.dumps(
+        {"policy": args.policy, "env": args.env, "env_kwargs": kwargs, "episodes": args.episodes,
+         "seed": args.seed, "summary": summary}, indent=2, default=float))
     print(f"hapticgym evaluate — policy {args.policy} on {args.env}, {args.episodes} episodes "
           f"from seed {args.seed}")
     print(f"{'metric':<22}{'unit':>8}{'mean':>12}{'std':>12}")

@@ -10,6 +10,14 @@ calibrate``. With ``--simulate`` the file also holds the simulator's measurement
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
+
+import numpy as np
+from hapticgym.calibration.data import Recording, write_csv
+from hapticgym.calibration.excitation import brake_excitation, simulate_brake_measurement
+from hapticgym.envs.effects import check_effects
+from hapticgym.envs.errors import UsageError
+from hapticgym.envs.presets import load_preset
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -33,16 +41,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from pathlib import Path
-
-    import numpy as np
-    from hapticgym.calibration.data import Recording, write_csv
-    from hapticgym.calibration.excitation import brake_excitation, simulate_brake_measurement
-    from hapticgym.envs.effects import check_effects
-    from hapticgym.envs.presets import load_preset
-
-    from .cli import UsageError
-
     if not 4.0 <= args.duration <= 3600.0:
         raise UsageError(f"--duration: must be in [4, 3600] s, got {args.duration:g}")
     if not 0.0 < args.max_speed <= 1e4:

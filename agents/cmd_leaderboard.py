@@ -6,10 +6,33 @@ best in bold, ``—`` where a partitioner cannot run), CSV and PNG plots."""
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import json
 import math
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from importlib import resources
 from pathlib import Path
+
+import numpy as np
+from hapticgym.baselines import BASELINES, supports
+from hapticgym.envs.errors import ConfigError, UsageError
+from hapticgym.envs.evaluation import (
+    METRICS,
+    SCALE,
+    chirp_band,
+    episode_metrics,
+    make_env,
+    run_episode,
+)
+from hapticgym.envs.presets import PRESET_NAMES, load_preset, load_yaml
+from tqdm import tqdm
+
+from .atomic import atomic_write, atomic_write_text
+from .cmd_evaluate import fmt, load_policy
+from .factories import eval_env_kwargs, make_bare_env
+from .rundir import load_run_config
 
 # leaderboard columns: metric -> (header, source scenarios)
 COLUMNS = ("rendering_error", "stiction_impulse", "release_delay", "stuck", "chatter_rate",
@@ -55,11 +78,6 @@ class ScenarioSet:
 
 def load_scenarios(name_or_path: str, quick: bool) -> ScenarioSet:
     """Read and check a scenario set (``configs/scenarios/NAME.yaml`` or a path)."""
-    from importlib import resources
-
-    from hapticgym.envs.presets import PRESET_NAMES, load_yaml
-    from hapticgym.envs.validation import ConfigError
-
     p = Path(name_or_path)
     if p.suffix not in (".yaml", ".yml"):
         p = Path(str(resources.files("hapticgym.configs") / "scenarios")) / f"{name_or_path}.yaml"
@@ -121,8 +139,6 @@ class BoardJob:
 
 
 def scenario_env_kwargs(job: BoardJob) -> dict:
-    from hapticgym.envs.presets import load_preset
-
     kw = dict(job.env_kwargs)
     sc = job.scenario
     kw.pop("stiffness_range", None) if sc.virtual.get("kind") not in ("wall", "spring") else None
@@ -136,10 +152,6 @@ def scenario_env_kwargs(job: BoardJob) -> dict:
 
 def run_board_job(job: BoardJob) -> dict:
     """Metrics rows of one job, plus the first wall episode's trace (for the release plot)."""
-    from hapticgym.envs.evaluation import chirp_band, episode_metrics, make_env, run_episode
-
-    from .cmd_evaluate import load_policy
-
     env = make_env(**scenario_env_kwargs(job))
     spec = job.partitioner.split(":", 1)[1] if job.partitioner.startswith("agent:") \
         else job.partitioner
@@ -163,8 +175,6 @@ def run_board_job(job: BoardJob) -> dict:
 # ---------------------------------------------------------------------------------- tables
 def aggregate(results: list[dict]) -> dict[tuple[str, str], dict[str, float]]:
     """(partitioner, preset) -> metric means over every episode that has the metric."""
-    import numpy as np
-
     acc: dict[tuple[str, str], dict[str, list]] = {}
     for r in results:
         d = acc.setdefault((r["partitioner"], r["preset"]), {})
@@ -192,10 +202,6 @@ def best_of(values: dict[str, float], better: str) -> set[str]:
 
 def markdown(board, partitioners, presets, sset: ScenarioSet, quick: bool,
              supported: dict) -> str:
-    from hapticgym.envs.evaluation import METRICS, SCALE
-
-    from .cmd_evaluate import fmt
-
     cols = [c for c in COLUMNS if any(c in board.get((p, pr), {}) for p in partitioners
                                       for pr in presets)]
     lines = [f"# hapticgym leaderboard ({sset.name}{', quick' if quick else ''})", "",
@@ -233,32 +239,27 @@ def markdown(board, partitioners, presets, sset: ScenarioSet, quick: bool,
 
 
 def write_csv(path: Path, results: list[dict]) -> None:
-    import csv
-
+    """One row per episode: partitioner, preset, scenario, then every metric."""
     keys = []
     for r in results:
         for row in r["rows"]:
             keys.extend(k for k in row if k not in keys)
-    tmp = path.with_suffix(".csv.tmp")
-    with open(tmp, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["partitioner", "preset", "scenario"] + keys)
-        for r in results:
-            for row in r["rows"]:
-                w.writerow([r["partitioner"], r["preset"], r["scenario"]]
-                           + [("" if row.get(k) is None else f"{row.get(k):.6g}") for k in keys])
-    tmp.replace(path)
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(["partitioner", "preset", "scenario"] + keys)
+    for r in results:
+        for row in r["rows"]:
+            w.writerow([r["partitioner"], r["preset"], r["scenario"]]
+                       + [("" if row.get(k) is None else f"{row.get(k):.6g}") for k in keys])
+    atomic_write_text(path, buf.getvalue())
 
 
 # ----------------------------------------------------------------------------------- plots
 def _save(fig, path: Path) -> None:
     import matplotlib.pyplot as plt
 
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=100)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=100, format="png"))
     plt.close(fig)
-    tmp.replace(path)
 
 
 def plot_bars(path: Path, board, partitioners, presets, supported) -> None:
@@ -266,8 +267,6 @@ def plot_bars(path: Path, board, partitioners, presets, supported) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
-    from hapticgym.envs.evaluation import METRICS, SCALE
 
     cols = [c for c in COLUMNS if any(np.isfinite(board.get((p, pr), {}).get(c, np.nan))
                                       for p in partitioners for pr in presets)]
@@ -298,7 +297,6 @@ def plot_release(path: Path, results: list[dict], preset: str) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
 
     tr = [(r["partitioner"], r["trace"]) for r in results
           if r["preset"] == preset and r["trace"] is not None]
@@ -331,10 +329,6 @@ def plot_release(path: Path, results: list[dict], preset: str) -> None:
 # ------------------------------------------------------------------------------------- run
 def _agent_info(run_dir: str) -> tuple[str, str, dict]:
     """(label, preset, env kwargs) of a training run directory."""
-    from hapticgym.envs.validation import ConfigError
-
-    from .train import eval_env_kwargs, load_run_config, make_bare_env
-
     d = Path(run_dir)
     if not (d / "best_model.zip").exists():
         raise ConfigError(f"{d}: no best_model.zip (not a finished training run directory)")
@@ -352,11 +346,6 @@ def _agent_info(run_dir: str) -> tuple[str, str, dict]:
 
 
 def run(args) -> int:
-    from hapticgym.baselines import BASELINES, supports
-    from hapticgym.envs.presets import load_preset
-
-    from .cli import UsageError
-
     if args.workers < 1:
         raise UsageError(f"--workers: must be >= 1, got {args.workers}")
     sset = load_scenarios(args.scenarios, args.quick)
@@ -388,8 +377,6 @@ def run(args) -> int:
             if apreset == pr:
                 jobs += [BoardJob(label, pr, sc, sset.seeds, tuple(sorted(kw.items())))
                          for sc in sset.scenarios]
-    from tqdm import tqdm
-
     results: list[dict] = []
     with tqdm(total=len(jobs), desc="leaderboard", unit="job") as bar:
         if args.workers == 1:
@@ -397,7 +384,6 @@ def run(args) -> int:
                 results.append(run_board_job(j))
                 bar.update(1)
         else:
-            from concurrent.futures import ProcessPoolExecutor
             with ProcessPoolExecutor(max_workers=args.workers) as ex:
                 for r in ex.map(run_board_job, jobs):
                     results.append(r)
@@ -406,14 +392,11 @@ def run(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     md = markdown(board, partitioners, presets, sset, args.quick, supported)
-    tmp = out / "leaderboard.md.tmp"
-    tmp.write_text(md)
-    tmp.replace(out / "leaderboard.md")
+    atomic_write_text(out / "leaderboard.md", md)
     write_csv(out / "leaderboard.csv", results)
     summary = {f"{p}|{pr}": board.get((p, pr)) for p in partitioners for pr in presets
                if supported.get((p, pr))}
-    (out / "leaderboard.json.tmp").write_text(json.dumps(summary, indent=1, default=float))
-    (out / "leaderboard.json.tmp").replace(out / "leaderboard.json")
+    atomic_write_text(out / "leaderboard.json", json.dumps(summary, indent=1, default=float))
     plot_bars(out / "leaderboard_bars.png", board, partitioners, presets, supported)
     for pr in presets:
         plot_release(out / f"leaderboard_release_{pr}.png", results, pr)

@@ -14,7 +14,17 @@ from its last checkpoint (the config is read back from ``RUN_DIR/config.yaml``).
 from __future__ import annotations
 
 import argparse
+import csv
+import dataclasses
+import io
 from pathlib import Path
+
+from hapticgym.envs.errors import UsageError
+
+from .atomic import atomic_write_text
+from .config import load_config
+from .heldout import HELDOUT_METRICS, heldout_table, score_heldout
+from .rundir import load_run_config, read_state
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -37,10 +47,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 
 def run(args) -> int:
-    from .cli import UsageError
-    from .config import load_config
-    from .train import load_run_config, read_state, train
-
     if args.score_heldout:
         return _score(args)
     if args.total_timesteps is not None and args.total_timesteps < 1:
@@ -63,7 +69,6 @@ def run(args) -> int:
                                  "to start it again")
             cfg = load_config(args.config)
         if overrides:
-            import dataclasses
             cfg = dataclasses.replace(cfg, train=dataclasses.replace(
                 cfg.train, **{k.split(".")[1]: v for k, v in overrides.items()}))
     else:
@@ -74,6 +79,8 @@ def run(args) -> int:
         if (run_dir / "state.json").exists():
             raise UsageError(f"--run-dir: {run_dir} already holds a run; use --resume or "
                              "another --run-dir")
+    from .train import train  # SB3 and torch: only when training
+
     state = train(cfg, run_dir, resume=args.resume,
                   progress_bar=False if args.no_progress else None)
     print(f"hapticgym train: {cfg.algo} on {cfg.env.id}: {state['num_timesteps']} steps; "
@@ -85,18 +92,6 @@ def run(args) -> int:
 
 
 def _score(args) -> int:
-    import csv
-    import io
-
-    from .cli import UsageError
-    from .train import (
-        HELDOUT_METRICS,
-        atomic_write_text,
-        heldout_table,
-        load_run_config,
-        score_heldout,
-    )
-
     if args.episodes is not None and args.episodes < 1:
         raise UsageError(f"--episodes: must be >= 1, got {args.episodes}")
     runs = [Path(r) for r in args.score_heldout]

@@ -5,8 +5,29 @@ Colgate-Schenkel passivity line b > K T/2 + |B| of the active-only device)."""
 from __future__ import annotations
 
 import argparse
+import csv
+import io
 import json
 from pathlib import Path
+
+import numpy as np
+from hapticgym.baselines import baseline_class, make_baseline
+from hapticgym.envs.errors import UsageError
+from hapticgym.envs.hybrid import default_stiffness_range
+from hapticgym.envs.presets import load_preset
+from hapticgym.envs.zwidth import (
+    TESTS,
+    colgate_bound,
+    grid_jobs,
+    max_stable_k,
+    quantization_bound,
+    run_jobs,
+    stability_map,
+)
+from tqdm import tqdm
+
+from .atomic import atomic_write, atomic_write_text
+from .cmd_evaluate import parse_policy_spec
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
@@ -36,9 +57,6 @@ def add_parser(sub) -> argparse.ArgumentParser:
 
 def k_grid(preset, k_min: float | None, k_max: float | None, nk: int):
     """Log-spaced K grid [N·m/rad] from limits in N/mm at the moment arm."""
-    import numpy as np
-    from hapticgym.envs.hybrid import default_stiffness_range
-
     r2 = preset.moment_arm ** 2
     ref = default_stiffness_range(preset)[1]
     lo = k_min * 1e3 * r2 if k_min is not None else ref / 10.0
@@ -55,10 +73,6 @@ def sweep(policy: str, params: dict, preset_name: str, ks, bs, tests, seed: int,
           workers: int | None, desc: str, cache: Path | None = None) -> list[dict]:
     """Run the grid; with ``cache`` (a JSON-lines file) finished tests are appended as they
     complete and reused by a rerun (resume after an interruption)."""
-    from hapticgym.baselines import make_baseline
-    from hapticgym.envs.zwidth import grid_jobs, run_jobs
-    from tqdm import tqdm
-
     jobs = grid_jobs(policy, preset_name, ks, bs, tests, seed=seed, params=params,
                      factory=make_baseline, hold_time=hold)
     done: dict[str, dict] = {}
@@ -89,8 +103,6 @@ def plot_map(path: Path, preset, results_map: dict, ks, bs, title: str,
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    import numpy as np
-    from hapticgym.envs.zwidth import colgate_bound
 
     r2 = preset.moment_arm ** 2
     fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -116,30 +128,11 @@ def plot_map(path: Path, preset, results_map: dict, ks, bs, title: str,
     ax.legend(loc="best", fontsize=7)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
+    atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format="png"))
     plt.close(fig)
-    tmp.replace(path)
 
 
 def run(args) -> int:
-    import csv
-
-    import numpy as np
-    from hapticgym.baselines import baseline_class
-    from hapticgym.envs.presets import load_preset
-    from hapticgym.envs.zwidth import (
-        TESTS,
-        colgate_bound,
-        max_stable_k,
-        quantization_bound,
-        stability_map,
-    )
-
-    from .cli import UsageError
-    from .cmd_evaluate import parse_policy_spec
-
     name, params = parse_policy_spec(args.policy)
     cls = baseline_class(name)
     preset = load_preset(args.preset)
@@ -182,16 +175,15 @@ def run(args) -> int:
     elif name == "motor_only":
         active = kmax
     r2 = preset.moment_arm ** 2
-    tmp = out / "map.csv.tmp"
-    with open(tmp, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(["K_N_m_per_rad", "K_N_per_mm", "B_N_m_s_per_rad", "test", "stable",
-                    "amplitude_rad", "threshold_rad", "reason"])
-        for r in results:
-            w.writerow([f"{r['K']:.6g}", f"{r['K'] / r2 / 1e3:.6g}", f"{r['B']:.6g}", r["test"],
-                        int(r["stable"]), f"{r['amplitude']:.4g}", f"{r.get('threshold', 0):.4g}",
-                        r.get("reason", "")])
-    tmp.replace(out / "map.csv")
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(["K_N_m_per_rad", "K_N_per_mm", "B_N_m_s_per_rad", "test", "stable",
+                "amplitude_rad", "threshold_rad", "reason"])
+    for r in results:
+        w.writerow([f"{r['K']:.6g}", f"{r['K'] / r2 / 1e3:.6g}", f"{r['B']:.6g}", r["test"],
+                    int(r["stable"]), f"{r['amplitude']:.4g}", f"{r.get('threshold', 0):.4g}",
+                    r.get("reason", "")])
+    atomic_write_text(out / "map.csv", buf.getvalue())
     summary = {"policy": args.policy, "preset": preset.name, "tests": tests,
                "max_stable_K_B0_N_m_per_rad": kmax, "max_stable_K_B0_N_per_mm": kmax / r2 / 1e3,
                "active_only_max_K_N_per_mm": (active / r2 / 1e3) if active else None,
@@ -199,8 +191,7 @@ def run(args) -> int:
                "stable_points": int(sum(smap.values())), "grid_points": len(smap),
                "colgate_bound_B0_N_per_mm": colgate_bound(preset, 0.0) / r2 / 1e3,
                "quantization_bound_N_per_mm": quantization_bound(preset) / r2 / 1e3}
-    (out / "summary.json.tmp").write_text(json.dumps(summary, indent=2))
-    (out / "summary.json.tmp").replace(out / "summary.json")
+    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
     plot_map(out / "map.png", preset, smap, ks, bs,
              f"{name} on {preset.name}: max stable K(B=0) = {kmax / r2 / 1e3:.3g} N/mm", active)
     print(f"hapticgym zwidth — {name} on {preset.name}, {len(ks)} K x {len(bs)} B x "

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from hapticgym.envs.presets import load_yaml
 from hapticgym.envs.validation import ConfigError, as_mapping, build, param
 
 ALGOS = ("ppo", "sac", "td3", "tqc", "recurrent_ppo")
@@ -301,8 +302,6 @@ def config_from_mapping(data: Mapping[str, Any], where: str) -> AgentConfig:
 
 def load_config(path: str | Path, overrides: Mapping[str, Any] | None = None) -> AgentConfig:
     """Load and validate an agent YAML file; ``overrides`` maps 'section.key' to a value."""
-    from hapticgym.envs.presets import load_yaml
-
     path = Path(path)
     if not path.exists():
         raise ConfigError(f"{path}: no such agent config")

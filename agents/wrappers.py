@@ -25,6 +25,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from hapticgym.baselines import baseline_class
+from hapticgym.envs.spaces import commands_to_action
 from hapticgym.envs.validation import ConfigError
 
 OMEGA_SCALE = 10.0  # rad/s, ASSUMPTION: handle speeds in the press/release protocol are O(1-10)
@@ -46,8 +48,6 @@ class Partition:
     """Agent action -> env action for the brake-fraction parameterization."""
 
     def __init__(self, fields: tuple[str, ...], preset, params):
-        from hapticgym.envs.spaces import commands_to_action
-
         if preset.motor.drive != "current":
             raise ConfigError("wrappers: action: brake_fraction needs a current-driven motor "
                               f"(preset {preset.name} drives it by voltage)")
@@ -87,8 +87,6 @@ class BaselineResidual:
     the agent's action, clipped to [-1, 1]. A zero agent action is the baseline itself."""
 
     def __init__(self, fields: tuple[str, ...], preset, params):
-        from hapticgym.baselines import baseline_class
-
         self.base = baseline_class(params.baseline)(preset, fields)
         self.scale = params.residual_scale
 

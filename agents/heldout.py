@@ -1,0 +1,87 @@
+"""Held-out scoring of trained runs against the baselines: the ``heldout`` section of the first
+run's config (env kwargs, episodes, seed) and the max stable K at B = 0, into a Markdown table."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from hapticgym.baselines import BASELINES, make_baseline, supports
+from hapticgym.envs import zwidth as Z
+from hapticgym.envs.evaluation import SCALE, summarize
+
+from .factories import env_contract, make_bare_env
+from .loading import agent_factory, load_agent
+from .rundir import load_run_config
+from .scoring import evaluate_agent
+
+HELDOUT_METRICS = ("return", "rendering_error", "stiction_impulse", "stiction_peak",
+                   "release_delay", "stuck", "chatter_rate", "hf_share", "vibration", "energy",
+                   "unstable", "max_stable_k")
+ZWIDTH_GRID = (5.0, 10.0, 20.0, 40.0, 80.0, 160.0, 320.0)  # N·m/rad, log-spaced, B = 0
+
+
+def score_heldout(run_dirs: list[Path], episodes: int | None = None,
+                  zwidth_grid: tuple[float, ...] = ZWIDTH_GRID, baselines: bool = True,
+                  progress=None) -> list[dict]:
+    """Score each run's ``best_model.zip`` and every applicable baseline on the FIRST run's
+    held-out set (``heldout`` section: env kwargs over ``env.kwargs``, seeds from
+    ``heldout.seed``), plus max stable K at B = 0 on ``zwidth_grid`` with the preset's
+    Z-width protocol (:mod:`hapticgym.envs.zwidth`). One row per policy (episode means)."""
+    run_dirs = [Path(r) for r in run_dirs]
+    cfg = load_run_config(run_dirs[0])
+    kwargs = {**cfg.env.kwargs, **cfg.heldout.env_kwargs}
+    n = episodes or cfg.heldout.episodes
+    env = make_bare_env(cfg.env.id, kwargs)
+    _, preset = env_contract(env)
+    sensors = kwargs.get("sensors", "device")
+    names = [b for b in BASELINES if supports(b, preset, sensors)] if baselines else []
+    rows = []
+    entries = [(b, None) for b in names] + [(None, r) for r in run_dirs]
+    for b, r in entries:
+        if b is not None:
+            policy = make_baseline(b, env)
+            label, zname, factory = b, b, make_baseline
+        else:
+            policy = load_agent(r / "best_model.zip", env)
+            label, zname, factory = f"agent:{r.name}", str(r / "best_model.zip"), agent_factory
+        ep_rows = evaluate_agent(policy, env, n, cfg.heldout.seed)
+        row = {"policy": label, **summarize(ep_rows)}
+        if zwidth_grid:
+            # the Z-width env has the device's sensors; a sensor-light agent reads only its own
+            jobs = Z.grid_jobs(zname, preset.name, zwidth_grid, (0.0,), factory=factory)
+            smap = Z.stability_map(Z.run_jobs(jobs, max_workers=1))
+            row["max_stable_k"] = Z.max_stable_k(smap, 0.0)
+        rows.append(row)
+        if progress:
+            progress(label, row)
+    env.close()
+    return rows
+
+
+def heldout_table(rows: list[dict]) -> str:
+    """Markdown table, best value per column in bold (higher is better for return and
+    max_stable_k, lower otherwise)."""
+    cols = [c for c in HELDOUT_METRICS if any(c in r for r in rows)]
+    units = {"stiction_impulse": "mN·m·s", "stiction_peak": "mN·m", "release_delay": "ms",
+             "hf_share": "%", "energy": "J", "max_stable_k": "N·m/rad"}
+    best = {}
+    for c in cols:
+        vals = [r.get(c, float("nan")) for r in rows]
+        fin = [v for v in vals if not np.isnan(v)]
+        if fin:
+            best[c] = max(fin) if c in ("return", "max_stable_k") else min(fin)
+    head = "| policy | " + " | ".join(c + (f" [{units[c]}]" if c in units else "")
+                                      for c in cols) + " |"
+    lines = [head, "|" + "---|" * (len(cols) + 1)]
+    for r in rows:
+        cells = []
+        for c in cols:
+            v = r.get(c, float("nan"))
+            if np.isnan(v):
+                cells.append("—")
+                continue
+            s = f"{v * SCALE.get(c, 1.0):.4g}"
+            cells.append(f"**{s}**" if v == best.get(c) else s)
+        lines.append(f"| {r['policy']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
