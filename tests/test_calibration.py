@@ -11,12 +11,12 @@ and three pairs, and check the >= 90 % rates of the issue (the published matrix 
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from fullrun import FULL
 from hapticgym.agents.cli import main as cli_main
 from hapticgym.calibration.confusion import correct, run_case
 from hapticgym.calibration.data import COLUMNS, from_arrays, load_csv, write_csv
@@ -26,7 +26,6 @@ from hapticgym.envs.device.brake import Brake, BrakeParams
 from hapticgym.envs.presets import load_preset
 from hapticgym.envs.validation import ConfigError
 
-FULL = bool(os.environ.get("HAPTICGYM_FULL"))
 SHORT = 8.0  # s of recording in the default proof
 
 

@@ -4,18 +4,16 @@ beyond the Dahl strain bound, and the reward is minus the weighted sum of the in
 
 from __future__ import annotations
 
-import os
-
 import gymnasium as gym
 import hapticgym.envs  # noqa: F401
 import numpy as np
 import pytest
+from fullrun import FULL
 from hapticgym.envs.metrics import REWARD_TERMS
 from hapticgym.envs.registration import ENVS
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-FULL = bool(os.environ.get("HAPTICGYM_FULL"))
 WEIGHTS = {"rendering": 1.5, "stiction": 0.7, "chatter": 2.0, "energy": 0.3}
 
 # an action held for a few ticks (partitioners hold commands; held pushes reach the walls)

@@ -5,10 +5,10 @@ them. Short versions run by default; ``HAPTICGYM_FULL=1`` runs finer grids and m
 """
 
 import itertools
-import os
 
 import numpy as np
 import pytest
+from fullrun import FULL
 from hapticgym.baselines import make_baseline
 from hapticgym.baselines.loadcell_deltaF import DeltaFDetector
 from hapticgym.envs.device.device import HybridDevice
@@ -16,7 +16,6 @@ from hapticgym.envs.evaluation import episode_metrics, evaluate, make_env, run_e
 from hapticgym.envs.presets import load_preset
 from hapticgym.envs.zwidth import grid_jobs, max_stable_k, run_jobs, stability_map
 
-FULL = bool(os.environ.get("HAPTICGYM_FULL"))
 DILLS = load_preset("dills_particle")
 R2 = DILLS.moment_arm ** 2
 USERS = list(range(1000, 1012 if FULL else 1006))

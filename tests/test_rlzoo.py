@@ -10,13 +10,11 @@ version runs with ``-n 1000`` (PPO still collects one full 2048-step rollout and
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 
 import pytest
-
-FULL = bool(os.environ.get("HAPTICGYM_FULL"))
+from fullrun import FULL
 
 
 def _train(tmp_path, n: int) -> subprocess.CompletedProcess:

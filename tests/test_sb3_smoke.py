@@ -2,15 +2,13 @@
 
 from __future__ import annotations
 
-import os
-
 import gymnasium as gym
 import hapticgym.envs  # noqa: F401
 import numpy as np
 import pytest
+from fullrun import FULL
 from hapticgym.envs.registration import ENVS
 
-FULL = bool(os.environ.get("HAPTICGYM_FULL"))
 STEPS = 10_000 if FULL else 2_000
 NET = {"net_arch": [32, 32]}  # small nets: this checks the plumbing, not learning
 
