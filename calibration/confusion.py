@@ -27,11 +27,14 @@ import json
 import math
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 from hapticgym.envs.presets import DevicePreset, load_preset
+from tqdm import tqdm
 
+from .draws import log_uniform
 from .excitation import simulate_brake_measurement, simulate_device_measurement
 from .workflow import LIBRARY, UNOBSERVABLE, Calibration
 
@@ -39,10 +42,9 @@ BRAKE_BASE = ("torque_saturation", "sensor_lowpass")
 DEVICE_BASE = ("torque_saturation",)
 PAIRS = (("coulomb_drag", "dahl_hysteresis"), ("electrical_lag", "sensor_offset"),
          ("viscous_damping", "backlash"), ("magnetic_hysteresis", "transport_delay"))
-
-
-def _lu(rng, lo, hi):
-    return float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+# Case seed = seed * SEED_STRIDE + the character-code sum of the hidden names: a prime (the
+# 1000th) above any hidden set's sum (< 4000), so successive seeds never share a case seed.
+SEED_STRIDE = 7919
 
 
 def case_values(preset: DevicePreset, hidden, rng: np.random.Generator, rig: str) -> dict:
@@ -52,7 +54,7 @@ def case_values(preset: DevicePreset, hidden, rng: np.random.Generator, rig: str
     cpr = preset.sensors.counts_per_rev
     q = 2 * math.pi / cpr
     v = {"brake.rated_torque": T, "brake.qs_a1": shape[0], "brake.qs_a2": shape[1],
-         "sensors.torque_sensor_bandwidth": _lu(rng, 80.0, 300.0),
+         "sensors.torque_sensor_bandwidth": log_uniform(rng, 80.0, 300.0),
          "brake.coil_time_constant": 0.0, "brake.drag_torque": 0.0,
          "mechanics.viscous_damping": 0.0, "brake.backlash": 0.0, "brake.transport_delay": 0.0,
          "sensors.torque_sensor_offset": 0.0, "brake.magnetic_hysteresis_width": 0.0,
@@ -65,10 +67,10 @@ def case_values(preset: DevicePreset, hidden, rng: np.random.Generator, rig: str
         elif h == "viscous_damping":
             v["mechanics.viscous_damping"] = T / 15.0 * rng.uniform(0.08, 0.2)
         elif h == "dahl_hysteresis":
-            v["brake.dahl_stiffness"] = T / _lu(rng, 0.004, 0.015)
+            v["brake.dahl_stiffness"] = T / log_uniform(rng, 0.004, 0.015)
             extra["dahl_alpha"] = float(rng.uniform(0.6, 1.6))
         elif h == "electrical_lag":
-            v["brake.coil_time_constant"] = _lu(rng, 0.01, 0.08)
+            v["brake.coil_time_constant"] = log_uniform(rng, 0.01, 0.08)
             # an eddy-current flux lag behind the coil in half of the cases (ASSUMPTION: up
             # to 0.8 of the coil's time constant; the fit's shape reaches 1)
             v["brake.eddy_ratio"] = float(rng.uniform(0.2, 0.8)) if rng.random() < 0.5 else 0.0
@@ -89,7 +91,7 @@ def case_values(preset: DevicePreset, hidden, rng: np.random.Generator, rig: str
 
 def make_case(rig: str, hidden, seed: int, duration: float, preset_name: str | None = None):
     """(recording, generator preset, base effects, true values) of one simulated case."""
-    rng = np.random.default_rng(seed * 7919 + sum(map(ord, "|".join(hidden))))
+    rng = np.random.default_rng(seed * SEED_STRIDE + sum(map(ord, "|".join(hidden))))
     name = preset_name or ("rossa_loadcell" if seed % 2 == 0 else "dills_particle")
     preset = load_preset(name)
     # ASSUMPTION: the rig logs at 1 kHz whatever the device's own control rate
@@ -179,10 +181,6 @@ def main(argv=None) -> int:
     ap.add_argument("--summarize-only", action="store_true",
                     help="no new cases: tabulate those in cases.csv")
     a = ap.parse_args(argv)
-    from concurrent.futures import ProcessPoolExecutor
-
-    from tqdm import tqdm
-
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "cases.csv"
