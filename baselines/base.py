@@ -17,6 +17,10 @@ from typing import Any
 import numpy as np
 from hapticgym.envs.spaces import commands_to_action, observation_fields
 
+# [rad] the encoder count a controller works with on an ideal encoder (counts_per_rev = 0):
+# a micro-radian, finer than any real encoder's count
+IDEAL_ENCODER_QUANTUM = 1e-6
+
 ALWAYS = ("theta", "omega", "tau_d")  # encoder, velocity estimate, virtual-environment torque
 
 

@@ -30,7 +30,7 @@ from collections import deque
 
 from hapticgym.envs.device.brake import Brake
 
-from .base import Partitioner, power
+from .base import IDEAL_ENCODER_QUANTUM, Partitioner, power
 
 
 class StiffnessLS:
@@ -99,8 +99,7 @@ class DillsModelBased(Partitioner):
         self.k_lo, self.k_hi = lo * 1e3 * r2, hi * 1e3 * r2  # N·m/rad
         self.model = Brake(preset.brake, preset.dt)  # the controller's internal brake model
         self.substeps = preset.substeps
-        q = 2 * 3.141592653589793 / preset.sensors.counts_per_rev \
-            if preset.sensors.counts_per_rev > 0 else 1e-6
+        q = preset.sensors.quantum or IDEAL_ENCODER_QUANTUM
         self.estimator = StiffnessLS(self.window, 2.0 * q)
         super().__init__(preset, obs_fields)
 

@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 from collections import deque
 
-from .base import Partitioner, power, sgn
+from .base import IDEAL_ENCODER_QUANTUM, Partitioner, power, sgn
 
 
 class DeltaFDetector:
@@ -105,8 +105,7 @@ class LoadCellDeltaF(Partitioner):
         # ASSUMPTION: "moves into the object again" = inward speed above one encoder count per
         # 10 control ticks (the filtered velocity estimate decays slowly but never exactly to 0
         # after a stop, so P > 0 alone would clear the latch at once).
-        q = (2 * math.pi / preset.sensors.counts_per_rev if preset.sensors.counts_per_rev > 0
-             else 1e-6)
+        q = preset.sensors.quantum or IDEAL_ENCODER_QUANTUM
         self.reengage_speed = q / (10.0 * preset.dt)
         super().__init__(preset, obs_fields)
         self.detector = DeltaFDetector(self.dt, self.t0, self.delta)

@@ -24,7 +24,6 @@ import argparse
 import csv
 import dataclasses
 import json
-import math
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -51,8 +50,7 @@ def case_values(preset: DevicePreset, hidden, rng: np.random.Generator, rig: str
     """Drawn parameter values of the generator (true model) for one case."""
     T = preset.brake.rated_torque * rng.uniform(0.8, 1.2)
     shape = [(1.0, 0.0, 0.0), (0.3, 1.2, -0.5), (0.6, 0.6, -0.2)][int(rng.integers(3))]
-    cpr = preset.sensors.counts_per_rev
-    q = 2 * math.pi / cpr
+    q = preset.sensors.quantum
     v = {"brake.rated_torque": T, "brake.qs_a1": shape[0], "brake.qs_a2": shape[1],
          "sensors.torque_sensor_bandwidth": log_uniform(rng, 80.0, 300.0),
          "brake.coil_time_constant": 0.0, "brake.drag_torque": 0.0,

@@ -131,8 +131,7 @@ def simulate_brake_measurement(preset: DevicePreset, effects, values: dict, dura
     omega = np.gradient(theta, dt)
     tau = simulate_brake_rig(p, theta.tolist(), omega.tolist(), i_cmd.tolist(), dt,
                              np.random.default_rng(seed), substeps=substeps)
-    cpr = preset.sensors.counts_per_rev
-    theta_m = quantize(theta, 2 * np.pi / cpr if cpr else 0.0)
+    theta_m = quantize(theta, preset.sensors.quantum)
     return from_arrays("brake", "<simulated>", t=t, theta=theta_m, brake_current_cmd=i_cmd,
                        tau_brake=quantize(tau, torque_lsb))
 
@@ -241,8 +240,7 @@ def simulate_device_measurement(preset: DevicePreset, effects, values: dict, dur
         x = min(i_cmd[kk] / rc, 1.0)
         dev.tick(brake.static_torque(x) if x > 0 else 0.0, motor_cmd[kk], external=u)
         theta[kk] = rot.angle
-    cpr = preset.sensors.counts_per_rev
-    theta_m = quantize(theta, 2 * np.pi / cpr if cpr else 0.0)
+    theta_m = quantize(theta, preset.sensors.quantum)
     tau_m = tau_ext + 0.005 * T * rng.standard_normal(n)
     return from_arrays("device", "<simulated>", t=t, tau_ext=tau_m, motor_cmd=motor_cmd,
                        brake_current_cmd=i_cmd, theta=theta_m)

@@ -74,11 +74,11 @@ class Scales:
 
     @classmethod
     def from_model(cls, model, T: float) -> Scales:
-        cpr = model.preset.sensors.counts_per_rev
         th = model.rec["theta"]
         dq = np.abs(np.diff(th))
         dq = dq[dq > 0]
-        q = 2 * math.pi / cpr if cpr else (float(np.min(dq)) if dq.size else 1e-4)
+        # an ideal encoder: the smallest recorded step stands for the count
+        q = model.preset.sensors.quantum or (float(np.min(dq)) if dq.size else 1e-4)
         w = np.abs(model.omega)
         return cls(T=T, dt=model.dt, q=q, wmax=max(float(np.percentile(w, 99)), 1e-3),
                    duration=model.dt * model.rec.n, J=model.preset.mechanics.inertia)

@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 from hapticgym.envs.device.brake import Brake
-from hapticgym.envs.device.sensors import Sensors
+from hapticgym.envs.device.sensors import Sensors, encoder_quantum
 from hapticgym.envs.presets import DevicePreset
 from hapticgym.envs.users import HandParams
 
@@ -342,7 +342,7 @@ def stuck_mask(theta_raw: np.ndarray, dt: float, counts_per_rev: int,
     same = np.diff(theta) == 0.0
     flat[1:] |= same
     flat[:-1] |= same
-    q = 2 * math.pi / counts_per_rev if counts_per_rev else 1e-4
+    q = encoder_quantum(counts_per_rev) or 1e-4  # an ideal encoder: 0.1 mrad stands for a count
     if slow_half:
         flat |= np.abs(smooth_velocity(theta_raw, dt, half=slow_half)) <= q / 0.02
     return flat
@@ -396,7 +396,7 @@ class DeviceRigModel(_RigModel):
         cpr = preset.sensors.counts_per_rev
         # [rad] uncertainty of a resting angle: half a count measured, half a count in the
         # dead band's position tracked through earlier reversals
-        self.angle_tolerance = 2 * math.pi / cpr if cpr else 0.0
+        self.angle_tolerance = preset.sensors.quantum
         self.stuck = stuck_mask(rec["theta"], rec.dt, cpr)
         # scored samples: not stuck, not within STOP_MARGIN before a stuck phase (the shaft
         # comes to rest between samples, at a dead-band edge within a fraction of one, so the

@@ -26,7 +26,6 @@ list. The policy is built inside the worker by ``job.factory(name, env, **params
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 
@@ -119,7 +118,7 @@ def run_job(job: ZWidthJob) -> dict:
     theta = np.asarray(th_list)
     hold = np.flatnonzero(np.asarray([p == "hold" for p in ph_list]))
     dt = preset.dt
-    q = 2 * math.pi / preset.sensors.counts_per_rev if preset.sensors.counts_per_rev else 0.0
+    q = preset.sensors.quantum
     out = {"policy": job.policy, "preset": job.preset, "K": job.stiffness, "B": job.damping,
            "test": job.test, "seed": job.seed}
     if terminated:
@@ -222,6 +221,6 @@ def quantization_bound(preset) -> float:
     Delta the encoder quantum (inf without either)."""
     b, s = preset.brake, preset.sensors
     fc = b.drag_torque if "coulomb_drag" in b.effects else 0.0
-    if s.counts_per_rev <= 0:
+    if s.quantum == 0.0:
         return float("inf")
-    return 2.0 * fc / (2 * math.pi / s.counts_per_rev) if fc > 0 else 0.0
+    return 2.0 * fc / s.quantum if fc > 0 else 0.0

@@ -18,6 +18,11 @@ import numpy as np
 from ..validation import param
 
 
+def encoder_quantum(counts_per_rev: int) -> float:
+    """One count [rad] of an encoder with ``counts_per_rev``; 0.0 for an ideal one (0 counts)."""
+    return 2 * math.pi / counts_per_rev if counts_per_rev > 0 else 0.0
+
+
 @dataclass(frozen=True)
 class SensorParams:
     counts_per_rev: int = param(8192, "counts/rev", 0, 10**9, "encoder at output (0 = ideal)")
@@ -33,6 +38,11 @@ class SensorParams:
     user_torque_sensor: bool = param(False, src="series torque transducer at the handle")
     user_torque_noise: float = param(0.0, "N·m", 0.0, 10.0, "noise standard deviation")
     effects: tuple[str, ...] = param((), src="named effects switched on")
+
+    @property
+    def quantum(self) -> float:
+        """One encoder count [rad]; 0.0 for an ideal encoder (``counts_per_rev`` = 0)."""
+        return encoder_quantum(self.counts_per_rev)
 
     def check(self, where: str) -> None:
         from ..effects import check_effects
@@ -91,7 +101,7 @@ class Sensors:
     def __init__(self, p: SensorParams, control_dt: float):
         self.p = p
         self.dt = control_dt
-        self.quantum = 2 * math.pi / p.counts_per_rev if p.counts_per_rev > 0 else 0.0
+        self.quantum = p.quantum
         eff = set(p.effects)
         bw = p.torque_sensor_bandwidth if "sensor_lowpass" in eff else 0.0
         self.torque_alpha = 1.0 - math.exp(-2 * math.pi * bw * control_dt) if bw > 0 else 1.0
