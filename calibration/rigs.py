@@ -476,7 +476,3 @@ class DeviceRigModel(_RigModel):
 def torque_scale(rec: Recording) -> float:
     """Typical brake torque level [N·m] of a brake-rig recording (95th percentile of |tau|)."""
     return float(np.percentile(np.abs(rec["tau_brake"]), 95)) or 1e-3
-
-
-def safe_log(x: float) -> float:
-    return math.log(max(x, 1e-300))

@@ -511,17 +511,4 @@ def draw_cam_frame(env: CamForearmEnv) -> np.ndarray:
     return img
 
 
-def register_cam_envs() -> None:
-    """Register the cam envs (idempotent); used if the package registry does not list them."""
-    from gymnasium.envs.registration import register, registry
-
-    for env_id, entry in (("hapticgym/CamForearm-v0",
-                           "hapticgym.envs.cam_forearm:CamForearmEnv"),
-                          ("hapticgym/CamForearmHybrid-v0",
-                           "hapticgym.envs.cam_forearm:CamForearmHybridEnv")):
-        if env_id not in registry:
-            register(id=env_id, entry_point=entry)
-
-
-__all__ = ["CamForearmEnv", "CamForearmHybridEnv", "RewardWeights", "ScenarioParams",
-           "register_cam_envs"]
+__all__ = ["CamForearmEnv", "CamForearmHybridEnv", "RewardWeights", "ScenarioParams"]

@@ -54,11 +54,6 @@ class Interaction:
         s = dev.sensors
         self.tau_d = self.virtual.torque(s.theta, s.velocity)
 
-    def user_torque(self) -> float:
-        """True torque the user applies through the hand intent [N·m] (privileged)."""
-        u = self.user
-        return u.force
-
 
 def make_interaction(preset: DevicePreset, virtual: dict | VirtualParams | None = None,
                      user: dict | UserParams | None = None) -> Interaction:

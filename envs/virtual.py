@@ -97,16 +97,3 @@ class VirtualEnvironment:
             tau = -self.button_force(x * r) * r - self.damping * omega
             return tau if tau < 0.0 else 0.0
         return 0.0
-
-    def local_stiffness(self, theta: float) -> float:
-        """dtau_d/dtheta magnitude [N·m/rad] at theta (what a stiffness-aware partitioner knows)."""
-        x = theta - self.p.position
-        if self.kind in ("wall", "unknown_stiffness"):
-            return self.stiffness if x > 0 else 0.0
-        if self.kind == "spring":
-            return self.stiffness
-        if self.kind == "button":
-            r = self.p.moment_arm
-            d = 1e-6
-            return abs(self.button_force(x * r + d) - self.button_force(x * r)) / d * r * r
-        return 0.0
