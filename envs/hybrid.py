@@ -44,6 +44,11 @@ _SENSORS = ("device", "light")
 _KWARGS = ("preset", "virtual", "user", "sensors", "sensor_noise", "control_rate", "substeps",
            "reward_weights", "stiffness_range", "record_trace", "render_mode")
 _OPTIONS = ("stiffness", "user")
+# Margins of the tau_d observation bound past the valid range: tau_d is computed from the
+# measured state, which may pass the true state's limits a little before the episode ends (the
+# encoder angle by a few counts, the filtered velocity by an overshoot).
+TAU_D_ANGLE_MARGIN = 0.01  # rad, at least 6 encoder counts of every preset
+TAU_D_SPEED_FACTOR = 1.01  # 1 % over max_speed
 
 
 def default_stiffness_range(preset: DevicePreset) -> tuple[float, float]:
@@ -338,13 +343,13 @@ class HybridEnv(gym.Env):
         """Largest |tau_d| [N·m] the virtual object asks for with |theta| <= max_angle,
         |omega| <= max_speed (the valid range), at the largest stiffness it can draw."""
         p, m = self.virtual_params, self.preset.mechanics
-        depth = m.max_angle + abs(p.position) + 0.01
+        depth = m.max_angle + abs(p.position) + TAU_D_ANGLE_MARGIN
         kmax = p.stiffness
         if self.stiffness_range is not None:
             kmax = max(kmax, self.stiffness_range[1])
         if p.kind == "unknown_stiffness":
             kmax = max(kmax, p.stiffness_range[1]) * (1.0 + p.hardening * depth * depth)
-        damp = abs(p.damping) * m.max_speed * 1.01
+        damp = abs(p.damping) * m.max_speed * TAU_D_SPEED_FACTOR
         if p.kind in ("wall", "spring", "unknown_stiffness"):
             bound = kmax * depth + damp
         elif p.kind == "button":
