@@ -8,6 +8,10 @@ deterministic=True) -> (action, state)``, and declares the measured fields it ``
 
 from __future__ import annotations
 
+from hapticgym.envs.errors import ConfigError
+from hapticgym.envs.presets import DevicePreset, load_preset
+from hapticgym.envs.spaces import observation_fields
+
 from .base import Partitioner
 from .dills_model_based import DillsModelBased
 from .loadcell_deltaF import LoadCellDeltaF
@@ -25,15 +29,11 @@ def baseline_class(name: str) -> type[Partitioner]:
     try:
         return _CLASSES[name]
     except KeyError:
-        from hapticgym.envs.validation import ConfigError
         raise ConfigError(f"baseline {name!r}: unknown; known: {', '.join(BASELINES)}") from None
 
 
 def _preset_and_fields(env_or_preset):
     """(preset, observation fields) from an env (wrapped or not), a preset or a preset name."""
-    from hapticgym.envs.presets import DevicePreset, load_preset
-    from hapticgym.envs.spaces import observation_fields
-
     if isinstance(env_or_preset, str):
         p = load_preset(env_or_preset)
         return p, observation_fields(p)
@@ -51,7 +51,6 @@ def make_baseline(name: str, env_or_preset, **params) -> Partitioner:
     try:
         return cls(preset, fields, **params)
     except TypeError as exc:
-        from hapticgym.envs.validation import ConfigError
         raise ConfigError(f"baseline {name}: bad parameters {sorted(params)}: {exc}") from None
 
 

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
+from hapticgym.envs.errors import ConfigError
 from hapticgym.envs.spaces import commands_to_action, observation_fields
 
 # [rad] the encoder count a controller works with on an ideal encoder (counts_per_rev = 0):
@@ -49,11 +50,9 @@ class Partitioner(ABC):
             preset)
         missing = [f for f in ALWAYS + tuple(self.requires) if f not in self.obs_fields]
         if missing:
-            from hapticgym.envs.validation import ConfigError
             raise ConfigError(f"baseline {self.name}: preset {preset.name} does not measure "
                               f"{', '.join(missing)}")
         if preset.motor.drive != "current":
-            from hapticgym.envs.validation import ConfigError
             raise ConfigError(f"baseline {self.name}: preset {preset.name}: needs a "
                               f"current-driven (torque-commanded) motor, got drive "
                               f"{preset.motor.drive!r}")

@@ -29,6 +29,7 @@ from __future__ import annotations
 from collections import deque
 
 from hapticgym.envs.device.brake import Brake
+from hapticgym.envs.errors import ConfigError
 
 from .base import IDEAL_ENCODER_QUANTUM, Partitioner, power
 
@@ -87,7 +88,6 @@ class DillsModelBased(Partitioner):
         # transition 20-21 N/mm: seed 000 §I.C ("hybrid transition points ... 20-21 [N/mm]").
         lo, hi = float(transition[0]), float(transition[1])
         if not 0.0 <= lo < hi:
-            from hapticgym.envs.validation import ConfigError
             raise ConfigError(f"baseline dills_model_based: transition: expected [lo, hi] N/mm "
                               f"with 0 <= lo < hi, got {[lo, hi]}")
         self.transition = (lo, hi)

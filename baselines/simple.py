@@ -14,6 +14,8 @@ opposes the actuator's speed ... tau_b = c tau_d and tau_m = (1 - c) tau_d, 0 < 
 
 from __future__ import annotations
 
+from hapticgym.envs.errors import ConfigError
+
 from .base import Partitioner, power
 
 
@@ -45,7 +47,6 @@ class ConstantRatio(Partitioner):
 
     def __init__(self, preset, obs_fields=None, c: float = 0.7):
         if not 0.0 <= c <= 1.0:
-            from hapticgym.envs.validation import ConfigError
             raise ConfigError(f"baseline constant_ratio: c: must be in [0, 1], got {c:g}")
         self.c = float(c)  # ASSUMPTION: 0.7 (the demo's default); seed 001 gives no value
         super().__init__(preset, obs_fields)

@@ -29,6 +29,7 @@ import dataclasses
 import math
 
 import numpy as np
+from hapticgym.envs.device.device import HybridDevice
 from hapticgym.envs.presets import DevicePreset
 
 from .data import Recording, from_arrays
@@ -211,8 +212,6 @@ def simulate_device_measurement(preset: DevicePreset, effects, values: dict, dur
     the rotor inertia, damping ratio 0.7; the torque it applies is what a force sensor on the
     drive records) moves the handle; the measured angle is encoder-quantised, the recorded
     ``tau_ext`` carries 0.5 % of rated-torque noise (ASSUMPTION: force-sensor class)."""
-    from hapticgym.envs.device.device import HybridDevice
-
     rate = preset.control_rate
     p = build_preset(preset, effects, values)
     p = dataclasses.replace(p, hand=RIG_HAND, computational_delay=False)

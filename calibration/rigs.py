@@ -32,6 +32,7 @@ import math
 
 import numpy as np
 from hapticgym.envs.device.brake import Brake
+from hapticgym.envs.device.motor import DCMotor
 from hapticgym.envs.device.sensors import Sensors, encoder_quantum
 from hapticgym.envs.presets import DevicePreset
 from hapticgym.envs.users import HandParams
@@ -433,8 +434,6 @@ class DeviceRigModel(_RigModel):
         return dataclasses.replace(p, brake=b)
 
     def simulate(self, effects, values) -> np.ndarray:
-        from hapticgym.envs.device.motor import DCMotor
-
         p = self.model_preset(effects, values)
         brake = Brake(p.brake, self.dt)
         motor = DCMotor(p.motor)

@@ -31,6 +31,7 @@ effect, add it, show the gap shrink.
 from __future__ import annotations
 
 import math
+import multiprocessing as mp
 import os
 import sys
 import time
@@ -41,6 +42,7 @@ import numpy as np
 from hapticgym.envs.effects import check_effects
 from hapticgym.envs.presets import DevicePreset
 from hapticgym.envs.validation import ConfigError
+from tqdm import tqdm
 
 from .data import Recording
 from .fit import EFFECT_PARAMS, QS_KEYS, Fit, Fitter, Scales, n_eff, param_spec
@@ -292,8 +294,6 @@ class Calibration:
         fits: list[Fit] = []
         nsim0 = self.fitter.nsim
         if self.workers > 1 and len(jobs) > 1:
-            import multiprocessing as mp
-
             with ProcessPoolExecutor(self.workers, mp_context=mp.get_context("fork")) as ex:
                 for f in ex.map(_job, jobs):
                     fits.append(f)
@@ -336,8 +336,6 @@ class Calibration:
 
     # -------------------------------------------------------------- run
     def run(self) -> dict:
-        from tqdm import tqdm
-
         t0 = time.perf_counter()
         n_c = len([c for c in self.candidates if c not in self.base])
         total = 1 + sum(max(n_c - r, 0) for r in range(self.max_rounds + 1))

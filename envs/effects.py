@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from .errors import ConfigError
+
 
 @dataclass(frozen=True)
 class Effect:
@@ -50,8 +52,6 @@ EFFECT_NAMES: tuple[str, ...] = tuple(EFFECTS)
 
 def check_effects(names, where: str) -> frozenset[str]:
     """Validate a list of effect names; raise ConfigError naming the first unknown one."""
-    from .validation import ConfigError
-
     if isinstance(names, str):
         names = [n for n in names.split(",") if n.strip()]
     out = []

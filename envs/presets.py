@@ -19,6 +19,7 @@ from .device.brake import BrakeParams
 from .device.mechanics import MechanicsParams
 from .device.motor import MotorParams
 from .device.sensors import SensorParams
+from .effects import EFFECTS, check_effects
 from .users import HandParams
 from .validation import ConfigError, build, param
 
@@ -51,8 +52,6 @@ class DevicePreset:
 
     def with_effects(self, names) -> "DevicePreset":
         """The same preset with exactly the named effects switched on (each in its own part)."""
-        from .effects import EFFECTS, check_effects
-
         names = check_effects(names, f"preset {self.name}: effects")
         parts = {}
         for part in ("brake", "motor", "mechanics", "sensor"):

@@ -13,6 +13,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .trace import plot_trace
+
 WIDTH, HEIGHT = 320, 240
 VIEW = 0.12  # rad each side of the surface shown on the track
 
@@ -68,8 +70,6 @@ def draw_frame(env) -> np.ndarray:
 
 def save_trace_png(env, path, title: str | None = None) -> None:
     """PNG of the recorded episode (``record_trace=True``) via :func:`trace.plot_trace`."""
-    from .trace import plot_trace
-
     data = env._trace.arrays()
     if title is None:
         vp = env.interaction.virtual_params

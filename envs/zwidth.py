@@ -27,9 +27,14 @@ list. The policy is built inside the worker by ``job.factory(name, env, **params
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 
 import numpy as np
+
+from .errors import ConfigError
+from .evaluation import make_env
+from .presets import load_preset
 
 TESTS = ("press_hold", "tap")
 
@@ -64,7 +69,6 @@ def user_for(test: str, preset, press_fraction: float, hold_time: float) -> dict
         # ASSUMPTION: a tap arrives with the full press torque and then rests lightly (25 %)
         approach, ramp, press = press, 0.005, 0.25 * press
     else:
-        from .validation import ConfigError
         raise ConfigError(f"zwidth: test: must be one of {', '.join(TESTS)}, got {test!r}")
     return {"protocol": "press_hold_release", "approach_torque": (approach, approach),
             "press_torque": (press, press), "pull_torque": (0.0, 0.0), "ramp_time": (ramp, ramp),
@@ -84,15 +88,11 @@ def oscillation(theta: np.ndarray) -> float:
 
 def run_job(job: ZWidthJob) -> dict:
     """Run one stability test; returns the job's grid point, ``stable`` and diagnostics."""
-    from .evaluation import make_env
-    from .presets import load_preset
-
     preset = load_preset(job.preset)
     env = make_env(preset=preset, sensor_noise=job.sensor_noise,
                    virtual={"kind": "wall", "stiffness": job.stiffness, "damping": job.damping},
                    user=user_for(job.test, preset, job.press_fraction, job.hold_time))
     if job.factory is None:
-        from .validation import ConfigError
         raise ConfigError("zwidth: job.factory: a policy factory is required")
     policy = job.factory(job.policy, env, **dict(job.params))
     base = env.unwrapped
@@ -168,7 +168,6 @@ def run_jobs(jobs: list[ZWidthJob], executor=None, max_workers: int | None = Non
             if progress:
                 progress(1)
         return out
-    from concurrent.futures import ProcessPoolExecutor, as_completed
 
     own = executor is None
     ex = executor or ProcessPoolExecutor(max_workers=max_workers)
