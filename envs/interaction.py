@@ -15,6 +15,7 @@ import numpy as np
 from .device.device import HybridDevice
 from .presets import DevicePreset
 from .users import User, UserParams
+from .validation import build
 from .virtual import VirtualEnvironment, VirtualParams
 
 
@@ -58,8 +59,6 @@ class Interaction:
 def make_interaction(preset: DevicePreset, virtual: dict | VirtualParams | None = None,
                      user: dict | UserParams | None = None) -> Interaction:
     """Build an interaction from parameter objects or plain mappings (validated)."""
-    from .validation import build
-
     if not isinstance(virtual, VirtualParams):
         virtual = build(VirtualParams, virtual or {}, "virtual")
     if not isinstance(user, UserParams):
