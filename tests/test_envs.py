@@ -55,8 +55,8 @@ def test_registered_ids_and_idempotent_registration():
 
 def test_make_from_fresh_process_by_module_prefix_and_import_cost(tmp_path):
     """A fresh interpreter in another folder (a third-party project): ``gym.make(
-    "hapticgym.envs:...")`` works, ``import hapticgym.envs`` takes < 0.5 s, and stepping never
-    imports torch, SB3 or matplotlib."""
+    "hapticgym.envs:...")`` works, stepping never imports torch, SB3 or matplotlib, and
+    ``import hapticgym.envs`` costs little next to gymnasium's own import."""
     code = """
 import json, sys
 import gymnasium as gym
@@ -73,14 +73,18 @@ print(json.dumps({"heavy0": heavy0, "heavy": heavy}))
                          check=True, timeout=120, cwd=tmp_path)
     res = json.loads(out.stdout.strip().splitlines()[-1])
     assert res["heavy0"] == [] and res["heavy"] == []
-    # `import hapticgym.envs` alone (gymnasium included), best of two fresh interpreters
-    t_import = min(_import_time(tmp_path) for _ in range(2))
-    assert t_import < 0.5, f"import hapticgym.envs took {t_import:.3f} s"
+    # A ratio in one interpreter, so machine load scales both parts alike. Importing the
+    # simulator (pymunk, the device models) eagerly costs ~0.5x gymnasium, scipy ~3x; the lazy
+    # registration ~0.003x. Best of three fresh interpreters.
+    ratio = min(_import_cost_ratio(tmp_path) for _ in range(3))
+    assert ratio < 0.25, f"import hapticgym.envs cost {ratio:.2f}x the import of gymnasium"
 
 
-def _import_time(cwd) -> float:
-    code = "import time; t0 = time.perf_counter(); import hapticgym.envs; " \
-           "print(time.perf_counter() - t0)"
+def _import_cost_ratio(cwd) -> float:
+    """(time to import hapticgym.envs once gymnasium is loaded) / (time to import gymnasium),
+    in one fresh interpreter."""
+    code = ("import time; t0 = time.perf_counter(); import gymnasium; t1 = time.perf_counter(); "
+            "import hapticgym.envs; t2 = time.perf_counter(); print((t2 - t1) / (t1 - t0))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True, timeout=120, cwd=cwd)
     return float(out.stdout.strip())
