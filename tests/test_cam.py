@@ -20,6 +20,7 @@ import pytest
 from hapticgym.envs.cam_forearm import CamForearmEnv, CamForearmHybridEnv
 from hapticgym.envs.device.cam import CamForearm, CamParams, load_cam_params, long_end_force
 from hapticgym.envs.validation import ConfigError
+from sb3_checks import learn_and_check
 
 MU = 0.25
 SQ = math.sqrt(1.0 + MU * MU)
@@ -307,13 +308,15 @@ def test_render_frames_show_the_press():
     assert CamForearmEnv().render() is None
 
 
-def test_sb3_ppo_runs_on_the_cam_envs():
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", ["hapticgym/CamForearm-v0", "hapticgym/CamForearmHybrid-v0"])
+def test_sb3_ppo_trains_on_the_cam_envs(env_id):
+    """Two PPO updates: finite, moving weights and valid actions (sb3_checks)."""
     from stable_baselines3 import PPO
 
-    for env_id in ("hapticgym/CamForearm-v0", "hapticgym/CamForearmHybrid-v0"):
-        model = PPO("MlpPolicy", gym.make(env_id), n_steps=256, batch_size=64, n_epochs=1,
-                    seed=0, device="cpu")
-        model.learn(512)
+    model = PPO("MlpPolicy", gym.make(env_id), n_steps=256, batch_size=64, n_epochs=1,
+                seed=0, device="cpu")
+    learn_and_check(model, env_id, 512)
 
 
 def test_cam_curve_cli_writes_outputs(tmp_path):

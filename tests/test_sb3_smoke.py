@@ -1,47 +1,37 @@
-"""SB3 PPO and SAC train a couple of thousand steps on every registered env without error."""
+"""SB3 PPO and SAC train on every registered env: a few updates each, checked for finite,
+moving weights and valid actions (:func:`sb3_checks.learn_and_check`). PPO on
+hapticgym/HybridWall-v0 is left to test_train_fast.py, which checks that it learns."""
 
 from __future__ import annotations
 
 import gymnasium as gym
 import hapticgym.envs  # noqa: F401
-import numpy as np
 import pytest
 from fullrun import FULL
 from hapticgym.envs.registration import ENVS
+from sb3_checks import learn_and_check
 
-STEPS = 10_000 if FULL else 2_000
-NET = {"net_arch": [32, 32]}  # small nets: this checks the plumbing, not learning
+NET = {"net_arch": [32, 32]}  # small nets: a few updates, not learning
+N_STEPS = 256                 # PPO rollout length
+PPO_STEPS = N_STEPS * (8 if FULL else 2)
+SAC_STEPS = 2000 if FULL else 300
 
-
-def _check_model(model, env_id):
-    env = gym.make(env_id)
-    obs, _ = env.reset(seed=0)
-    for _ in range(20):
-        a, _ = model.predict(obs, deterministic=True)
-        assert env.action_space.contains(a)
-        obs, r, term, trunc, _ = env.step(a)
-        assert np.isfinite(r)
-        if term or trunc:
-            obs, _ = env.reset()
+pytestmark = pytest.mark.slow
 
 
-@pytest.mark.parametrize("env_id", list(ENVS))
-def test_ppo_runs(env_id):
+@pytest.mark.parametrize("env_id", [e for e in ENVS if e != "hapticgym/HybridWall-v0"])
+def test_ppo_updates(env_id):
     from stable_baselines3 import PPO
 
-    model = PPO("MlpPolicy", gym.make(env_id), n_steps=500, batch_size=100, n_epochs=2,
+    model = PPO("MlpPolicy", gym.make(env_id), n_steps=N_STEPS, batch_size=64, n_epochs=2,
                 policy_kwargs=NET, seed=0, device="cpu")
-    model.learn(total_timesteps=STEPS)
-    assert model.num_timesteps >= STEPS
-    _check_model(model, env_id)
+    learn_and_check(model, env_id, PPO_STEPS)
 
 
 @pytest.mark.parametrize("env_id", list(ENVS))
-def test_sac_runs(env_id):
+def test_sac_updates(env_id):
     from stable_baselines3 import SAC
 
-    model = SAC("MlpPolicy", gym.make(env_id), learning_starts=STEPS // 2, batch_size=64,
+    model = SAC("MlpPolicy", gym.make(env_id), learning_starts=SAC_STEPS // 3, batch_size=64,
                 train_freq=4, gradient_steps=1, policy_kwargs=NET, seed=0, device="cpu")
-    model.learn(total_timesteps=STEPS)
-    assert model.num_timesteps >= STEPS
-    _check_model(model, env_id)
+    learn_and_check(model, env_id, SAC_STEPS)
