@@ -37,13 +37,13 @@ class _Record(gym.Wrapper):
     {"action": {"mode": "baseline_residual", "baseline": "loadcell_deltaF"}, "history": 2,
      "action_repeat": 3, "vibration_penalty": 0.01},
 ])
-def test_agent_policy_on_bare_env_matches_wrapped_env(wrappers):
+def test_agent_policy_on_bare_env_matches_wrapped_env(wrappers, tmp_path):
     cfg = config_from_mapping({"algo": "ppo", "env": {"id": "hapticgym/HybridWall-v0",
                                                       "kwargs": KW},
                                "algo_kwargs": {"n_steps": 64, "batch_size": 32},
                                "policy_kwargs": {"log_std_init": 0.0},
                                "wrappers": wrappers}, "test")
-    model = build_model(cfg, make_train_env(cfg, 0), "/tmp/hapticgym_test_tb", 0)
+    model = build_model(cfg, make_train_env(cfg, 0), tmp_path / "tb", 0)
     # wrapped: the SB3 model steps the training wrappers
     rec = _Record(gym.make(cfg.env.id, **KW))
     wenv = wrap_env(rec, cfg.wrappers)
