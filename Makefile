@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 PIP    := $(PY) -m pip
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test test-full bench lint clean
+.PHONY: demo test test-quick test-full bench lint clean
 
 $(PY):
 	$(PYTHON) -m venv $(VENV)
@@ -18,12 +18,18 @@ $(STAMP): $(PY) pyproject.toml constraints.txt
 demo: $(STAMP)
 	$(VENV)/bin/hapticgym leaderboard --quick
 
+# Every test, in parallel over the machine's cores (pytest-xdist); the slow ones in their short
+# versions.
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto --dist worksteal
+
+# The inner loop: everything but the checks marked slow (training, sweeps).
+test-quick: $(STAMP)
+	$(PY) -m pytest -q -n auto --dist worksteal -m "not slow"
 
 # The long versions of the marked checks (training, full sweeps).
 test-full: $(STAMP)
-	HAPTICGYM_FULL=1 $(PY) -m pytest -q
+	HAPTICGYM_FULL=1 $(PY) -m pytest -q -n auto --dist worksteal
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_envs.py

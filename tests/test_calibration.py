@@ -3,8 +3,8 @@ hidden effects.
 
 The proof (marked slow) runs short recordings (8 s, one seed) by default: one case per library
 effect on the brake rig, nothing hidden, one two-effect case and one device-rig case. With
-``HAPTICGYM_FULL=1`` the same tests run 20 s recordings over 10 seeds, every effect on both rigs
-and three pairs, and check the >= 90 % rates of the issue (the published matrix comes from
+``HAPTICGYM_FULL=1`` the same tests run 20 s recordings over 10 seeds, every effect on both rigs,
+three pairs and all four 20 s device-rig hard cases (one by default), and check the >= 90 % rates of the issue (the published matrix comes from
 ``python -m hapticgym.calibration.confusion``).
 """
 
@@ -314,12 +314,13 @@ def test_device_rig_names_the_hidden_effect(effect):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("hidden, seed", [(("backlash",), 1),
-                                          (("magnetic_hysteresis", "transport_delay"), 3),
-                                          (("magnetic_hysteresis", "transport_delay"), 2),
-                                          (("viscous_damping", "backlash"), 3)])
+@pytest.mark.parametrize("hidden, seed", [(("backlash",), 1)] + (
+    [(("magnetic_hysteresis", "transport_delay"), 3),
+     (("magnetic_hysteresis", "transport_delay"), 2),
+     (("viscous_damping", "backlash"), 3)] if FULL else []))
 def test_device_rig_hard_cases(hidden, seed):
-    """Four 20 s device-rig cases of the published matrix. Backlash seed 1 (dills, 3.2 mrad)
+    """Four 20 s device-rig cases of the published matrix (2-3 min each; by default the first
+    only, all four under HAPTICGYM_FULL). Backlash seed 1 (dills, 3.2 mrad)
     was named Dahl while every reversal of the excitation crossed the dead band fast, inside
     the inverse dynamics' 20 ms smoothing; the slow triangles at low current make the
     torque-free traversal visible. Hysteresis + delay seed 3 was named nothing: the Wald t of
@@ -366,6 +367,7 @@ def test_backward_elimination_removes_a_stand_in_and_keeps_real_effects(hidden, 
 
 
 # ------------------------------------------------------------------ the command
+@pytest.mark.slow  # a calibration run
 def test_cli_excitation_then_calibrate_writes_the_report(tmp_path):
     csv_path = tmp_path / "rig.csv"
     r = subprocess.run([sys.executable, "-m", "hapticgym.agents", "excitation", "--duration",

@@ -163,11 +163,9 @@ def test_magnetic_hysteresis_branch_gap():
     assert lvl[0] == 0.0 and abs(lvl[-1]) < 1e-12  # branches meet at zero current
 
 
-# default: an 8 s transport delay (~15 s) and the 20 s PI + eddy coil of seed 0 (~100 s; a
-# first-order lag alone needed a transport_delay beside it); HAPTICGYM_FULL: every case of the
-# runner on seed 0, 20 s each
-CASES = ([(h, 20.0) for h, _ in ind.cases(1)] if FULL
-         else [(("transport_delay",), 8.0), (("electrical_lag",), 20.0)])
+# default: an 8 s transport delay (~15 s); HAPTICGYM_FULL: every case of the runner on seed 0,
+# 20 s each (the PI + eddy coil of electrical_lag alone takes ~100 s)
+CASES = ([(h, 20.0) for h, _ in ind.cases(1)] if FULL else [(("transport_delay",), 8.0)])
 
 
 @pytest.mark.slow

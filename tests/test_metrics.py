@@ -124,6 +124,7 @@ def test_evaluate_cli(tmp_path, capsys):
     assert not (tmp_path / "x").exists() and not (tmp_path / "y").exists()
 
 
+@pytest.mark.slow  # a small leaderboard sweep
 def test_leaderboard_cli_small(tmp_path, capsys):
     sc = tmp_path / "tiny.yaml"
     sc.write_text("name: tiny\npresets: [rossa_loadcell, rossa_mr]\n"

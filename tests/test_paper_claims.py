@@ -19,6 +19,7 @@ from hapticgym.envs.zwidth import grid_jobs, max_stable_k, run_jobs, stability_m
 DILLS = load_preset("dills_particle")
 R2 = DILLS.moment_arm ** 2
 USERS = list(range(1000, 1012 if FULL else 1006))
+pytestmark = pytest.mark.slow  # sweeps over users, grids and windows
 
 
 def users(preset_name: str) -> dict:
@@ -225,7 +226,6 @@ def test_seed002_motor_rarely_dissipates_under_power_flow():
     assert max(out.values()) < 0.05
 
 
-@pytest.mark.slow
 def test_dills_zwidth_stable_region_with_damping():
     """Z-width over K x B: the hybrid's stable region is larger than active only's (short grid
     by default, the full one under HAPTICGYM_FULL)."""

@@ -23,6 +23,7 @@ from physics_helpers import bare_device, max_stable_stiffness
 J = 0.01  # kg·m²: J >> b T, where the passivity bound is tight for the isolated loop
 
 
+@pytest.mark.slow  # a stiffness search per case
 @pytest.mark.parametrize("rate", [500.0, 1000.0])
 @pytest.mark.parametrize("b", [0.005, 0.02])
 def test_colgate_schenkel_bound_active_wall(rate, b):
@@ -32,6 +33,7 @@ def test_colgate_schenkel_bound_active_wall(rate, b):
     assert k_max == pytest.approx(bound, rel=0.06), (k_max, bound)
 
 
+@pytest.mark.slow  # a stiffness search per case
 def test_virtual_damping_enters_bound_with_hand_damping_adding_to_b():
     """A hand rigidly gripping the handle contributes its damping to b: the boundary moves to
     2 (b + b_hand) / T."""

@@ -21,6 +21,7 @@ from hapticgym.baselines import make_baseline
 
 FAST = Path(__file__).parents[1] / "configs" / "agents" / "ppo_wall_fast.yaml"
 EPISODES = 5
+pytestmark = pytest.mark.slow  # trains
 SEED = 777_000  # evaluation seeds: neither training (0...) nor model selection (100000...)
 
 

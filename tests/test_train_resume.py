@@ -13,6 +13,8 @@ import time
 import pytest
 from hapticgym.agents.cli import main
 
+pytestmark = pytest.mark.slow  # trains
+
 CONFIG = """
 # resume test: PPO on the default wall, small rollouts so checkpoints come quickly
 algo: {algo}

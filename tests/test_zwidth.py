@@ -41,6 +41,7 @@ def test_classification_helpers():
         == {(1, 0): False}
 
 
+@pytest.mark.slow
 def test_active_device_against_the_passivity_bound():
     """Below the Colgate-Schenkel bound of the device alone the active device is passive, so it
     is stable with any passive hand; far above the bound computed with all of the hand's
@@ -57,6 +58,7 @@ def test_active_device_against_the_passivity_bound():
     assert smap[(k_wild, 0.0)] is False
 
 
+@pytest.mark.slow
 def test_jobs_are_deterministic_across_processes():
     r2 = DILLS.moment_arm ** 2
     jobs = grid_jobs("dills_model_based", "dills_particle", [30e3 * r2], [0.0],
@@ -67,6 +69,7 @@ def test_jobs_are_deterministic_across_processes():
     assert [r["stable"] for r in a] == [r["stable"] for r in b]
 
 
+@pytest.mark.slow
 def test_zwidth_cli(tmp_path, capsys):
     out = tmp_path / "zw"
     rc = main(["zwidth", "--policy", "motor_only", "--preset", "rossa_loadcell", "--nk", "2",
