@@ -17,7 +17,7 @@ import torch
 from .atomic import atomic_save_model, atomic_write_json
 from .callbacks import CheckpointCallback, DomainEvalCallback, TrainInfoCallback, ZWidthCallback
 from .config import ON_POLICY, AgentConfig
-from .factories import (  # noqa: F401  (build_model, make_train_env: also importable from here)
+from .factories import (
     algo_class,
     build_model,
     env_contract,
