@@ -16,6 +16,7 @@ from .device.device import HybridDevice
 from .presets import DevicePreset
 from .streams import spawn_stream
 from .users import User, UserParams
+from .validation import build
 from .virtual import VirtualEnvironment, VirtualParams
 
 
@@ -57,17 +58,10 @@ class Interaction:
         s = dev.sensors
         self.tau_d = self.virtual.torque(s.theta, s.velocity)
 
-    def user_torque(self) -> float:
-        """True torque the user applies through the hand intent [N·m] (privileged)."""
-        u = self.user
-        return u.force
-
 
 def make_interaction(preset: DevicePreset, virtual: dict | VirtualParams | None = None,
                      user: dict | UserParams | None = None) -> Interaction:
     """Build an interaction from parameter objects or plain mappings (validated)."""
-    from .validation import build
-
     if not isinstance(virtual, VirtualParams):
         virtual = build(VirtualParams, virtual or {}, "virtual")
     if not isinstance(user, UserParams):
