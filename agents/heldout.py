@@ -17,7 +17,7 @@ from .scoring import evaluate_agent
 
 HELDOUT_METRICS = ("return", "rendering_error", "stiction_impulse", "stiction_peak",
                    "release_delay", "stuck", "chatter_rate", "hf_share", "vibration", "energy",
-                   "unstable", "max_stable_k")
+                   "breakthrough", "diverged", "max_stable_k")
 ZWIDTH_GRID = (5.0, 10.0, 20.0, 40.0, 80.0, 160.0, 320.0)  # N·m/rad, log-spaced, B = 0
 
 
