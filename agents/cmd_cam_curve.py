@@ -25,7 +25,7 @@ PAPER_POINTS = ((59.4, 11.57, "inner"), (60.1, 11.86, "outer"), (90.7, 32.37, "f
 
 
 def add_parser(sub) -> argparse.ArgumentParser:
-    p = sub.add_parser("cam-curve", help="force-angle curve and servo step responses (seed 003)",
+    p = sub.add_parser("cam-curve", help="force-angle curve and servo step responses (Ge et al.)",
                        description=__doc__)
     p.add_argument("--out", default="results/cam_curve", help="output folder (default %(default)s)")
     p.add_argument("--scale-mm", type=float, default=None,
@@ -33,7 +33,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--stiffness", type=float, default=None,
                    help="tissue stiffness k [N/mm] (default E·A/L = 10.9; the paper prints 11.2)")
     p.add_argument("--step", type=float, default=1.0,
-                   help="step amplitude [rad] (default %(default)s, seed 003 §2.3)")
+                   help="step amplitude [rad] (default %(default)s, Ge et al. §2.3)")
     p.add_argument("--duration", type=float, default=3.0, help="step test length [s]")
     return p
 

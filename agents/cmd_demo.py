@@ -17,7 +17,7 @@ def add_parser(sub) -> argparse.ArgumentParser:
                        description=__doc__)
     p.add_argument("--preset", default="rossa_loadcell", help="device preset (default %(default)s)")
     p.add_argument("--stiffness", type=float, default=0.4,
-                   help="wall stiffness [N·m/rad] (default %(default)s, seed 001 Fig. 6)")
+                   help="wall stiffness [N·m/rad] (default %(default)s, Load-cell paper Fig. 6)")
     p.add_argument("--ratio", type=float, default=0.7,
                    help="brake share c of the constant-ratio partitioner (default %(default)s)")
     p.add_argument("--seed", type=int, default=0)

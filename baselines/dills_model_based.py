@@ -79,7 +79,7 @@ class DillsModelBased(Partitioner):
     """Dills et al.: model-based passive partitioning + measured brake-torque feedback."""
 
     name = "dills_model_based"
-    paper = "seed 000 §I.B-C, appendix A-B"
+    paper = "Dills et al. §I.B-C, appendix A-B"
     requires = ("brake_torque",)
 
     def __init__(self, preset, obs_fields=None, stiffness: float | None = None,

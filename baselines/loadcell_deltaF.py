@@ -65,7 +65,7 @@ class LoadCellDeltaF(Partitioner):
     """Load-cell paper eq. 3-8 on the drum load cell (``brake_torque``)."""
 
     name = "loadcell_deltaF"
-    paper = "seed 001 eq. 3-8"
+    paper = "Load-cell paper eq. 3-8"
     requires = ("brake_torque",)
 
     def __init__(self, preset, obs_fields=None, t0: float = 0.03, delta: float | None = None,

@@ -32,7 +32,7 @@ class PowerFlow(Partitioner):
     """Rossa, Lozada & Micaelli eq. 3: brake when P >= 0, motor when P < 0."""
 
     name = "power_flow"
-    paper = "seed 002 eq. 3"
+    paper = "Rossa, Lozada & Micaelli eq. 3"
 
     def __init__(self, preset, obs_fields=None, zero_velocity: float = 0.0):
         self.zero_velocity = float(zero_velocity)  # rad/s; default: exact zero only
@@ -54,7 +54,7 @@ class PowerFlowMeasurement(Partitioner):
     desired torque (the user still pushes in); otherwise the motor renders tau_d."""
 
     name = "power_flow_measurement"
-    paper = "seed 002 eq. 5"
+    paper = "Rossa, Lozada & Micaelli eq. 5"
     requires = ("user_torque",)
 
     def __init__(self, preset, obs_fields=None, motor_limit: bool = True):
@@ -82,7 +82,7 @@ class PowerFlowDetection(Partitioner):
     transition waits until the user lets go (the "inherent delay" of Rossa, Lozada & Micaelli §4)."""
 
     name = "power_flow_detection"
-    paper = "seed 002 eq. 6"
+    paper = "Rossa, Lozada & Micaelli eq. 6"
     requires = ("user_torque",)
 
     def __init__(self, preset, obs_fields=None, threshold: float = 0.005):

@@ -23,7 +23,7 @@ class MotorOnly(Partitioner):
     """The active-only device: the motor renders tau_d, the brake stays off."""
 
     name = "motor_only"
-    paper = "active-only reference (seed 000 §III.A: 30 N/mm)"
+    paper = "active-only reference (Dills et al. §III.A: 30 N/mm)"
 
     def partition(self, o):
         return 0.0, o["tau_d"]
@@ -43,7 +43,7 @@ class ConstantRatio(Partitioner):
     """Brake takes c abs(tau_d) when P > 0, the motor the rest; only the motor when P <= 0."""
 
     name = "constant_ratio"
-    paper = "seed 001 §I, ref. [11]"
+    paper = "Load-cell paper §I, ref. [11]"
 
     def __init__(self, preset, obs_fields=None, c: float = 0.7):
         if not 0.0 <= c <= 1.0:

@@ -66,8 +66,8 @@ class UserParams:
     amplitude: tuple[float, ...] = param((0.3, 0.6), "rad or N·m", 0.0, 100.0,
                                         "free-space motion [rad] / chirp torque [N·m]")
     frequency: tuple[float, ...] = param((0.5, 1.5), "Hz", 0.0, 1e4, "free-space motion")
-    chirp_f0: float = param(0.1, "Hz", 0.0, 1e4, "chirp start (seed 000 Fig. 8)", lo_open=True)
-    chirp_f1: float = param(100.0, "Hz", 0.0, 1e5, "chirp end (seed 000 Fig. 8)", lo_open=True)
+    chirp_f0: float = param(0.1, "Hz", 0.0, 1e4, "chirp start (Dills et al. Fig. 8)", lo_open=True)
+    chirp_f1: float = param(100.0, "Hz", 0.0, 1e5, "chirp end (Dills et al. Fig. 8)", lo_open=True)
     duration: float = param(2.0, "s", 0.0, 1e4, "free space / chirp / hold", lo_open=True)
 
     def check(self, where: str) -> None:

@@ -23,12 +23,12 @@ class VirtualParams:
     position: float = param(0.1, "rad", -10.0, 10.0, "wall surface / spring rest angle")
     # button, Dills et al. Fig. 10 (K1 = 2 N/mm, Fr = 0.1, K2 = 40 N/mm, m = 2 mm, n = 3 mm),
     # given here in linear units at the moment arm
-    button_k1: float = param(2000.0, "N/m", 0.0, 1e7, "seed 000 Fig. 10 K1")
-    button_fr: float = param(0.1, "", 0.0, 1.0, "seed 000 Fig. 10 Fr")
-    button_k2: float = param(40000.0, "N/m", 0.0, 1e8, "seed 000 Fig. 10 K2")
-    button_m: float = param(0.002, "m", 0.0, 0.1, "seed 000 Fig. 10 m", lo_open=True)
-    button_n: float = param(0.003, "m", 0.0, 0.1, "seed 000 Fig. 10 n", lo_open=True)
-    moment_arm: float = param(0.0889, "m", 0.0, 10.0, "finger moment arm (3.5 in, seed 000)",
+    button_k1: float = param(2000.0, "N/m", 0.0, 1e7, "Dills et al. Fig. 10 K1")
+    button_fr: float = param(0.1, "", 0.0, 1.0, "Dills et al. Fig. 10 Fr")
+    button_k2: float = param(40000.0, "N/m", 0.0, 1e8, "Dills et al. Fig. 10 K2")
+    button_m: float = param(0.002, "m", 0.0, 0.1, "Dills et al. Fig. 10 m", lo_open=True)
+    button_n: float = param(0.003, "m", 0.0, 0.1, "Dills et al. Fig. 10 n", lo_open=True)
+    moment_arm: float = param(0.0889, "m", 0.0, 10.0, "finger moment arm (3.5 in, Dills et al.)",
                               lo_open=True)
     stiffness_range: tuple[float, ...] = param((0.2, 2.0), "N·m/rad", 0.0, 1e6,
                                                "unknown_stiffness: log-uniform range")

@@ -42,7 +42,7 @@ from .validation import ConfigError, build, param, reject_unknown_kwargs
 class ServoLoopParams:
     """Gains and limits of the cascade (Ge et al. §2.3 unless marked)."""
 
-    pos_kp: float = param(9.7, "V/rad | A/rad", 0.0, 1e6, "position PID Kp (seed 003 §2.3)")
+    pos_kp: float = param(9.7, "V/rad | A/rad", 0.0, 1e6, "position PID Kp (Ge et al. §2.3)")
     pos_ki: float = param(38.7, "V/(rad·s) | A/(rad·s)", 0.0, 1e7, "position PID Ki")
     pos_kd: float = param(0.05, "V·s/rad | A·s/rad", 0.0, 1e4, "position PID Kd")
     # ASSUMPTION: the paper's PID block settings are not printed; Simulink's default derivative
@@ -51,8 +51,8 @@ class ServoLoopParams:
                                      "first-order filter on the derivative")
     derivative_on: str = param("measurement", choices=("measurement", "error"),
                                src="derivative of the measured angle avoids set-point kicks")
-    cur_kp: float = param(2.6, "V/A", 0.0, 1e6, "current PI Kp (seed 003 §2.3)")
-    cur_ki: float = param(0.8, "V/(A·s)", 0.0, 1e9, "current PI Ki (seed 003 §2.3)")
+    cur_kp: float = param(2.6, "V/A", 0.0, 1e6, "current PI Kp (Ge et al. §2.3)")
+    cur_ki: float = param(0.8, "V/(A·s)", 0.0, 1e9, "current PI Ki (Ge et al. §2.3)")
     current_limit: float = param(0.0, "A", 0.0, 1e3,
                                  "limit of the current reference; 0 = preset motor.max_current")
     voltage_limit: float = param(0.0, "V", 0.0, 1e4, "0 = preset motor.max_voltage")

@@ -54,7 +54,7 @@ def test_dills_hybrid_max_stable_wall_exceeds_active_only():
         jobs = grid_jobs(pol, "dills_particle", ks, [0.0], factory=make_baseline,
                          hold_time=0.35 if not FULL else 0.6)
         out[pol] = n_per_mm(max_stable_k(stability_map(run_jobs(jobs, max_workers=1))))
-    print(f"\n[seed 000] max stable wall: hybrid {out['dills_model_based']:.0f} N/mm "
+    print(f"\n[Dills et al.] max stable wall: hybrid {out['dills_model_based']:.0f} N/mm "
           f"(paper 60), active only {out['motor_only']:.0f} N/mm (paper 30), grid {grid}")
     assert out["dills_model_based"] >= 1.5 * out["motor_only"]
     assert out["dills_model_based"] >= 30.0
@@ -73,7 +73,7 @@ def test_dills_stiffness_transition_removes_the_sticky_wall_at_low_stiffness():
                                             seed=s), env.unwrapped.preset) for s in USERS]
         res[tag] = summarize(rows)
     a, b = res["transition"], res["always_hybrid"]
-    print(f"\n[seed 000] 2 N/mm wall: stiction peak {a['stiction_peak'] * 1e3:.1f} vs "
+    print(f"\n[Dills et al.] 2 N/mm wall: stiction peak {a['stiction_peak'] * 1e3:.1f} vs "
           f"{b['stiction_peak'] * 1e3:.1f} mN·m (always hybrid), impulse "
           f"{a['stiction_impulse'] * 1e3:.2f} vs {b['stiction_impulse'] * 1e3:.2f} mN·m·s, "
           f"release delay {a['release_delay'] * 1e3:.1f} vs {b['release_delay'] * 1e3:.1f} ms, "
@@ -93,7 +93,7 @@ def test_dills_free_space_transparency():
                              seed=1000)[0])["transparency"]
     off = summarize(evaluate(make_baseline("motor_only", env), env, episodes=3,
                              seed=1000)[0])["transparency"]
-    print(f"\n[seed 000] free-space force: {hyb:.3f} N with brake-torque feedback "
+    print(f"\n[Dills et al.] free-space force: {hyb:.3f} N with brake-torque feedback "
           f"(paper 0.06-0.15 N), {off:.3f} N uncompensated (paper Fig. 9a: device off)")
     assert 0.006 <= hyb <= 0.15
     assert hyb <= off / 3.0
@@ -110,14 +110,14 @@ def test_dills_rendering_bandwidth_of_a_stiff_spring():
                    user={"protocol": "chirp", "duration": 4.0, "chirp_f0": 0.5,
                          "chirp_f1": 100.0, "amplitude": (a, a)})
     rows, _ = evaluate(make_baseline("dills_model_based", env), env, episodes=1, seed=1000)
-    print(f"\n[seed 000] 60 N/mm spring: rendering bandwidth >= {rows[0]['bandwidth']:.0f} Hz "
+    print(f"\n[Dills et al.] 60 N/mm spring: rendering bandwidth >= {rows[0]['bandwidth']:.0f} Hz "
           f"(paper: at least 100 Hz; the chirp ends at 100 Hz)")
     assert rows[0]["diverged"] == 0.0 and rows[0]["breakthrough"] == 0.0
     assert rows[0]["bandwidth"] >= 100.0
 
 
 # ------------------------------------------------------------------- Load-cell paper (drum load cell)
-def test_seed001_deltaF_removes_the_release_stiction_of_power_flow():
+def test_loadcell_deltaF_removes_the_release_stiction_of_power_flow():
     """Load-cell paper §I-II: power-flow partitioning cannot tell at zero velocity that the user wants
     out (stiction); dF detection releases the brake. Checked on rossa_loadcell walls with the
     same users: power flow leaves users stuck or releases later; dF leaves nobody stuck and
@@ -126,7 +126,7 @@ def test_seed001_deltaF_removes_the_release_stiction_of_power_flow():
     res = {n: summarize(evaluate(make_baseline(n, env), env, episodes=len(USERS),
                                  seed=USERS[0])[0]) for n in ("power_flow", "loadcell_deltaF")}
     pf, df = res["power_flow"], res["loadcell_deltaF"]
-    print(f"\n[seed 001] wall release, power flow vs dF: stuck {pf['stuck']:.2f} vs "
+    print(f"\n[Load-cell paper] wall release, power flow vs dF: stuck {pf['stuck']:.2f} vs "
           f"{df['stuck']:.2f}, release delay {pf['release_delay'] * 1e3:.0f} vs "
           f"{df['release_delay'] * 1e3:.0f} ms, stiction impulse "
           f"{pf['stiction_impulse'] * 1e3:.1f} vs {df['stiction_impulse'] * 1e3:.1f} mN·m·s, "
@@ -137,7 +137,7 @@ def test_seed001_deltaF_removes_the_release_stiction_of_power_flow():
     assert df["release_delay"] < pf_delay
 
 
-def test_seed001_deltaF_snr_and_delay_grow_with_window():
+def test_loadcell_deltaF_snr_and_delay_grow_with_window():
     """Load-cell paper Fig. 3/5 trend: a larger window t0 raises the SNR of dF and the delay to cross
     alpha = 0.9 max(dF). The paper's Exp. 2 on the rossa_loadcell device: brake at its rated
     110 mN·m, the motor steps its torque down (80 -> 20 mN·m, square input), the load cell
@@ -163,14 +163,14 @@ def test_seed001_deltaF_snr_and_delay_grow_with_window():
                                 for ts in drops])
         snr.append(peak / quiet.std())
         delay.append(np.mean([np.flatnonzero(s >= 0.9 * peak)[0] * p.dt for s in segs]))
-    print("\n[seed 001] dF vs window t0 " + ", ".join(
+    print("\n[Load-cell paper] dF vs window t0 " + ", ".join(
         f"t0={t * 1e3:.0f} ms: SNR {s:.0f}, delay {d * 1e3:.0f} ms"
         for t, s, d in zip(windows, snr, delay)) + " (paper Fig. 5: both rise with t0)")
     assert all(b > a for a, b in itertools.pairwise(snr))
     assert all(b > a for a, b in itertools.pairwise(delay))
 
 
-def test_seed001_brake_released_before_the_force_changes_sign():
+def test_loadcell_brake_released_before_the_force_changes_sign():
     """Load-cell paper Fig. 6: on 400 and 800 mN·m/rad walls "the brake is turned off before ... the
     input force changes sign". Checked for every user on both walls."""
     lines = []
@@ -191,11 +191,11 @@ def test_seed001_brake_released_before_the_force_changes_sign():
                      f"{np.min(lead) * 1e3:.0f}) before the force sign change; released "
                      f"already during the hold in {early}/{len(USERS)}")
         assert min(lead) > 0.0
-    print("\n[seed 001] " + "; ".join(lines))
+    print("\n[Load-cell paper] " + "; ".join(lines))
 
 
 # ---------------------------------------------------------------- Rossa, Lozada & Micaelli (power flow)
-def test_seed002_torque_detection_releases_later_than_measurement():
+def test_powerflow_torque_detection_releases_later_than_measurement():
     """Rossa, Lozada & Micaelli §4: torque detection "imposes an inherent delay in the transition brake/motor"
     compared with torque measurement (§3). Paired users on the rossa_mr spring: the final
     brake->motor transition comes later with detection, on average and for most users."""
@@ -205,7 +205,7 @@ def test_seed002_torque_detection_releases_later_than_measurement():
         pol = make_baseline(n, env)
         t[n] = np.array([brake_off_time(run_episode(env, pol, seed=s).data) for s in USERS])
     lag = t["power_flow_detection"] - t["power_flow_measurement"]
-    print(f"\n[seed 002] detection releases {np.mean(lag) * 1e3:.0f} ms later than measurement "
+    print(f"\n[Rossa, Lozada & Micaelli] detection releases {np.mean(lag) * 1e3:.0f} ms later than measurement "
           f"on average (per user: {np.round(lag * 1e3).astype(int).tolist()} ms; paper: measurement "
           f"transfers ~0.1 s after the user starts releasing, Fig. 3, detection only when the "
           f"torque reaches zero, ~1.2 s, Fig. 4)")
@@ -213,7 +213,7 @@ def test_seed002_torque_detection_releases_later_than_measurement():
     assert np.mean(lag > 0) >= 0.8
 
 
-def test_seed002_motor_rarely_dissipates_under_power_flow():
+def test_powerflow_motor_rarely_dissipates_under_power_flow():
     """Rossa, Lozada & Micaelli §5: "the motor is rarely used to dissipate energy". Tolerance: under power flow
     the motor absorbs < 5 % of the energy the actuators absorb (motor only: all of it)."""
     out = {}
@@ -221,7 +221,7 @@ def test_seed002_motor_rarely_dissipates_under_power_flow():
         env = make_env(preset="rossa_mr", virtual={"kind": kind}, user=users("rossa_mr"))
         out[kind] = summarize(evaluate(make_baseline("power_flow", env), env, episodes=4,
                                        seed=USERS[0])[0])["motor_dissipation"]
-    print(f"\n[seed 002] motor share of the dissipated energy under power flow: spring "
+    print(f"\n[Rossa, Lozada & Micaelli] motor share of the dissipated energy under power flow: spring "
           f"{out['spring']:.2e}, wall {out['wall']:.2e}")
     assert max(out.values()) < 0.05
 
@@ -237,7 +237,7 @@ def test_dills_zwidth_stable_region_with_damping():
         res = run_jobs(grid_jobs(pol, "dills_particle", ks, bs, factory=make_baseline,
                                  hold_time=0.35 if not FULL else 0.6), max_workers=1)
         area[pol] = sum(stability_map(res).values())
-    print(f"\n[seed 000] stable K x B grid points (of {len(ks) * len(bs)}, K {grid} N/mm, "
+    print(f"\n[Dills et al.] stable K x B grid points (of {len(ks) * len(bs)}, K {grid} N/mm, "
           f"B {bs} N·m·s/rad): {area}")
     assert area["dills_model_based"] > area["motor_only"]
 

@@ -43,7 +43,7 @@ class BrakeParams:
                                  lo_open=True)
     # tau_ss(i)/rated_torque = a1 x + a2 x^2 + a3 x^3, x = i/rated_current; a1+a2+a3 = 1
     qs_poly: tuple[float, ...] = param((0.3, 1.2, -0.5), "", None, None,
-                                       "mean quasi-static curve (seed 000 Fig. 12 shape)")
+                                       "mean quasi-static curve (Dills et al. Fig. 12 shape)")
     magnetic_hysteresis_width: float = param(0.05, "", 0.0, 0.5,
                                              "half-gap between falling and rising branch at mid "
                                              "current, fraction of rated torque")

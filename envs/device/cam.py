@@ -64,12 +64,12 @@ _STEP = _cp.cpSpaceStep
 class LongEndParams:
     """Ge et al. eq. 5, F_t = k_t N η U / (L R), with the paper's printed numbers."""
 
-    torque_constant: float = param(0.39, "N·m/A", 0.0, 100.0, "k_t (seed 003 eq. 5)", lo_open=True)
-    gear_ratio: float = param(20.0, "", 0.0, 1000.0, "N (seed 003 eq. 5)", lo_open=True)
-    efficiency: float = param(0.8, "", 0.0, 1.0, "η (seed 003 eq. 5)", lo_open=True)
-    lever: float = param(0.028, "m", 0.0, 1.0, "L, cam profile to centre (seed 003 eq. 5)",
+    torque_constant: float = param(0.39, "N·m/A", 0.0, 100.0, "k_t (Ge et al. eq. 5)", lo_open=True)
+    gear_ratio: float = param(20.0, "", 0.0, 1000.0, "N (Ge et al. eq. 5)", lo_open=True)
+    efficiency: float = param(0.8, "", 0.0, 1.0, "η (Ge et al. eq. 5)", lo_open=True)
+    lever: float = param(0.028, "m", 0.0, 1.0, "L, cam profile to centre (Ge et al. eq. 5)",
                          lo_open=True)
-    resistance: float = param(20.0, "Ω", 0.0, 1e4, "R (seed 003 eq. 5; eq. 6 prints 10 Ω)",
+    resistance: float = param(20.0, "Ω", 0.0, 1e4, "R (Ge et al. eq. 5; eq. 6 prints 10 Ω)",
                               lo_open=True)
 
 
@@ -77,34 +77,34 @@ class LongEndParams:
 class CamParams:
     """Cam, forearm and tissue parameters (the ``cam:`` section of ``ge_cam.yaml``)."""
 
-    ellipse_a: float = param(20.0, "unit", 0.0, 1e3, "forearm semi-major axis (seed 003 §2.2.2)",
+    ellipse_a: float = param(20.0, "unit", 0.0, 1e3, "forearm semi-major axis (Ge et al. §2.2.2)",
                              lo_open=True)
-    ellipse_b: float = param(15.0, "unit", 0.0, 1e3, "forearm semi-minor axis (seed 003 §2.2.2)",
+    ellipse_b: float = param(15.0, "unit", 0.0, 1e3, "forearm semi-minor axis (Ge et al. §2.2.2)",
                              lo_open=True)
     parabola_p: float = param(3.3, "unit", 0.0, 1e3, "p of eq. 1", lo_open=True)
     parabola_q: float = param(13.8, "unit", 0.0, 1e3, "q of eq. 1 (vertex distance)",
                               lo_open=True)
-    base_radius: float = param(0.011, "m", 0.0, 1.0, "l₀, base circle radius (seed 003 eq. 2)",
+    base_radius: float = param(0.011, "m", 0.0, 1.0, "l₀, base circle radius (Ge et al. eq. 2)",
                                lo_open=True)
     scale_mm: float = param(0.0, "mm/unit", 0.0, 100.0,
                             "geometry scale; 0 = tangent blend (base radius = r_min)")
-    first_contact_deg: float = param(38.0, "deg", 0.0, 180.0, "seed 003 §2.2.2")
-    long_end_length: float = param(0.028, "m", 0.0, 1.0, "long-end tip radius (seed 003 eq. 5 L)",
+    first_contact_deg: float = param(38.0, "deg", 0.0, 180.0, "Ge et al. §2.2.2")
+    long_end_length: float = param(0.028, "m", 0.0, 1.0, "long-end tip radius (Ge et al. eq. 5 L)",
                                    lo_open=True)
     arc_points: int = param(121, "", 8, 5000, "polygon vertices on each parabolic arc")
     ellipse_points: int = param(360, "", 16, 20000,
                                 "polygon vertices on the lower half of the forearm ellipse "
                                 "(the side the cam touches; the upper half gets 16)")
-    tissue_modulus: float = param(0.12e6, "Pa", 0.0, 1e9, "E (seed 003 eq. 3)", lo_open=True)
-    tissue_area: float = param(100e-6, "m²", 0.0, 1.0, "A (seed 003 eq. 3)", lo_open=True)
-    tissue_thickness: float = param(1.1e-3, "m", 0.0, 1.0, "L (seed 003 eq. 3)", lo_open=True)
+    tissue_modulus: float = param(0.12e6, "Pa", 0.0, 1e9, "E (Ge et al. eq. 3)", lo_open=True)
+    tissue_area: float = param(100e-6, "m²", 0.0, 1.0, "A (Ge et al. eq. 3)", lo_open=True)
+    tissue_thickness: float = param(1.1e-3, "m", 0.0, 1.0, "L (Ge et al. eq. 3)", lo_open=True)
     stiffness_override: float = param(0.0, "N/m", 0.0, 1e9,
                                       "k if > 0 (e.g. the paper's printed 11.2e3), else E·A/L")
-    friction: float = param(0.25, "", 0.0, 5.0, "μ cam–skin (seed 003 eq. 4)")
+    friction: float = param(0.25, "", 0.0, 5.0, "μ cam–skin (Ge et al. eq. 4)")
     slip_velocity: float = param(1e-3, "m/s", 0.0, 1.0,
                                  "ASSUMPTION: Coulomb regularisation width", lo_open=True)
     nominal_load_torque: float = param(1.5e-3, "N·m", 0.0, 10.0,
-                                       "τ_load,nom = 0.15 N·cm (seed 003 §2.3)")
+                                       "τ_load,nom = 0.15 N·cm (Ge et al. §2.3)")
     long_end: LongEndParams = field(default_factory=LongEndParams)  # Ge et al. eq. 5
 
     def check(self, where: str) -> None:
