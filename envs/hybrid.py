@@ -26,6 +26,7 @@ from .metrics import (
     rendering_term,
     reward_scales,
     stiction_term,
+    termination_term,
 )
 from .presets import DevicePreset, load_preset
 from .spaces import ALL_OBS_FIELDS, action_to_commands, observation_fields
@@ -140,8 +141,9 @@ class HybridEnv(gym.Env):
 
     ## Rewards
 
-    `r = -(w_rendering rendering + w_stiction stiction + w_chatter chatter + w_energy energy)`
-    with the per-tick terms of `hapticgym.envs.metrics` scaled by `metrics.reward_scales`:
+    `r = -(w_rendering rendering + w_stiction stiction + w_chatter chatter + w_energy energy
+    + w_termination termination)` with the per-tick terms of `hapticgym.envs.metrics` scaled by
+    `metrics.reward_scales`:
 
     | Term      | Per tick                                          | Scale                   |
     |-----------|---------------------------------------------------|-------------------------|
@@ -149,9 +151,13 @@ class HybridEnv(gym.Env):
     | stiction  | brake torque opposing `tau_d` (all of it if 0)    | `dt / rated_torque`     |
     | chatter   | 1 per brake engage/disengage transition           | 0.1 (ASSUMPTION)        |
     | energy    | motor + brake-coil copper loss `R i^2 dt` [J]     | `1 / P_ref`             |
+    | termination | on leaving the valid range only: the protocol's unrun time [s] | `metrics.termination_rate` |
 
     with `P_ref = R_m I_max^2 + R_coil I_rated^2` (both actuators at full current).
     So an error equal to the rated brake torque held for 1 s costs 1: episode sums are O(1).
+    `termination_rate` is the worst per-second cost the actuators can cause while the episode
+    runs, so ending an episode early (e.g. pushing the handle away before contact until it leaves
+    the valid range) never scores better than finishing it.
     Weights default to 1 (`reward_weights={"energy": 0.1, ...}`).
 
     ## Starting State
@@ -419,7 +425,7 @@ class HybridEnv(gym.Env):
         self._was_engaged = brake_engaged(dev.brake.capacity, self.preset.brake.rated_torque,
                                           dev.brake.drag)
         self._mc, self._bc = dev.motor_copper, dev.brake_copper
-        self._sums = [0.0, 0.0, 0.0, 0.0]
+        self._sums = [0.0, 0.0, 0.0, 0.0, 0.0]
         self._needs_reset = False
         self._trace = None
         if self.record_trace:
@@ -479,8 +485,8 @@ class HybridEnv(gym.Env):
         it.tick(brake_cmd, motor_cmd)
         tau_b, tau_m = dev.tau_brake, dev.tau_motor
         brake = dev.brake
-        s_r, s_s, s_c, s_e = self._scales
-        w_r, w_s, w_c, w_e = self._weights
+        s_r, s_s, s_c, s_e, _ = self._scales
+        w_r, w_s, w_c, w_e, w_t = self._weights
         rend = rendering_term(tau_b + tau_m, tau_d) * s_r
         stic = stiction_term(tau_b, tau_d) * s_s
         engaged = brake_engaged(brake.capacity, self._rated_brake, brake.drag)
@@ -505,6 +511,11 @@ class HybridEnv(gym.Env):
             reason = "speed out of range" if om == om else "non-finite state"
         terminated = reason is not None
         truncated = user.done and not terminated
+        term = 0.0
+        if terminated:  # the unrun rest of the protocol, at the worst per-second cost
+            term = termination_term(preset, user.max_duration - dev.t)
+            reward -= w_t * term
+            sums[4] += term
         phase = user.phase
         info = {"tau_user": user.force, "tau_grip": dev.tau_grip, "tau_brake": tau_b,
                 "tau_motor": tau_m, "tau_d": tau_d, "brake_cmd": brake_cmd,
@@ -512,7 +523,7 @@ class HybridEnv(gym.Env):
                 "omega": om, "phase": phase,
                 "contact": tau_d != 0.0 or phase in _CONTACT_PHASES,
                 "rendering": rend, "stiction": stic, "chatter": chat, "energy": en,
-                "action_clipped": clipped, "termination_reason": reason}
+                "termination": term, "action_clipped": clipped, "termination_reason": reason}
         if terminated or truncated:
             info["episode_sums"] = dict(zip(REWARD_TERMS, sums))
             self._needs_reset = True

@@ -42,7 +42,7 @@ def chatter_term(engaged: bool, was_engaged: bool) -> float:
 
 
 # ------------------------------------------------------------------ energy and reward scaling
-REWARD_TERMS = ("rendering", "stiction", "chatter", "energy")
+REWARD_TERMS = ("rendering", "stiction", "chatter", "energy", "termination")
 
 # ASSUMPTION: one engage/disengage transition of the brake costs as much as 0.1 s of rendering
 # error equal to the rated brake torque (so ~10 transitions in one press are "O(1)-bad").
@@ -52,6 +52,27 @@ CHATTER_COST = 0.1
 def energy_term(motor_copper: float, brake_copper: float) -> float:
     """Electrical energy dissipated over a tick [J]: motor armature plus brake coil I²R losses."""
     return motor_copper + brake_copper
+
+
+def termination_rate(preset) -> float:
+    """Cost per second [1/s, in reward units] charged for the time an episode that left the
+    valid range did not run: the worst the actuators can do while it runs, i.e. a rendering
+    error of their full torque (brake capacity + motor peak), a fully engaged brake against
+    tau_d and both actuators at full current, ((tau_c + tau_m) / tau_n)^2 + tau_c / tau_n + 1.
+    Ending an episode early then never costs less than finishing it with the worst torque error,
+    stiction and power the actuators can produce (chatter excepted: a split that chatters at
+    every tick still scores worse). Without it the per-tick costs, all >= 0, make leaving the
+    valid range, e.g. by pushing the handle away before contact, the best strategy."""
+    b = preset.brake
+    cap = b.rated_torque * (1.0 + b.magnetic_hysteresis_width) + b.drag_torque
+    tn = b.rated_torque
+    return ((cap + preset.motor.max_output_torque) / tn) ** 2 + cap / tn + 1.0
+
+
+def termination_term(preset, remaining: float) -> float:
+    """Charge for an episode that left the valid range with ``remaining`` [s] of its protocol
+    unrun (:func:`termination_rate` x remaining); 0 for an episode that runs to its end."""
+    return termination_rate(preset) * (remaining if remaining > 0.0 else 0.0)
 
 
 def reference_power(preset) -> float:
@@ -71,7 +92,7 @@ def reward_scales(preset) -> dict[str, float]:
     tn = preset.brake.rated_torque
     dt = preset.dt
     return {"rendering": dt / (tn * tn), "stiction": dt / tn, "chatter": CHATTER_COST,
-            "energy": 1.0 / reference_power(preset)}
+            "energy": 1.0 / reference_power(preset), "termination": 1.0}
 
 
 def episode_sums(steps) -> dict[str, float]:

@@ -500,3 +500,38 @@ def test_make_vec(mode):
     assert np.all(np.isfinite(obs)) and r.shape == (2,)
     assert not np.array_equal(obs[0], obs[1])
     envs.close()
+
+
+@pytest.mark.parametrize("preset, reference", [("rossa_loadcell", "constant_ratio"),
+                                               ("dills_particle", "dills_model_based")])
+def test_degenerate_strategies_score_worse_than_a_published_split(preset, reference):
+    """The reward cannot be gamed by ending the episode: pushing the handle away before contact
+    until it leaves the valid range, or driving it through the wall, each score a lower episode
+    return than a published split, user by user (the termination
+    term charges the unrun rest of the protocol at the worst per-second cost of torque error,
+    stiction and power). On dills_particle the reference is the paper's own partitioner
+    (constant_ratio chatters there at up to thousands of transitions per second, which no early
+    end needs to beat) and the users press within what brake and motor hold together (a user
+    who breaks through a wall ends the episode for every split alike)."""
+    from hapticgym.baselines import make_baseline
+
+    user = {"press_torque": [0.03, 0.08]} if preset == "dills_particle" else None  # x 9.5 there
+    env = gym.make(WALL, preset=preset, user=user)
+    ratio = make_baseline(reference, env)
+    strategies = {"push away": np.array([-1.0, -1.0], np.float32),
+                  "push through": np.array([-1.0, 1.0], np.float32)}
+
+    def episode_return(policy, seed):
+        obs, _ = env.reset(seed=seed)
+        total, ended_early = 0.0, False
+        while True:
+            obs, r, term, trunc, info = env.step(policy(obs))
+            total += r
+            if term or trunc:
+                return total, term
+
+    for seed in range(3):
+        reference, _ = episode_return(lambda o: ratio.predict(o)[0], seed)
+        for name, action in strategies.items():
+            ret, early = episode_return(lambda o, a=action: a, seed)
+            assert ret < reference, (name, seed, ret, reference, early)
