@@ -20,6 +20,7 @@ COMMANDS: dict[str, str] = {
     "calibrate": ".cmd_calibrate",
     "excitation": ".cmd_excitation",
     "train": ".cmd_train",
+    "sweep": ".cmd_sweep",
     "evaluate": ".cmd_evaluate",
     "zwidth": ".cmd_zwidth",
     "leaderboard": ".cmd_leaderboard",
