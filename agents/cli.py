@@ -24,6 +24,8 @@ COMMANDS: dict[str, str] = {
     "zwidth": ".cmd_zwidth",
     "leaderboard": ".cmd_leaderboard",
     "cam-curve": ".cmd_cam_curve",
+    "export": ".cmd_export",
+    "zoo": ".cmd_zoo",
 }
 
 

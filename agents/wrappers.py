@@ -315,6 +315,7 @@ class AgentPolicy:
         self.model = model
         self.name = name
         self.wp = wp
+        self.fields = tuple(fields)
         # an env that measures more (device sensors) than the agent was trained on (light):
         # the agent sees only its own fields
         self.select = None

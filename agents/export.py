@@ -1,0 +1,793 @@
+"""A trained partitioner as a device controller: ONNX and dependency-free C99.
+
+:func:`extract` reads a loaded :class:`~hapticgym.agents.wrappers.AgentPolicy` (an SB3 model
+and its wrappers) into an :class:`ExportSpec` (plain numbers: observation scales, history
+length, action repeat, the actor's layers, the partition parameterization). From it
+:func:`write_onnx` builds ``policy.onnx`` and :func:`write_c` writes ``policy.h`` /
+``policy.c``; both compute, per control tick, exactly what ``AgentPolicy.predict`` does:
+
+1. ``o = clip(obs / scale, -10, 10)`` (``wrappers.scale_obs``; fixed device scales),
+2. on a decision tick (every ``action_repeat`` ticks, the first tick of an episode included):
+   push ``o`` into the history of the last ``history`` scaled observations (oldest first; at
+   the first tick every slot is ``o``) and run the actor on it: the deterministic action,
+   clipped to [-1, 1] (PPO) or squashed by tanh (SAC/TQC/TD3); hold it until the next decision,
+3. every tick: the partition (``wrappers.action``) of the held action with this tick's raw
+   observation: brake fraction ``f = (a0 + 1)/2`` of ``|tau_d|`` to the brake, the motor the
+   rest (plus ``a1 * residual_scale * max motor torque``, or ``tau_d`` minus the measured brake
+   torque), mapped to the env action in [-1, 1]^2 (``hapticgym.envs.spaces``).
+
+The state carried between ticks: the history, the held action, the tick phase (0 ...
+``action_repeat`` - 1) and a started flag. ONNX takes and returns it as explicit tensors; the
+C code keeps it in ``hapticgym_state``. torch, SB3, onnx and onnxruntime are imported inside
+the functions that need them.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import json
+import shutil
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from hapticgym.envs.errors import ConfigError
+
+from .wrappers import CLIP, AgentPolicy, BaselineResidual, Partition
+
+TOL = 1e-5  # max abs difference of the env action, export vs the SB3 policy
+ACTIVATIONS = ("tanh", "relu", "elu", "leaky_relu", "gelu", "silu")
+
+UNITS = {"theta": "rad", "omega": "rad/s", "tau_d": "N·m", "brake_torque": "N·m",
+         "user_torque": "N·m", "brake_current": "A", "motor_current": "A", "last_brake": "-",
+         "last_motor": "-"}
+MEANING = {
+    "theta": "encoder angle (quantized)",
+    "omega": "velocity estimate (filtered backward difference)",
+    "tau_d": "desired torque of the virtual object at the measured angle",
+    "brake_torque": "brake torque on the rotor (drum load cell / torque sensor)",
+    "user_torque": "handle torque transducer",
+    "brake_current": "brake coil current",
+    "motor_current": "motor armature current",
+    "last_brake": "the brake command sent on the previous tick (-1, brake off, at the first)",
+    "last_motor": "the motor command sent on the previous tick (0 at the first)",
+}
+
+
+@dataclass
+class ExportSpec:
+    """Everything the exported controller computes, as plain numbers."""
+
+    name: str
+    algo: str
+    preset: str
+    control_rate: float
+    fields: tuple[str, ...]
+    scale: np.ndarray | None           # per-field divisor (None: no scaling)
+    history: int
+    action_repeat: int
+    layers: list = field(default_factory=list)  # ("dense", W[out, in], b[out]) / ("act", name, param)
+    squash: str = "clip"               # "clip" (PPO) or "tanh" (SAC/TQC: tanh after the mean)
+    agent_dim: int = 2
+    partition: dict | None = None      # None: the agent's action is the env action
+    brake_rated_torque: float = 0.0
+    motor_max_output_torque: float = 0.0
+
+    @property
+    def n_obs(self) -> int:
+        return len(self.fields)
+
+    @property
+    def n_in(self) -> int:
+        return self.n_obs * self.history
+
+
+# ------------------------------------------------------------------------------- extraction
+def _layers_of(module) -> list:
+    """Flatten a torch Sequential/Linear/activation chain into ("dense"|"act", ...) entries."""
+    from torch import nn
+
+    out = []
+    mods = list(module) if isinstance(module, nn.Sequential) else [module]
+    for m in mods:
+        if isinstance(m, nn.Sequential):
+            out += _layers_of(m)
+        elif isinstance(m, nn.Linear):
+            w = m.weight.detach().cpu().numpy().astype(np.float32)
+            b = (m.bias.detach().cpu().numpy().astype(np.float32) if m.bias is not None
+                 else np.zeros(w.shape[0], np.float32))
+            out.append(("dense", w, b))
+        elif isinstance(m, nn.Tanh):
+            out.append(("act", "tanh", 0.0))
+        elif isinstance(m, nn.ReLU):
+            out.append(("act", "relu", 0.0))
+        elif isinstance(m, nn.ELU):
+            out.append(("act", "elu", float(m.alpha)))
+        elif isinstance(m, nn.LeakyReLU):
+            out.append(("act", "leaky_relu", float(m.negative_slope)))
+        elif isinstance(m, nn.GELU):
+            if m.approximate != "none":
+                raise ConfigError("export: GELU with tanh approximation is not supported")
+            out.append(("act", "gelu", 0.0))
+        elif isinstance(m, nn.SiLU):
+            out.append(("act", "silu", 0.0))
+        elif isinstance(m, (nn.Identity, nn.Flatten)):
+            continue
+        else:
+            raise ConfigError(f"export: layer {type(m).__name__} is not supported")
+    return out
+
+
+def _actor(model) -> tuple[list, str]:
+    """(layers, squash) of the deterministic actor of an SB3 model."""
+    from stable_baselines3.common.torch_layers import FlattenExtractor
+
+    name = type(model).__name__
+    pol = model.policy
+    if "Recurrent" in name:
+        raise ConfigError(f"export: {name}: recurrent policies are not exportable (LSTM state)")
+    if name == "PPO" or name == "A2C":
+        if not isinstance(pol.pi_features_extractor, FlattenExtractor):
+            raise ConfigError("export: only the flat MLP policy is exportable")
+        if getattr(pol, "squash_output", False):
+            raise ConfigError("export: squashed gSDE PPO policies are not supported")
+        return _layers_of(pol.mlp_extractor.policy_net) + _layers_of(pol.action_net), "clip"
+    if name in ("SAC", "TQC"):
+        actor = pol.actor
+        if getattr(actor, "use_sde", False):
+            raise ConfigError(f"export: {name} with gSDE is not supported")
+        return _layers_of(actor.latent_pi) + _layers_of(actor.mu), "tanh"
+    if name in ("TD3", "DDPG"):
+        layers = _layers_of(pol.actor.mu)  # ends with its own Tanh
+        return layers, "clip"
+    raise ConfigError(f"export: algorithm {name} is not supported")
+
+
+def extract(agent: AgentPolicy, preset, algo: str, name: str) -> ExportSpec:
+    """The export spec of a loaded agent (``load_agent``) on its run's preset."""
+    wp = agent.wp
+    model = agent.model
+    fields = tuple(agent.fields)
+    layers, squash = _actor(model)
+    n_in = len(fields) * wp.history
+    if layers[0][1].shape[1] != n_in:
+        raise ConfigError(f"export: the network takes {layers[0][1].shape[1]} inputs, the "
+                          f"wrappers give {n_in} ({len(fields)} fields x history {wp.history})")
+    agent_dim = layers[-1 if layers[-1][0] == "dense" else -2][1].shape[0]
+    part = None
+    if isinstance(agent.partition, BaselineResidual):
+        raise ConfigError("export: action mode baseline_residual is not exportable (the "
+                          "baseline's internal state machine)")
+    if isinstance(agent.partition, Partition):
+        p = agent.partition
+        part = {"i_tau": p.i_tau, "i_brake": p.i_brake,
+                "residual": p.p.motor == "residual", "residual_scale": float(p.p.residual_scale)}
+    return ExportSpec(
+        name=name, algo=algo, preset=preset.name, control_rate=float(preset.control_rate),
+        fields=fields, scale=None if agent.scale is None else np.asarray(agent.scale, np.float64),
+        history=int(wp.history), action_repeat=int(wp.action_repeat), layers=layers,
+        squash=squash, agent_dim=int(agent_dim), partition=part,
+        brake_rated_torque=float(preset.brake.rated_torque),
+        motor_max_output_torque=float(preset.motor.max_output_torque))
+
+
+# ------------------------------------------------------------------------------------ ONNX
+def write_onnx(spec: ExportSpec, path: Path) -> None:
+    """``policy.onnx``: inputs obs[n], hist[H*n], held[A], phase[1] (int64), started[1] (int64);
+    outputs action[2], hist_out, held_out, phase_out, started_out (feed them back next tick)."""
+    import onnx
+    from onnx import TensorProto, helper, numpy_helper
+
+    nodes, inits = [], []
+    f32 = TensorProto.FLOAT
+
+    def const(name, value, dtype=np.float32):
+        inits.append(numpy_helper.from_array(np.asarray(value, dtype=dtype), name))
+        return name
+
+    def node(op, inputs, name, **attrs):
+        nodes.append(helper.make_node(op, inputs, [name], name=f"n_{name}", **attrs))
+        return name
+
+    n, H, A = spec.n_obs, spec.history, spec.agent_dim
+    const("lo", -CLIP)
+    const("hi", CLIP)
+    const("m1", -1.0)
+    const("p1", 1.0)
+    const("zero_i", [0], np.int64)
+    const("one_i", [1], np.int64)
+    const("k_i", [spec.action_repeat], np.int64)
+    if spec.scale is not None:
+        const("scale", spec.scale.astype(np.float32))
+        o = node("Clip", [node("Div", ["obs", "scale"], "scaled"), "lo", "hi"], "o")
+    else:
+        o = node("Identity", ["obs"], "o")
+    first = node("Equal", ["started", "zero_i"], "first")
+    decide = node("Equal", ["phase", "zero_i"], "decide")
+    if H > 1:
+        const("s_start", [n], np.int64)
+        const("s_end", [n * H], np.int64)
+        const("s_axes", [0], np.int64)
+        const("reps", [H], np.int64)
+        tail = node("Slice", ["hist", "s_start", "s_end", "s_axes"], "tail")
+        pushed = node("Concat", [tail, o], "pushed", axis=0)
+        filled = node("Tile", [o, "reps"], "filled")
+        cand = node("Where", [first, filled, pushed], "cand")
+    else:
+        cand = node("Where", [first, o, o], "cand")
+    x = cand
+    for i, layer in enumerate(spec.layers):
+        if layer[0] == "dense":
+            w = const(f"W{i}", layer[1].T.copy())
+            b = const(f"B{i}", layer[2])
+            x = node("Add", [node("MatMul", [x, w], f"mm{i}"), b], f"z{i}")
+        else:
+            kind, par = layer[1], layer[2]
+            if kind == "tanh":
+                x = node("Tanh", [x], f"act{i}")
+            elif kind == "relu":
+                x = node("Relu", [x], f"act{i}")
+            elif kind == "elu":
+                x = node("Elu", [x], f"act{i}", alpha=par)
+            elif kind == "leaky_relu":
+                x = node("LeakyRelu", [x], f"act{i}", alpha=par)
+            elif kind == "silu":
+                x = node("Mul", [x, node("Sigmoid", [x], f"sg{i}")], f"act{i}")
+            elif kind == "gelu":
+                const(f"rs2_{i}", 1.0 / np.sqrt(2.0))
+                const(f"half{i}", 0.5)
+                e = node("Erf", [node("Mul", [x, f"rs2_{i}"], f"gx{i}")], f"ge{i}")
+                x = node("Mul", [node("Mul", [x, f"half{i}"], f"gh{i}"),
+                                 node("Add", [e, "p1"], f"g1{i}")], f"act{i}")
+    a_new = node("Tanh", [x], "a_new") if spec.squash == "tanh" else \
+        node("Clip", [x, "m1", "p1"], "a_new")
+    held_out = node("Where", [decide, a_new, "held"], "held_out")
+    node("Where", [decide, cand, "hist"] if H > 1 else [decide, cand, "hist"], "hist_out")
+    node("Mod", [node("Add", ["phase", "one_i"], "phase1"), "k_i"], "phase_out")
+    node("Identity", ["one_i"], "started_out")
+    if spec.partition is None:
+        node("Identity", [held_out], "action")
+    else:
+        p = spec.partition
+        const("half", 0.5)
+        const("two", 2.0)
+        const("rated", spec.brake_rated_torque)
+        const("tm", spec.motor_max_output_torque)
+        cuts = {"g0": (0, 1), "gt": (p["i_tau"], p["i_tau"] + 1)}
+        if p["residual"]:
+            cuts["g1"] = (1, 2)
+        if p["i_brake"] >= 0:
+            cuts["gb"] = (p["i_brake"], p["i_brake"] + 1)
+        for nm, (s, e) in cuts.items():
+            const(f"{nm}_s", [s], np.int64)
+            const(f"{nm}_e", [e], np.int64)
+        const("ax0", [0], np.int64)
+        a0 = node("Slice", [held_out, "g0_s", "g0_e", "ax0"], "a0")
+        tau = node("Slice", ["obs", "gt_s", "gt_e", "ax0"], "tau_d")
+        frac = node("Mul", [node("Add", [a0, "p1"], "a0p1"), "half"], "frac")
+        brake = node("Mul", [frac, node("Abs", [tau], "abs_tau")], "brake")
+        if p["i_brake"] >= 0:
+            mb = node("Slice", ["obs", "gb_s", "gb_e", "ax0"], "meas_brake")
+            motor = node("Sub", [tau, mb], "motor0")
+        else:
+            motor = node("Mul", [node("Sub", ["p1", frac], "one_m_f"), tau], "motor0")
+        if p["residual"]:
+            const("res", p["residual_scale"] * spec.motor_max_output_torque)
+            a1 = node("Slice", [held_out, "g1_s", "g1_e", "ax0"], "a1")
+            motor = node("Add", [motor, node("Mul", [a1, "res"], "resid")], "motor1")
+        ab = node("Clip", [node("Sub", [node("Div", [node("Mul", [brake, "two"], "brake2"), "rated"],
+                                             "brake2r"), "p1"], "ab0"), "m1", "p1"], "ab")
+        am = node("Clip", [node("Div", [motor, "tm"], "am0"), "m1", "p1"], "am")
+        node("Concat", [ab, am], "action", axis=0)
+    vi = helper.make_tensor_value_info
+    inputs = [vi("obs", f32, [n]), vi("hist", f32, [n * H]), vi("held", f32, [A]),
+              vi("phase", TensorProto.INT64, [1]), vi("started", TensorProto.INT64, [1])]
+    outputs = [vi("action", f32, [2]), vi("hist_out", f32, [n * H]), vi("held_out", f32, [A]),
+               vi("phase_out", TensorProto.INT64, [1]),
+               vi("started_out", TensorProto.INT64, [1])]
+    graph = helper.make_graph(nodes, f"hapticgym_{spec.name}", inputs, outputs, inits)
+    model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)],
+                              producer_name="hapticgym")
+    model.ir_version = 8  # readable by onnxruntime >= 1.10
+    model.doc_string = (f"hapticgym partitioner {spec.name} ({spec.algo}, preset {spec.preset}, "
+                        f"{spec.control_rate:g} Hz); obs fields: {', '.join(spec.fields)}")
+    onnx.checker.check_model(model)
+    path.write_bytes(model.SerializeToString())
+
+
+class OnnxController:
+    """``policy.onnx`` through onnxruntime as a per-tick controller (state kept here)."""
+
+    def __init__(self, path: Path, spec_json: dict | None = None):
+        import onnxruntime as ort
+
+        so = ort.SessionOptions()
+        so.intra_op_num_threads = 1
+        so.inter_op_num_threads = 1
+        so.log_severity_level = 3  # errors only
+        self.sess = ort.InferenceSession(str(path), so, providers=["CPUExecutionProvider"])
+        shp = {i.name: i.shape for i in self.sess.get_inputs()}
+        self.n_hist, self.n_held = int(shp["hist"][0]), int(shp["held"][0])
+        self.reset()
+
+    def reset(self) -> None:
+        self.state = {"hist": np.zeros(self.n_hist, np.float32),
+                      "held": np.zeros(self.n_held, np.float32),
+                      "phase": np.zeros(1, np.int64), "started": np.zeros(1, np.int64)}
+
+    def step(self, obs: np.ndarray) -> np.ndarray:
+        a, h, held, ph, st = self.sess.run(None, {"obs": np.asarray(obs, np.float32),
+                                                  **self.state})
+        self.state = {"hist": h, "held": held, "phase": ph, "started": st}
+        return a
+
+
+# --------------------------------------------------------------------------------------- C
+def _cf(v: float) -> str:
+    """A C float literal that reads back to the same float32 (9 significant digits)."""
+    t = f"{float(np.float32(v)):.9g}"
+    if not any(c in t for c in ".en"):
+        t += ".0"
+    return t + "f"
+
+
+def _c_array(name: str, a: np.ndarray) -> str:
+    flat = np.asarray(a, np.float32).reshape(-1)
+    body = ",\n    ".join(", ".join(_cf(v) for v in flat[i:i + 6])
+                          for i in range(0, flat.size, 6))
+    return f"static const float {name}[{flat.size}] = {{\n    {body}\n}};\n"
+
+
+def write_c(spec: ExportSpec, out: Path) -> None:
+    """``policy.h`` and ``policy.c`` (C99, libm only: tanhf/expf/erff/fabsf)."""
+    n, H, A = spec.n_obs, spec.history, spec.agent_dim
+    dense = [lay for lay in spec.layers if lay[0] == "dense"]
+    width = max(max(lay[1].shape[0] for lay in dense), spec.n_in)
+    hdr = f"""/* hapticgym partitioner {spec.name}: {spec.algo} on preset {spec.preset},
+ * {spec.control_rate:g} Hz control loop. Generated by `hapticgym export`; see README.md.
+ *
+ * Call hapticgym_policy_reset() at the start of every episode (contact session), then
+ * hapticgym_policy_step() once per control tick with the measured fields in this order:
+{chr(10).join(f" *   obs[{i}] = {f} [{UNITS.get(f, '-')}]" for i, f in enumerate(spec.fields))}
+ * It writes action[0] = brake, action[1] = motor, each in [-1, 1] (README.md).
+ */
+#ifndef HAPTICGYM_POLICY_H
+#define HAPTICGYM_POLICY_H
+
+#ifdef __cplusplus
+extern "C" {{
+#endif
+
+#define HAPTICGYM_N_OBS {n}
+#define HAPTICGYM_N_ACTION 2
+#define HAPTICGYM_HISTORY {H}
+#define HAPTICGYM_ACTION_REPEAT {spec.action_repeat}
+#define HAPTICGYM_AGENT_DIM {A}
+#define HAPTICGYM_CONTROL_RATE_HZ {spec.control_rate:g}
+
+typedef struct {{
+    float hist[HAPTICGYM_HISTORY * HAPTICGYM_N_OBS]; /* last scaled observations, oldest first */
+    float held[HAPTICGYM_AGENT_DIM];                 /* the agent's action held between decisions */
+    unsigned int phase;                              /* tick within the action repeat, 0 = decide */
+    int started;                                     /* 0 until the first tick of the episode */
+}} hapticgym_state;
+
+void hapticgym_policy_reset(hapticgym_state *s);
+void hapticgym_policy_step(const float *obs, float *action, hapticgym_state *s);
+unsigned long hapticgym_state_size(void);
+
+#ifdef __cplusplus
+}}
+#endif
+#endif
+"""
+    parts = ["/* Generated by `hapticgym export` (see policy.h, README.md). C99, libm only. */\n",
+             "#include <math.h>\n#include <string.h>\n#include \"policy.h\"\n\n"]
+    if spec.scale is not None:
+        parts.append(_c_array("OBS_SCALE", spec.scale))
+    for i, lay in enumerate(dense):
+        parts.append(f"/* layer {i}: {lay[1].shape[1]} -> {lay[1].shape[0]}, weights transposed "
+                     f"[in][out] */\n")
+        parts.append(_c_array(f"WT{i}", lay[1].T))
+        parts.append(_c_array(f"B{i}", lay[2]))
+    for i, lay in enumerate(dense):
+        o, n_i = lay[1].shape
+        # y = W x + b, each y[i] summed in input order; the loop over the outputs has a
+        # constant trip count and no aliasing, so cc -O2 vectorizes it without reordering sums
+        parts.append(f"""
+static void dense{i}(const float *restrict x, float *restrict y)
+{{
+    int i, j;
+    for (i = 0; i < {o}; ++i)
+        y[i] = 0.0f;
+    for (j = 0; j < {n_i}; ++j) {{
+        const float xj = x[j];
+        const float *restrict w = WT{i} + j * {o};
+        for (i = 0; i < {o}; ++i)
+            y[i] += w[i] * xj;
+    }}
+    for (i = 0; i < {o}; ++i)
+        y[i] += B{i}[i];
+}}
+""")
+    parts.append(f"""
+#define WIDTH {width}
+
+static float clipf(float x, float lo, float hi) {{ return x < lo ? lo : (x > hi ? hi : x); }}
+
+void hapticgym_policy_reset(hapticgym_state *s)
+{{
+    memset(s, 0, sizeof(*s));
+}}
+
+unsigned long hapticgym_state_size(void) {{ return (unsigned long)sizeof(hapticgym_state); }}
+
+static void actor(const float *in, float *out)
+{{
+    float buf_a[WIDTH], buf_b[WIDTH];
+    float *x = buf_a, *y = buf_b, *t;
+    int i;
+    memcpy(x, in, sizeof(float) * {spec.n_in});
+""")
+    k = 0
+    dim = spec.n_in
+    for lay in spec.layers:
+        if lay[0] == "dense":
+            o = lay[1].shape[0]
+            parts.append(f"    dense{k}(x, y); t = x; x = y; y = t;\n")
+            dim, k = o, k + 1
+        else:
+            kind, par = lay[1], lay[2]
+            expr = {"tanh": "tanhf(v)", "relu": "(v > 0.0f ? v : 0.0f)",
+                    "elu": f"(v > 0.0f ? v : {_cf(par)} * (expf(v) - 1.0f))",
+                    "leaky_relu": f"(v > 0.0f ? v : {_cf(par)} * v)",
+                    "silu": "(v / (1.0f + expf(-v)))",
+                    "gelu": "(0.5f * v * (1.0f + erff(v * 0.70710678f)))"}[kind]
+            parts.append(f"    for (i = 0; i < {dim}; ++i) {{ float v = x[i]; x[i] = {expr}; }}\n")
+    squash = "tanhf(x[i])" if spec.squash == "tanh" else "clipf(x[i], -1.0f, 1.0f)"
+    parts.append(f"    for (i = 0; i < {A}; ++i) out[i] = {squash};\n    (void)y;\n}}\n")
+    scale_line = (f"        o[i] = clipf(obs[i] / OBS_SCALE[i], {-CLIP:.1f}f, {CLIP:.1f}f);"
+                  if spec.scale is not None else "        o[i] = obs[i];")
+    parts.append(f"""
+void hapticgym_policy_step(const float *obs, float *action, hapticgym_state *s)
+{{
+    int i;
+    if (s->phase == 0) {{ /* a decision tick: new history sample, new agent action */
+        float o[HAPTICGYM_N_OBS];
+        for (i = 0; i < HAPTICGYM_N_OBS; ++i)
+{scale_line}
+        if (!s->started) {{
+            for (i = 0; i < HAPTICGYM_HISTORY; ++i)
+                memcpy(s->hist + i * HAPTICGYM_N_OBS, o, sizeof(o));
+        }} else {{
+            memmove(s->hist, s->hist + HAPTICGYM_N_OBS,
+                    sizeof(float) * (HAPTICGYM_HISTORY - 1) * HAPTICGYM_N_OBS);
+            memcpy(s->hist + (HAPTICGYM_HISTORY - 1) * HAPTICGYM_N_OBS, o, sizeof(o));
+        }}
+        actor(s->hist, s->held);
+    }}
+    s->started = 1;
+    s->phase = (s->phase + 1) % HAPTICGYM_ACTION_REPEAT;
+""")
+    if spec.partition is None:
+        parts.append("    action[0] = s->held[0];\n    action[1] = s->held[1];\n}\n")
+    else:
+        p = spec.partition
+        motor = (f"obs[{p['i_tau']}] - obs[{p['i_brake']}]" if p["i_brake"] >= 0
+                 else f"(1.0f - f) * obs[{p['i_tau']}]")
+        resid = (f"    motor += s->held[1] * {_cf(p['residual_scale'] * spec.motor_max_output_torque)};\n"
+                 if p["residual"] else "")
+        parts.append(f"""    {{ /* partition: brake fraction f of |tau_d| to the brake, the motor the rest */
+        float f = (s->held[0] + 1.0f) * 0.5f;
+        float brake = f * fabsf(obs[{p['i_tau']}]);
+        float motor = {motor};
+{resid}        action[0] = clipf(brake * 2.0f / {_cf(spec.brake_rated_torque)} - 1.0f, -1.0f, 1.0f);
+        action[1] = clipf(motor / {_cf(spec.motor_max_output_torque)}, -1.0f, 1.0f);
+    }}
+}}
+""")
+    (out / "policy.h").write_text(hdr)
+    (out / "policy.c").write_text("".join(parts))
+
+
+BENCH_C = r"""
+#include <time.h>
+#include "policy.h"
+/* ns per hapticgym_policy_step over n observations, reps passes (state reset each pass) */
+double hapticgym_bench(const float *obs, int n, int reps, float *last)
+{
+    struct timespec t0, t1;
+    hapticgym_state s;
+    int r, i;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (r = 0; r < reps; ++r) {
+        hapticgym_policy_reset(&s);
+        for (i = 0; i < n; ++i)
+            hapticgym_policy_step(obs + (long)i * HAPTICGYM_N_OBS, last, &s);
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    return ((t1.tv_sec - t0.tv_sec) * 1e9 + (t1.tv_nsec - t0.tv_nsec)) / ((double)n * reps);
+}
+/* ns per decision tick (the network runs): a reset before every step */
+double hapticgym_bench_decide(const float *obs, int n, int reps, float *last)
+{
+    struct timespec t0, t1;
+    hapticgym_state s;
+    int r, i;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    for (r = 0; r < reps; ++r) {
+        for (i = 0; i < n; ++i) {
+            hapticgym_policy_reset(&s);
+            hapticgym_policy_step(obs + (long)i * HAPTICGYM_N_OBS, last, &s);
+        }
+    }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    return ((t1.tv_sec - t0.tv_sec) * 1e9 + (t1.tv_nsec - t0.tv_nsec)) / ((double)n * reps);
+}
+"""
+
+
+def compile_c(out: Path, build_dir: Path, cc: str = "cc") -> Path:
+    """Compile ``policy.c`` (+ a timing harness) with ``cc -O2 -std=c99`` into a shared
+    library; returns its path. Warnings are errors (``-Wall -Wextra -Werror``)."""
+    if shutil.which(cc) is None:
+        raise ConfigError(f"export: no C compiler {cc!r} on PATH")
+    build_dir.mkdir(parents=True, exist_ok=True)
+    (build_dir / "bench.c").write_text(BENCH_C)
+    lib = build_dir / "libhapticgym_policy.so"
+    cmd = [cc, "-O2", "-std=c99", "-D_POSIX_C_SOURCE=199309L", "-Wall", "-Wextra", "-Werror",
+           "-pedantic", "-shared", "-fPIC", "-I", str(out), str(out / "policy.c"),
+           str(build_dir / "bench.c"), "-o", str(lib), "-lm"]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:
+        raise ConfigError(f"export: {' '.join(cmd[:2])} failed: {r.stderr.strip().splitlines()[0]}")
+    return lib
+
+
+class CController:
+    """The compiled C function through ctypes as a per-tick controller."""
+
+    def __init__(self, lib_path: Path, n_obs: int):
+        self.lib = ctypes.CDLL(str(lib_path))
+        self.lib.hapticgym_state_size.restype = ctypes.c_ulong
+        self.state = ctypes.create_string_buffer(int(self.lib.hapticgym_state_size()))
+        self.lib.hapticgym_bench.restype = ctypes.c_double
+        self.lib.hapticgym_bench_decide.restype = ctypes.c_double
+        self.n_obs = n_obs
+        self.obs = (ctypes.c_float * n_obs)()
+        self.act = (ctypes.c_float * 2)()
+        self.reset()
+
+    def reset(self) -> None:
+        self.lib.hapticgym_policy_reset(self.state)
+
+    def step(self, obs: np.ndarray) -> np.ndarray:
+        self.obs[:] = [float(v) for v in np.asarray(obs, np.float32)]
+        self.lib.hapticgym_policy_step(self.obs, self.act, self.state)
+        return np.array(self.act[:], np.float32)
+
+    def bench_ns(self, obs: np.ndarray, reps: int = 20, decide: bool = False) -> float:
+        """Mean ns per ``hapticgym_policy_step`` over the observations (timed in C); with
+        ``decide`` every call is a decision tick (the network runs)."""
+        a = np.ascontiguousarray(obs, np.float32)
+        last = (ctypes.c_float * 2)()
+        fn = self.lib.hapticgym_bench_decide if decide else self.lib.hapticgym_bench
+        return float(fn(a.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), int(a.shape[0]),
+                        int(reps), last))
+
+
+class ControllerPolicy:
+    """An exported controller (C or ONNX) as a policy for the evaluation code: ``reset()``,
+    ``predict(obs)`` on the env's observation (``select``: the model's fields in it)."""
+
+    def __init__(self, ctrl, select=None, name: str = "export"):
+        self.ctrl, self.select, self.name = ctrl, select, name
+
+    def reset(self) -> None:
+        self.ctrl.reset()
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = np.asarray(observation, np.float32).reshape(-1)
+        if self.select is not None:
+            obs = obs[self.select]
+        return self.ctrl.step(obs), state
+
+
+# ------------------------------------------------------------------------------- recording
+def record(agent: AgentPolicy, env, n_ticks: int, seed: int) -> dict:
+    """Run the SB3 policy (through its wrappers) on the bare env for ``n_ticks`` control ticks
+    (episodes seeded ``seed, seed + 1, ...``); returns the raw observations of the model's
+    fields, the episode-start flags and the policy's env actions."""
+    fields = tuple(agent.fields)
+    env_fields = tuple(env.unwrapped.obs_fields)
+    sel = np.array([env_fields.index(f) for f in fields])
+    obs_l, start_l, act_l = [], [], []
+    ep = 0
+    while len(obs_l) < n_ticks:
+        obs, _ = env.reset(seed=seed + ep)
+        agent.reset()
+        ep += 1
+        first, done = True, False
+        while not done and len(obs_l) < n_ticks:
+            a, _ = agent.predict(obs, deterministic=True)
+            obs_l.append(np.asarray(obs, np.float32)[sel])
+            start_l.append(first)
+            act_l.append(np.asarray(a, np.float32))
+            first = False
+            obs, _, term, trunc, _ = env.step(a)
+            done = term or trunc
+    return {"obs": np.array(obs_l), "start": np.array(start_l), "action": np.array(act_l),
+            "episodes": ep}
+
+
+def replay(ctrl, rec: dict) -> np.ndarray:
+    """The controller's actions on the recorded observations (reset at each episode start)."""
+    out = np.empty_like(rec["action"])
+    for i, (o, s) in enumerate(zip(rec["obs"], rec["start"])):
+        if s:
+            ctrl.reset()
+        out[i] = ctrl.step(o)
+    return out
+
+
+def time_onnx(ctrl: OnnxController, obs: np.ndarray, n: int = 5000) -> float:
+    """Mean wall time per tick of ``session.run`` from Python [µs] (one thread)."""
+    ctrl.reset()
+    m = min(n, len(obs))
+    t0 = time.perf_counter()
+    for i in range(m):
+        ctrl.step(obs[i])
+    return (time.perf_counter() - t0) / m * 1e6
+
+
+# --------------------------------------------------------------------------------- README
+def readme(spec: ExportSpec, source: str, check: dict | None) -> str:
+    rows = "\n".join(f"| {i} | `{f}` | {UNITS.get(f, '-')} | {MEANING.get(f, '')} |"
+                     for i, f in enumerate(spec.fields))
+    p = spec.partition
+    if p is None:
+        act = ("The network's action is the env action directly (raw action mode).")
+    else:
+        motor = ("`tau_d - brake_torque` (the measured brake torque)" if p["i_brake"] >= 0
+                 else "`(1 - f) * tau_d`")
+        if p["residual"]:
+            motor += (f" + `a1 * {p['residual_scale']:g} * {spec.motor_max_output_torque:g}` N·m "
+                      "(residual motor torque)")
+        act = (f"Folded in: the brake fraction `f = (a0 + 1)/2` of `|tau_d|` goes to the brake, "
+               f"the motor renders {motor}; both mapped to [-1, 1] as below.")
+    dt_us = 1e6 / spec.control_rate
+    chk = ""
+    if check:
+        chk = f"""
+## Check (measured by `hapticgym export` on the exporting machine)
+
+The SB3 policy through its wrappers ran {check['ticks']} control ticks ({check['episodes']}
+episodes from seed {check['seed']}) on the run's evaluation env; ONNX (onnxruntime) and the C
+function (`cc -O2`) replayed the recorded observations:
+
+| | max abs diff of the action | time per tick |
+|---|---|---|
+| ONNX (onnxruntime, one thread, `session.run` from Python) | {check['max_abs_diff_onnx']:.3g} | {check['onnxruntime_run_us']:.3g} µs |
+| C `hapticgym_policy_step` (mean over all ticks) | {check['max_abs_diff_c']:.3g} | {check['c_step_us']:.3g} µs |
+| C, decision ticks only (the network runs) | | {check['c_decision_tick_us']:.3g} µs |
+
+Tolerance: {check['tolerance']:g}.
+"""
+    scale = ("`clip(obs / scale, -10, 10)` with the fixed device scales "
+             + ", ".join(f"{f} {s:.6g}" for f, s in zip(spec.fields, spec.scale))
+             if spec.scale is not None else "none (raw SI values)")
+    return f"""# hapticgym partitioner `{spec.name}`
+
+Exported by `hapticgym export` from `{source}` ({spec.algo}, device preset `{spec.preset}`).
+The files compute the trained policy's deterministic brake and motor commands from the raw
+measured observation, once per control tick at **{spec.control_rate:g} Hz** ({dt_us:g} µs).
+
+| file | what |
+|---|---|
+| `policy.onnx` | ONNX (opset 17) graph with explicit state inputs/outputs |
+| `policy.h`, `policy.c` | C99, weights as `static const float` arrays, libm only (`cc -O2 -c policy.c`, link with `-lm`) |
+| `spec.json` | the folded parameters (fields, scales, history, action repeat, partition) |
+
+## Observation: `obs[{spec.n_obs}]`, float32, SI units, in this order
+
+| index | field | unit | meaning |
+|---|---|---|---|
+{rows}
+
+Feed the device's own measurements (same filtering as the simulated sensors:
+`hapticgym.envs.hybrid`). `last_brake`/`last_motor` are the commands this function returned
+on the previous tick, as sent to the amplifiers (clipped to [-1, 1]); on the first tick of an
+episode `last_brake = -1` (brake off) and `last_motor = 0`, as in the simulation.
+
+## Action: `action[2]`, float32 in [-1, 1]
+
+| index | name | maps to |
+|---|---|---|
+| 0 | brake | brake torque request `(a + 1)/2 * {spec.brake_rated_torque:g}` N·m (rated torque) |
+| 1 | motor | motor output torque `a * {spec.motor_max_output_torque:g}` N·m (current drive) |
+
+{act}
+
+## What is folded in
+
+- observation scaling: {scale};
+- history: {f"the last {spec.history} scaled observations (taken at decision ticks), oldest first" if spec.history > 1 else "none (the network sees the current scaled observation)"};
+- action repeat: the network runs every {spec.action_repeat} ticks (the first tick of an
+  episode included), its action is held in between; the partition uses every tick's `tau_d`;
+- the network: {' -> '.join(str(ly[1].shape[0]) if ly[0] == 'dense' else ly[1] for ly in spec.layers)}, then {'tanh' if spec.squash == 'tanh' else 'clip to [-1, 1]'}.
+
+## State: reset between episodes
+
+Reset the state at the start of every episode (every new contact session, and after a fault):
+C `hapticgym_policy_reset(&s)` (zeroes `hapticgym_state`); ONNX: feed zeros.
+
+| state | C field | ONNX input -> output | shape |
+|---|---|---|---|
+| history of scaled observations | `hist` | `hist` -> `hist_out` | float[{spec.n_in}] |
+| held agent action | `held` | `held` -> `held_out` | float[{spec.agent_dim}] |
+| tick within the action repeat (0 = decide) | `phase` | `phase` -> `phase_out` | int64[1] |
+| started flag (0 at the first tick) | `started` | `started` -> `started_out` | int64[1] |
+
+## C API
+
+```c
+#include "policy.h"
+hapticgym_state s;
+hapticgym_policy_reset(&s);                 /* episode start */
+for (;;) {{                                   /* every {dt_us:g} µs */
+    float obs[HAPTICGYM_N_OBS] = {{ /* measured fields, order above */ }};
+    float action[2];
+    hapticgym_policy_step(obs, action, &s);  /* action[0] brake, action[1] motor */
+}}
+```
+{chk}"""
+
+
+def spec_json(spec: ExportSpec) -> dict:
+    return {"name": spec.name, "algo": spec.algo, "preset": spec.preset,
+            "control_rate_hz": spec.control_rate, "obs_fields": list(spec.fields),
+            "obs_units": [UNITS.get(f, "-") for f in spec.fields],
+            "obs_scale": None if spec.scale is None else [float(s) for s in spec.scale],
+            "obs_clip": CLIP, "history": spec.history, "action_repeat": spec.action_repeat,
+            "agent_dim": spec.agent_dim, "squash": spec.squash, "partition": spec.partition,
+            "brake_rated_torque": spec.brake_rated_torque,
+            "motor_max_output_torque": spec.motor_max_output_torque,
+            "layers": [[lay[0], *([list(lay[1].shape)] if lay[0] == "dense" else [lay[1], lay[2]])]
+                       for lay in spec.layers]}
+
+
+def export(agent: AgentPolicy, preset, algo: str, name: str, out: Path, source: str,
+           env=None, n_check: int = 10_000, check_seed: int = 0) -> dict:
+    """Write policy.onnx, policy.h/.c, spec.json and README.md into ``out``; with ``env`` (the
+    run's evaluation env), check ONNX and C against the SB3 policy on ``n_check`` recorded
+    ticks and time both. Returns the check results (also in ``out/check.json``)."""
+    out.mkdir(parents=True, exist_ok=True)
+    spec = extract(agent, preset, algo, name)
+    write_onnx(spec, out / "policy.onnx")
+    write_c(spec, out)
+    (out / "spec.json").write_text(json.dumps(spec_json(spec), indent=1))
+    check = None
+    if env is not None:
+        rec = record(agent, env, n_check, check_seed)
+        onnx_ctrl = OnnxController(out / "policy.onnx")
+        d_onnx = float(np.max(np.abs(replay(onnx_ctrl, rec) - rec["action"])))
+        with tempfile.TemporaryDirectory() as tmp:
+            c_ctrl = CController(compile_c(out, Path(tmp)), spec.n_obs)
+            d_c = float(np.max(np.abs(replay(c_ctrl, rec) - rec["action"])))
+            c_ns = c_ctrl.bench_ns(rec["obs"])
+            c_dec_ns = c_ctrl.bench_ns(rec["obs"], decide=True)
+        onnx_us = time_onnx(onnx_ctrl, rec["obs"])
+        check = {"ticks": int(len(rec["obs"])), "episodes": int(rec["episodes"]),
+                 "seed": check_seed, "max_abs_diff_onnx": d_onnx, "max_abs_diff_c": d_c,
+                 "tolerance": TOL, "c_step_us": round(c_ns / 1e3, 3),
+                 "c_decision_tick_us": round(c_dec_ns / 1e3, 3),
+                 "onnxruntime_run_us": round(onnx_us, 2)}
+        (out / "check.json").write_text(json.dumps(check, indent=1))
+        if d_onnx > TOL or d_c > TOL:
+            raise ConfigError(f"export: check failed: max abs diff ONNX {d_onnx:.3g}, C "
+                              f"{d_c:.3g} > {TOL:g} (files left in {out})")
+    (out / "README.md").write_text(readme(spec, source, check))
+    return check or {}
