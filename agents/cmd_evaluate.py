@@ -16,6 +16,7 @@ from hapticgym.envs.errors import ConfigError, UsageError
 from hapticgym.envs.evaluation import METRICS, SCALE, evaluate, make_env, summarize
 from hapticgym.envs.trace import write_csv
 
+from . import zoo
 from .atomic import atomic_write_text
 from .loading import load_agent
 
@@ -26,8 +27,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser("evaluate", help="score a baseline or an SB3 model on an env",
                        description=__doc__)
     p.add_argument("--policy", default=None,
-                   help="baseline name (see --list), NAME:key=value,... for parameters, or an "
-                        "SB3 model .zip / training run directory")
+                   help="baseline name (see --list), NAME:key=value,... for parameters, an "
+                        "SB3 model .zip / training run directory, or zoo:NAME (hapticgym zoo)")
     p.add_argument("--env", default="hapticgym/HybridWall-v0", help="env id (default %(default)s)")
     p.add_argument("--env-kwargs", default=None,
                    help="env kwargs as a JSON/YAML mapping, e.g. '{preset: rossa_mr}'")
@@ -83,7 +84,9 @@ def _load_sb3_zip(path: Path):
 
 def load_policy(spec: str, env):
     """A policy for ``env``: a baseline ``NAME[:k=v,...]``, a training run directory, or an SB3
-    .zip (SB3 imported lazily)."""
+    .zip, or ``zoo:NAME`` (SB3 imported lazily)."""
+    if zoo.is_zoo(spec):
+        spec = zoo.resolve(spec)
     name, params = parse_policy_spec(spec)
     if name in BASELINES:
         return make_baseline(name, env, **params)
@@ -101,7 +104,7 @@ def load_policy(spec: str, env):
             return _load_sb3_zip(path)
         raise ConfigError(f"{path}: no such model (.zip) or run directory with config.yaml")
     raise ConfigError(f"--policy: {spec!r} is neither a baseline ({', '.join(BASELINES)}) nor "
-                      f"a model .zip / run directory")
+                      f"a model .zip / run directory / zoo:NAME")
 
 
 def parse_kwargs(text: str | None) -> dict:

@@ -29,6 +29,7 @@ from hapticgym.envs.evaluation import (
 from hapticgym.envs.presets import PRESET_NAMES, load_preset, load_yaml
 from tqdm import tqdm
 
+from . import zoo
 from .atomic import atomic_write, atomic_write_text
 from .cmd_evaluate import fmt, load_policy
 from .factories import eval_env_kwargs, make_bare_env
@@ -50,7 +51,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    help="scenario set: name in configs/scenarios or a YAML path (default "
                         "%(default)s; 'heldout' for held-out users)")
     p.add_argument("--include-agents", nargs="*", default=[], metavar="RUN_DIR",
-                   help="training run directories (best_model.zip + config.yaml) to rank too")
+                   help="training run directories (best_model.zip + config.yaml), zoo:NAME, or "
+                        "zoo (every zoo model) to rank too")
     p.add_argument("--baselines", default=None, help="comma list (default: all)")
     p.add_argument("--presets", default=None, help="comma list (default: the set's presets)")
     p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
@@ -328,9 +330,18 @@ def plot_release(path: Path, results: list[dict], preset: str) -> None:
 
 
 # ------------------------------------------------------------------------------------- run
+def _expand_agents(items: list[str]) -> list[str]:
+    """``zoo`` -> every ``zoo:NAME``; the rest unchanged."""
+    out: list[str] = []
+    for it in items:
+        out += [f"{zoo.PREFIX}{n}" for n in zoo.zoo_names()] if it == "zoo" else [it]
+    return out
+
+
 def _agent_info(run_dir: str) -> tuple[str, str, dict]:
-    """(label, preset, env kwargs) of a training run directory."""
-    d = Path(run_dir)
+    """(label, preset, env kwargs) of a training run directory or ``zoo:NAME``."""
+    label = run_dir if zoo.is_zoo(run_dir) else None
+    d = Path(zoo.resolve(run_dir))
     if not (d / "best_model.zip").exists():
         raise ConfigError(f"{d}: no best_model.zip (not a finished training run directory)")
     cfg = load_run_config(d)
@@ -343,7 +354,7 @@ def _agent_info(run_dir: str) -> tuple[str, str, dict]:
     # the agent sees the same scenario env as the baselines (same noise, users, objects);
     # only the observation-field selection it was trained with is kept
     merged = {k: v for k, v in merged.items() if k in ("sensors",)}
-    return f"agent:{d}", preset, merged
+    return label or f"agent:{d}", preset, merged
 
 
 def run(args) -> int:
@@ -363,7 +374,7 @@ def run(args) -> int:
         if bad:
             raise UsageError(f"--presets: {bad[0]!r} is not in scenario set {sset.name} "
                              f"({', '.join(sset.presets)})")
-    agents = [_agent_info(d) for d in args.include_agents]
+    agents = [_agent_info(d) for d in _expand_agents(args.include_agents)]
     partitioners = names + [a[0] for a in agents]
     supported = {}
     jobs = []

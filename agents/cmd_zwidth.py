@@ -12,7 +12,8 @@ from pathlib import Path
 
 import numpy as np
 from hapticgym.baselines import baseline_class, make_baseline
-from hapticgym.envs.errors import UsageError
+from hapticgym.envs.errors import ConfigError, UsageError
+from hapticgym.envs.evaluation import make_env
 from hapticgym.envs.hybrid import default_stiffness_range
 from hapticgym.envs.presets import load_preset
 from hapticgym.envs.zwidth import (
@@ -26,6 +27,7 @@ from hapticgym.envs.zwidth import (
 )
 from tqdm import tqdm
 
+from . import zoo
 from .atomic import atomic_write, atomic_write_text
 from .cmd_evaluate import parse_policy_spec
 
@@ -33,8 +35,10 @@ from .cmd_evaluate import parse_policy_spec
 def add_parser(sub) -> argparse.ArgumentParser:
     p = sub.add_parser("zwidth", help="Z-width sweep (K x B stability map) of a policy",
                        description=__doc__)
-    p.add_argument("--policy", required=True, help="baseline name, NAME:key=value,...")
-    p.add_argument("--preset", default="dills_particle", help="device preset (default %(default)s)")
+    p.add_argument("--policy", required=True, help="baseline name, NAME:key=value,..., a "
+                   "training run directory or zoo:NAME")
+    p.add_argument("--preset", default=None, help="device preset (default: the agent's own, "
+                   "dills_particle for a baseline)")
     p.add_argument("--k-min", type=float, default=None,
                    help="lowest K [N/mm at the preset's moment arm] (default: reference/10)")
     p.add_argument("--k-max", type=float, default=None,
@@ -70,11 +74,12 @@ def _key(job) -> str:
 
 
 def sweep(policy: str, params: dict, preset_name: str, ks, bs, tests, seed: int, hold: float,
-          workers: int | None, desc: str, cache: Path | None = None) -> list[dict]:
+          workers: int | None, desc: str, cache: Path | None = None,
+          factory=make_baseline) -> list[dict]:
     """Run the grid; with ``cache`` (a JSON-lines file) finished tests are appended as they
     complete and reused by a rerun (resume after an interruption)."""
     jobs = grid_jobs(policy, preset_name, ks, bs, tests, seed=seed, params=params,
-                     factory=make_baseline, hold_time=hold)
+                     factory=factory, hold_time=hold)
     done: dict[str, dict] = {}
     if cache is not None and cache.exists():
         for line in cache.read_text().splitlines():
@@ -132,13 +137,51 @@ def plot_map(path: Path, preset, results_map: dict, ks, bs, title: str,
     plt.close(fig)
 
 
+def _agent(spec: str, preset_arg: str | None):
+    """(model zip path, preset name, label) of a run directory / zoo:NAME policy, or None."""
+    if not (zoo.is_zoo(spec) or Path(spec).is_dir() or spec.endswith(".zip")):
+        return None
+    path = Path(zoo.resolve(spec))
+    run_dir, zip_path = (path, path / "best_model.zip") if path.is_dir() else (path.parent, path)
+    if not zip_path.exists():
+        raise ConfigError(f"--policy: {zip_path}: no such model file")
+    from .factories import env_contract, eval_env_kwargs, make_bare_env
+    from .loading import load_agent
+    from .rundir import load_run_config
+
+    cfg = load_run_config(run_dir)
+    env = make_bare_env(cfg.env.id, eval_env_kwargs(cfg))
+    _, own = env_contract(env)
+    env.close()
+    if preset_arg is not None and preset_arg != own.name:
+        raise UsageError(f"--preset {preset_arg}: the agent {spec} was trained on {own.name}")
+    # load once here: a mismatch (fields, wrappers, model spaces) fails before any job runs
+    zenv = make_env("hapticgym/HybridWall-v0", preset=own.name)
+    load_agent(zip_path, zenv)
+    zenv.close()
+    label = spec.replace("/", "_").strip("_") if not zoo.is_zoo(spec) else spec
+    return str(zip_path), own.name, label
+
+
 def run(args) -> int:
-    name, params = parse_policy_spec(args.policy)
-    cls = baseline_class(name)
-    preset = load_preset(args.preset)
-    if not cls.supports(preset):
-        raise UsageError(f"--policy {name}: preset {preset.name} lacks the sensors it needs "
-                         f"({', '.join(cls.requires)})")
+    agent = _agent(args.policy, args.preset)
+    if agent is None:
+        name, params = parse_policy_spec(args.policy)
+        cls = baseline_class(name)
+        preset = load_preset(args.preset or "dills_particle")
+        if not cls.supports(preset):
+            raise UsageError(f"--policy {name}: preset {preset.name} lacks the sensors it needs "
+                             f"({', '.join(cls.requires)})")
+        factory, label = make_baseline, name
+    else:
+        import torch
+
+        from .loading import agent_factory
+
+        torch.set_num_threads(1)
+        name, params = agent[0], {}
+        preset = load_preset(agent[1])
+        factory, label = agent_factory, agent[2]
     tests = [t.strip() for t in args.tests.split(",") if t.strip()]
     bad = [t for t in tests if t not in TESTS]
     if bad or not tests:
@@ -159,12 +202,12 @@ def run(args) -> int:
     bs = [float(b) for b in np.linspace(-bmax, bmax, args.nb)] if args.nb > 1 else [0.0]
     if args.nb % 2 == 1:
         bs[args.nb // 2] = 0.0
-    tag = args.policy.replace(":", "_").replace(",", "_").replace("=", "")
+    tag = label.replace(":", "_").replace(",", "_").replace("=", "")
     out = Path(args.out) if args.out else Path("results/zwidth") / f"{tag}__{preset.name}"
     out.mkdir(parents=True, exist_ok=True)
     cache = out / "tests.jsonl"  # finished tests; a rerun resumes from here
     results = sweep(name, params, preset.name, ks, bs, tests, args.seed, args.hold, args.workers,
-                    f"zwidth {name} on {preset.name}", cache)
+                    f"zwidth {label} on {preset.name}", cache, factory=factory)
     smap = stability_map(results)
     kmax = max_stable_k(smap, 0.0) if 0.0 in bs else float("nan")
     active = None
@@ -193,8 +236,8 @@ def run(args) -> int:
                "quantization_bound_N_per_mm": quantization_bound(preset) / r2 / 1e3}
     atomic_write_text(out / "summary.json", json.dumps(summary, indent=2))
     plot_map(out / "map.png", preset, smap, ks, bs,
-             f"{name} on {preset.name}: max stable K(B=0) = {kmax / r2 / 1e3:.3g} N/mm", active)
-    print(f"hapticgym zwidth — {name} on {preset.name}, {len(ks)} K x {len(bs)} B x "
+             f"{label} on {preset.name}: max stable K(B=0) = {kmax / r2 / 1e3:.3g} N/mm", active)
+    print(f"hapticgym zwidth — {label} on {preset.name}, {len(ks)} K x {len(bs)} B x "
           f"{len(tests)} tests")
     print(f"  max stable K at B = 0: {kmax:.4g} N·m/rad = {kmax / r2 / 1e3:.4g} N/mm")
     if active:
