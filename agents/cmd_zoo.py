@@ -24,14 +24,17 @@ def run(args) -> int:
         print((zoo.zoo_dir(args.name) / "card.yaml").read_text().rstrip())
         return 0
     names = zoo.zoo_names()
-    print(f"{'name':<26}{'preset':<16}{'sensors':<9}{'config':<22}{'steps':>9}"
-          f"{'held-out return':>17}")
+    rows = [("name", "preset", "sensors", "config", "steps", "held-out return")]
     for n in names:
         c = zoo.load_card(n)
-        ho = c.get("heldout", {}) or {}
-        ret = ho.get("metrics", {}).get("return")
-        print(f"zoo:{n:<22}{c.get('preset', '?'):<16}{c.get('sensors', 'device'):<9}"
-              f"{c.get('config', '?'):<22}{c.get('training', {}).get('total_timesteps', '?'):>9}"
-              f"{ret if ret is None else f'{ret:.4g}':>17}")
+        ret = (c.get("heldout", {}) or {}).get("metrics", {}).get("return")
+        rows.append((f"zoo:{n}", str(c.get("preset", "?")), str(c.get("sensors", "device")),
+                     str(c.get("config", "?")),
+                     str(c.get("training", {}).get("total_timesteps", "?")),
+                     "?" if ret is None else f"{ret:.4g}"))
+    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+    for r in rows:
+        print("  ".join(v.ljust(w) if i < 4 else v.rjust(w)
+                        for i, (v, w) in enumerate(zip(r, widths))))
     print(f"{len(names)} models in {zoo.zoo_root()}; full card: hapticgym zoo NAME")
     return 0

@@ -119,15 +119,16 @@ def test_closed_loop_episode_with_the_c_controller(exported, agent_env, tmp_path
     assert compared > 10
 
 
-def _synthetic_run(tmp_path: Path, wrappers: dict, activation: str) -> Path:
+def _synthetic_run(tmp_path: Path, wrappers: dict, activation: str, algo: str = "ppo") -> Path:
     """An untrained model of another parameterization saved as a run directory (no training)."""
     from hapticgym.agents.config import config_from_mapping
     from hapticgym.agents.factories import build_model, make_train_env
     from hapticgym.agents.rundir import write_run_files
 
-    data = {"algo": "ppo", "env": {"id": "hapticgym/HybridWall-v0",
-                                   "kwargs": {"preset": "rossa_loadcell", "sensor_noise": False}},
-            "algo_kwargs": {"n_steps": 64, "batch_size": 32},
+    hp = {"n_steps": 64, "batch_size": 32} if algo == "ppo" else {"buffer_size": 100}
+    data = {"algo": algo, "env": {"id": "hapticgym/HybridWall-v0",
+                                  "kwargs": {"preset": "rossa_loadcell", "sensor_noise": False}},
+            "algo_kwargs": hp,
             "policy_kwargs": {"net_arch": [16, 8], "activation_fn": activation},
             "wrappers": wrappers}
     cfg = config_from_mapping(data, "synthetic")
@@ -141,13 +142,17 @@ def _synthetic_run(tmp_path: Path, wrappers: dict, activation: str) -> Path:
     return run
 
 
-@pytest.mark.parametrize("wrappers,activation", [
+@pytest.mark.parametrize("wrappers,activation,algo", [
     ({"action": {"mode": "brake_fraction", "measured_brake": True}, "history": 3,
-      "action_repeat": 2}, "relu"),
-    ({"action": {"mode": "raw"}, "scale_obs": False}, "elu"),
-], ids=["measured_brake-history3-relu", "raw-unscaled-elu"])
-def test_other_parameterizations_export_exactly(tmp_path, wrappers, activation):
-    run = _synthetic_run(tmp_path, wrappers, activation)
+      "action_repeat": 2}, "relu", "ppo"),
+    ({"action": {"mode": "raw"}, "scale_obs": False}, "elu", "ppo"),
+    ({"action": {"mode": "brake_fraction", "motor": "residual"}, "history": 2}, "tanh", "sac"),
+    ({"action": {"mode": "brake_fraction"}, "action_repeat": 3}, "relu", "td3"),
+], ids=["ppo-measured_brake-history3-relu", "ppo-raw-unscaled-elu", "sac-residual-history2",
+        "td3-repeat3"])
+def test_other_parameterizations_export_exactly(tmp_path, wrappers, activation, algo):
+    """Untrained models (no training): the folding, not the learning, is under test."""
+    run = _synthetic_run(tmp_path, wrappers, activation, algo)
     out = tmp_path / "out"
     assert main(["export", "--policy", str(run), "--out", str(out), "--check-ticks", "1500"]) == 0
     check = json.loads((out / "check.json").read_text())
