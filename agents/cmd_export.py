@@ -12,6 +12,7 @@ written to ``check.json`` and the README."""
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 from hapticgym.envs.errors import ConfigError, UsageError
@@ -60,13 +61,16 @@ def run(args) -> int:
                    check_seed=args.seed)
     env.close()
     print(f"hapticgym export — {args.policy} ({cfg.algo}, {env.unwrapped.preset.name}) -> {out}")
-    print(f"  obs fields: {', '.join(agent.fields)}")
+    info = json.loads((out / "spec.json").read_text())
+    print(f"  obs inputs: {', '.join(info['obs_inputs'])}"
+          + (f"; kept in the state: {', '.join(info['fed_back'])}" if info["fed_back"] else ""))
     if check:
         print(f"  check on {check['ticks']} ticks ({check['episodes']} episodes): max abs diff "
               f"ONNX {check['max_abs_diff_onnx']:.3g}, C {check['max_abs_diff_c']:.3g} "
               f"(tolerance {check['tolerance']:g})")
-        print(f"  per tick: C {check['c_step_us']:.3g} µs (mean), "
-              f"{check['c_decision_tick_us']:.3g} µs (decision ticks); onnxruntime (session.run "
-              f"from Python) {check['onnxruntime_run_us']:.3g} µs")
+        print(f"  per tick: C {check['c_step_us']:.3g} µs (mean), decision ticks "
+              f"{check['c_decision_tick_us']:.3g} µs (fastest 200-tick run "
+              f"{check['c_decision_tick_best_us']:.3g} µs); onnxruntime (session.run from "
+              f"Python) {check['onnxruntime_run_us']:.3g} µs")
     print(f"wrote {', '.join(str(out / f) for f in ('policy.onnx', 'policy.h', 'policy.c', 'spec.json', 'README.md'))}")
     return 0

@@ -55,6 +55,9 @@ MEANING = {
     "last_brake": "the brake command sent on the previous tick (-1, brake off, at the first)",
     "last_motor": "the motor command sent on the previous tick (0 at the first)",
 }
+# Observation fields that are the controller's own previous output: the exported function keeps
+# them in its state (value at the first tick of an episode, index in the action).
+FED_BACK = {"last_brake": (-1.0, 0), "last_motor": (0.0, 1)}
 
 
 @dataclass
@@ -75,10 +78,21 @@ class ExportSpec:
     partition: dict | None = None      # None: the agent's action is the env action
     brake_rated_torque: float = 0.0
     motor_max_output_torque: float = 0.0
+    fed_back: tuple[str, ...] = ()     # trailing fields kept in the state (the last action)
 
     @property
     def n_obs(self) -> int:
+        """Fields the network sees (per history frame)."""
         return len(self.fields)
+
+    @property
+    def n_fed(self) -> int:
+        """Fields the controller feeds (the measured ones)."""
+        return self.n_obs - len(self.fed_back)
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        return self.fields[:self.n_fed]
 
     @property
     def n_in(self) -> int:
@@ -165,8 +179,11 @@ def extract(agent: AgentPolicy, preset, algo: str, name: str) -> ExportSpec:
         p = agent.partition
         part = {"i_tau": p.i_tau, "i_brake": p.i_brake,
                 "residual": p.p.motor == "residual", "residual_scale": float(p.p.residual_scale)}
+    fed = tuple(f for f in fields if f in FED_BACK)
+    if fed and fields[-len(fed):] != fed:
+        fed = ()  # not trailing: the controller feeds them itself
     return ExportSpec(
-        name=name, algo=algo, preset=preset.name, control_rate=float(preset.control_rate),
+        fed_back=fed, name=name, algo=algo, preset=preset.name, control_rate=float(preset.control_rate),
         fields=fields, scale=None if agent.scale is None else np.asarray(agent.scale, np.float64),
         history=int(wp.history), action_repeat=int(wp.action_repeat), layers=layers,
         squash=squash, agent_dim=int(agent_dim), partition=part,
@@ -200,12 +217,20 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
     const("zero_i", [0], np.int64)
     const("one_i", [1], np.int64)
     const("k_i", [spec.action_repeat], np.int64)
+    first = node("Equal", ["started", "zero_i"], "first")
+    k_fb = len(spec.fed_back)
+    if k_fb:  # the last action, from the state (its first-tick value at the episode start)
+        const("last_init", [FED_BACK[f][0] for f in spec.fed_back])
+        const("last_idx", [FED_BACK[f][1] for f in spec.fed_back], np.int64)
+        last_eff = node("Where", [first, "last_init", "last"], "last_eff")
+        full = node("Concat", ["obs", last_eff], "full", axis=0)
+    else:
+        full = node("Identity", ["obs"], "full")
     if spec.scale is not None:
         const("scale", spec.scale.astype(np.float32))
-        o = node("Clip", [node("Div", ["obs", "scale"], "scaled"), "lo", "hi"], "o")
+        o = node("Clip", [node("Div", [full, "scale"], "scaled"), "lo", "hi"], "o")
     else:
-        o = node("Identity", ["obs"], "o")
-    first = node("Equal", ["started", "zero_i"], "first")
+        o = node("Identity", [full], "o")
     decide = node("Equal", ["phase", "zero_i"], "decide")
     if H > 1:
         const("s_start", [n], np.int64)
@@ -217,7 +242,7 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
         filled = node("Tile", [o, "reps"], "filled")
         cand = node("Where", [first, filled, pushed], "cand")
     else:
-        cand = node("Where", [first, o, o], "cand")
+        cand = node("Identity", [o], "cand")
     x = cand
     for i, layer in enumerate(spec.layers):
         if layer[0] == "dense":
@@ -245,7 +270,7 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
     a_new = node("Tanh", [x], "a_new") if spec.squash == "tanh" else \
         node("Clip", [x, "m1", "p1"], "a_new")
     held_out = node("Where", [decide, a_new, "held"], "held_out")
-    node("Where", [decide, cand, "hist"] if H > 1 else [decide, cand, "hist"], "hist_out")
+    node("Where", [decide, cand, "hist"], "hist_out")
     node("Mod", [node("Add", ["phase", "one_i"], "phase1"), "k_i"], "phase_out")
     node("Identity", ["one_i"], "started_out")
     if spec.partition is None:
@@ -266,11 +291,11 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
             const(f"{nm}_e", [e], np.int64)
         const("ax0", [0], np.int64)
         a0 = node("Slice", [held_out, "g0_s", "g0_e", "ax0"], "a0")
-        tau = node("Slice", ["obs", "gt_s", "gt_e", "ax0"], "tau_d")
+        tau = node("Slice", [full, "gt_s", "gt_e", "ax0"], "tau_d")
         frac = node("Mul", [node("Add", [a0, "p1"], "a0p1"), "half"], "frac")
         brake = node("Mul", [frac, node("Abs", [tau], "abs_tau")], "brake")
         if p["i_brake"] >= 0:
-            mb = node("Slice", ["obs", "gb_s", "gb_e", "ax0"], "meas_brake")
+            mb = node("Slice", [full, "gb_s", "gb_e", "ax0"], "meas_brake")
             motor = node("Sub", [tau, mb], "motor0")
         else:
             motor = node("Mul", [node("Sub", ["p1", frac], "one_m_f"), tau], "motor0")
@@ -283,17 +308,21 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
         am = node("Clip", [node("Div", [motor, "tm"], "am0"), "m1", "p1"], "am")
         node("Concat", [ab, am], "action", axis=0)
     vi = helper.make_tensor_value_info
-    inputs = [vi("obs", f32, [n]), vi("hist", f32, [n * H]), vi("held", f32, [A]),
+    inputs = [vi("obs", f32, [spec.n_fed]), vi("hist", f32, [n * H]), vi("held", f32, [A]),
               vi("phase", TensorProto.INT64, [1]), vi("started", TensorProto.INT64, [1])]
     outputs = [vi("action", f32, [2]), vi("hist_out", f32, [n * H]), vi("held_out", f32, [A]),
                vi("phase_out", TensorProto.INT64, [1]),
                vi("started_out", TensorProto.INT64, [1])]
+    if k_fb:
+        node("Gather", ["action", "last_idx"], "last_out", axis=0)
+        inputs.append(vi("last", f32, [k_fb]))
+        outputs.append(vi("last_out", f32, [k_fb]))
     graph = helper.make_graph(nodes, f"hapticgym_{spec.name}", inputs, outputs, inits)
     model = helper.make_model(graph, opset_imports=[helper.make_opsetid("", 17)],
                               producer_name="hapticgym")
     model.ir_version = 8  # readable by onnxruntime >= 1.10
     model.doc_string = (f"hapticgym partitioner {spec.name} ({spec.algo}, preset {spec.preset}, "
-                        f"{spec.control_rate:g} Hz); obs fields: {', '.join(spec.fields)}")
+                        f"{spec.control_rate:g} Hz); obs inputs: {', '.join(spec.inputs)}")
     onnx.checker.check_model(model)
     path.write_bytes(model.SerializeToString())
 
@@ -309,20 +338,21 @@ class OnnxController:
         so.inter_op_num_threads = 1
         so.log_severity_level = 3  # errors only
         self.sess = ort.InferenceSession(str(path), so, providers=["CPUExecutionProvider"])
-        shp = {i.name: i.shape for i in self.sess.get_inputs()}
-        self.n_hist, self.n_held = int(shp["hist"][0]), int(shp["held"][0])
+        self.inputs = {i.name: (i.shape, i.type) for i in self.sess.get_inputs()}
+        self.n_fed = int(self.inputs["obs"][0][0])
+        self.outputs = [o.name for o in self.sess.get_outputs()]
         self.reset()
 
     def reset(self) -> None:
-        self.state = {"hist": np.zeros(self.n_hist, np.float32),
-                      "held": np.zeros(self.n_held, np.float32),
-                      "phase": np.zeros(1, np.int64), "started": np.zeros(1, np.int64)}
+        """All state zeros (the started flag 0 selects the first-tick values)."""
+        self.state = {k: np.zeros(shape, np.int64 if "int64" in t else np.float32)
+                      for k, (shape, t) in self.inputs.items() if k != "obs"}
 
     def step(self, obs: np.ndarray) -> np.ndarray:
-        a, h, held, ph, st = self.sess.run(None, {"obs": np.asarray(obs, np.float32),
-                                                  **self.state})
-        self.state = {"hist": h, "held": held, "phase": ph, "started": st}
-        return a
+        res = self.sess.run(self.outputs, {"obs": np.asarray(obs, np.float32), **self.state})
+        out = dict(zip(self.outputs, res))
+        self.state = {k: out[f"{k}_out"] for k in self.state}
+        return out["action"]
 
 
 # --------------------------------------------------------------------------------------- C
@@ -343,7 +373,7 @@ def _c_array(name: str, a: np.ndarray) -> str:
 
 def write_c(spec: ExportSpec, out: Path) -> None:
     """``policy.h`` and ``policy.c`` (C99, libm only: tanhf/expf/erff/fabsf)."""
-    n, H, A = spec.n_obs, spec.history, spec.agent_dim
+    n, H, A, k_fb = spec.n_obs, spec.history, spec.agent_dim, len(spec.fed_back)
     dense = [lay for lay in spec.layers if lay[0] == "dense"]
     width = max(max(lay[1].shape[0] for lay in dense), spec.n_in)
     hdr = f"""/* hapticgym partitioner {spec.name}: {spec.algo} on preset {spec.preset},
@@ -351,8 +381,8 @@ def write_c(spec: ExportSpec, out: Path) -> None:
  *
  * Call hapticgym_policy_reset() at the start of every episode (contact session), then
  * hapticgym_policy_step() once per control tick with the measured fields in this order:
-{chr(10).join(f" *   obs[{i}] = {f} [{UNITS.get(f, '-')}]" for i, f in enumerate(spec.fields))}
- * It writes action[0] = brake, action[1] = motor, each in [-1, 1] (README.md).
+{chr(10).join(f" *   obs[{i}] = {f} [{UNITS.get(f, '-')}]" for i, f in enumerate(spec.inputs))}
+ * It writes action[0] = brake, action[1] = motor, each in [-1, 1] (README.md).{(chr(10) + " * The network also sees " + ", ".join(spec.fed_back) + ": the previous commands, kept in the state.") if k_fb else ""}
  */
 #ifndef HAPTICGYM_POLICY_H
 #define HAPTICGYM_POLICY_H
@@ -361,7 +391,9 @@ def write_c(spec: ExportSpec, out: Path) -> None:
 extern "C" {{
 #endif
 
-#define HAPTICGYM_N_OBS {n}
+#define HAPTICGYM_N_OBS {spec.n_fed}      /* fields fed per tick (obs[]) */
+#define HAPTICGYM_N_FEATURES {n} /* fields the network sees per frame (obs + the last action) */
+#define HAPTICGYM_N_LAST {max(k_fb, 1)}
 #define HAPTICGYM_N_ACTION 2
 #define HAPTICGYM_HISTORY {H}
 #define HAPTICGYM_ACTION_REPEAT {spec.action_repeat}
@@ -369,8 +401,9 @@ extern "C" {{
 #define HAPTICGYM_CONTROL_RATE_HZ {spec.control_rate:g}
 
 typedef struct {{
-    float hist[HAPTICGYM_HISTORY * HAPTICGYM_N_OBS]; /* last scaled observations, oldest first */
+    float hist[HAPTICGYM_HISTORY * HAPTICGYM_N_FEATURES]; /* scaled observations, oldest first */
     float held[HAPTICGYM_AGENT_DIM];                 /* the agent's action held between decisions */
+    float last[HAPTICGYM_N_LAST];                    /* {', '.join(spec.fed_back) or 'unused'} */
     unsigned int phase;                              /* tick within the action repeat, 0 = decide */
     int started;                                     /* 0 until the first tick of the episode */
 }} hapticgym_state;
@@ -388,6 +421,8 @@ unsigned long hapticgym_state_size(void);
              "#include <math.h>\n#include <string.h>\n#include \"policy.h\"\n\n"]
     if spec.scale is not None:
         parts.append(_c_array("OBS_SCALE", spec.scale))
+    if k_fb:
+        parts.append(_c_array("LAST_INIT", [FED_BACK[f][0] for f in spec.fed_back]))
     for i, lay in enumerate(dense):
         parts.append(f"/* layer {i}: {lay[1].shape[1]} -> {lay[1].shape[0]}, weights transposed "
                      f"[in][out] */\n")
@@ -449,45 +484,52 @@ static void actor(const float *in, float *out)
             parts.append(f"    for (i = 0; i < {dim}; ++i) {{ float v = x[i]; x[i] = {expr}; }}\n")
     squash = "tanhf(x[i])" if spec.squash == "tanh" else "clipf(x[i], -1.0f, 1.0f)"
     parts.append(f"    for (i = 0; i < {A}; ++i) out[i] = {squash};\n    (void)y;\n}}\n")
-    scale_line = (f"        o[i] = clipf(obs[i] / OBS_SCALE[i], {-CLIP:.1f}f, {CLIP:.1f}f);"
-                  if spec.scale is not None else "        o[i] = obs[i];")
+    scale_line = (f"        o[i] = clipf(x[i] / OBS_SCALE[i], {-CLIP:.1f}f, {CLIP:.1f}f);"
+                  if spec.scale is not None else "        o[i] = x[i];")
+    fill = ("    for (i = 0; i < HAPTICGYM_N_OBS; ++i)\n        x[i] = obs[i];\n")
+    for j, f in enumerate(spec.fed_back):
+        fill += (f"    x[HAPTICGYM_N_OBS + {j}] = s->started ? s->last[{j}] : LAST_INIT[{j}];"
+                 f" /* {f} */\n")
     parts.append(f"""
 void hapticgym_policy_step(const float *obs, float *action, hapticgym_state *s)
 {{
     int i;
-    if (s->phase == 0) {{ /* a decision tick: new history sample, new agent action */
-        float o[HAPTICGYM_N_OBS];
-        for (i = 0; i < HAPTICGYM_N_OBS; ++i)
+    float x[HAPTICGYM_N_FEATURES]; /* the measured fields, then the fed-back last action */
+{fill}    if (s->phase == 0) {{ /* a decision tick: new history sample, new agent action */
+        float o[HAPTICGYM_N_FEATURES];
+        for (i = 0; i < HAPTICGYM_N_FEATURES; ++i)
 {scale_line}
         if (!s->started) {{
             for (i = 0; i < HAPTICGYM_HISTORY; ++i)
-                memcpy(s->hist + i * HAPTICGYM_N_OBS, o, sizeof(o));
+                memcpy(s->hist + i * HAPTICGYM_N_FEATURES, o, sizeof(o));
         }} else {{
-            memmove(s->hist, s->hist + HAPTICGYM_N_OBS,
-                    sizeof(float) * (HAPTICGYM_HISTORY - 1) * HAPTICGYM_N_OBS);
-            memcpy(s->hist + (HAPTICGYM_HISTORY - 1) * HAPTICGYM_N_OBS, o, sizeof(o));
+            memmove(s->hist, s->hist + HAPTICGYM_N_FEATURES,
+                    sizeof(float) * (HAPTICGYM_HISTORY - 1) * HAPTICGYM_N_FEATURES);
+            memcpy(s->hist + (HAPTICGYM_HISTORY - 1) * HAPTICGYM_N_FEATURES, o, sizeof(o));
         }}
         actor(s->hist, s->held);
     }}
     s->started = 1;
     s->phase = (s->phase + 1) % HAPTICGYM_ACTION_REPEAT;
 """)
+    store = "".join(f"    s->last[{j}] = action[{FED_BACK[f][1]}];\n"
+                    for j, f in enumerate(spec.fed_back))
     if spec.partition is None:
-        parts.append("    action[0] = s->held[0];\n    action[1] = s->held[1];\n}\n")
+        parts.append("    action[0] = s->held[0];\n    action[1] = s->held[1];\n" + store + "}\n")
     else:
         p = spec.partition
-        motor = (f"obs[{p['i_tau']}] - obs[{p['i_brake']}]" if p["i_brake"] >= 0
-                 else f"(1.0f - f) * obs[{p['i_tau']}]")
+        motor = (f"x[{p['i_tau']}] - x[{p['i_brake']}]" if p["i_brake"] >= 0
+                 else f"(1.0f - f) * x[{p['i_tau']}]")
         resid = (f"    motor += s->held[1] * {_cf(p['residual_scale'] * spec.motor_max_output_torque)};\n"
                  if p["residual"] else "")
         parts.append(f"""    {{ /* partition: brake fraction f of |tau_d| to the brake, the motor the rest */
         float f = (s->held[0] + 1.0f) * 0.5f;
-        float brake = f * fabsf(obs[{p['i_tau']}]);
+        float brake = f * fabsf(x[{p['i_tau']}]);
         float motor = {motor};
 {resid}        action[0] = clipf(brake * 2.0f / {_cf(spec.brake_rated_torque)} - 1.0f, -1.0f, 1.0f);
         action[1] = clipf(motor / {_cf(spec.motor_max_output_torque)}, -1.0f, 1.0f);
     }}
-}}
+{store}}}
 """)
     (out / "policy.h").write_text(hdr)
     (out / "policy.c").write_text("".join(parts))
@@ -556,7 +598,7 @@ class CController:
         self.state = ctypes.create_string_buffer(int(self.lib.hapticgym_state_size()))
         self.lib.hapticgym_bench.restype = ctypes.c_double
         self.lib.hapticgym_bench_decide.restype = ctypes.c_double
-        self.n_obs = n_obs
+        self.n_fed = n_obs
         self.obs = (ctypes.c_float * n_obs)()
         self.act = (ctypes.c_float * 2)()
         self.reset()
@@ -577,6 +619,14 @@ class CController:
         fn = self.lib.hapticgym_bench_decide if decide else self.lib.hapticgym_bench
         return float(fn(a.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), int(a.shape[0]),
                         int(reps), last))
+
+    def bench_best_ns(self, obs: np.ndarray, decide: bool = True, chunk: int = 200,
+                      trials: int = 40) -> float:
+        """The fastest of ``trials`` timings of ``chunk`` consecutive ticks [ns per tick]: the
+        function's own cost, with little of the time other processes take on a shared CPU."""
+        a = np.ascontiguousarray(obs, np.float32)
+        starts = np.linspace(0, max(len(a) - chunk, 0), trials).astype(int)
+        return min(self.bench_ns(a[s:s + chunk], reps=1, decide=decide) for s in starts)
 
 
 class ControllerPolicy:
@@ -629,7 +679,7 @@ def replay(ctrl, rec: dict) -> np.ndarray:
     for i, (o, s) in enumerate(zip(rec["obs"], rec["start"])):
         if s:
             ctrl.reset()
-        out[i] = ctrl.step(o)
+        out[i] = ctrl.step(o[:ctrl.n_fed])  # the measured fields; the last action is state
     return out
 
 
@@ -639,14 +689,14 @@ def time_onnx(ctrl: OnnxController, obs: np.ndarray, n: int = 5000) -> float:
     m = min(n, len(obs))
     t0 = time.perf_counter()
     for i in range(m):
-        ctrl.step(obs[i])
+        ctrl.step(obs[i, :ctrl.n_fed])
     return (time.perf_counter() - t0) / m * 1e6
 
 
 # --------------------------------------------------------------------------------- README
 def readme(spec: ExportSpec, source: str, check: dict | None) -> str:
     rows = "\n".join(f"| {i} | `{f}` | {UNITS.get(f, '-')} | {MEANING.get(f, '')} |"
-                     for i, f in enumerate(spec.fields))
+                     for i, f in enumerate(spec.inputs))
     p = spec.partition
     if p is None:
         act = ("The network's action is the env action directly (raw action mode).")
@@ -657,8 +707,17 @@ def readme(spec: ExportSpec, source: str, check: dict | None) -> str:
             motor += (f" + `a1 * {p['residual_scale']:g} * {spec.motor_max_output_torque:g}` N·m "
                       "(residual motor torque)")
         act = (f"Folded in: the brake fraction `f = (a0 + 1)/2` of `|tau_d|` goes to the brake, "
-               f"the motor renders {motor}; both mapped to [-1, 1] as below.")
+               f"the motor renders {motor}; both mapped to [-1, 1] as in the table above.")
     dt_us = 1e6 / spec.control_rate
+    fb = last_row = ""
+    if spec.fed_back:
+        last_row = (f"\n| the last action ({', '.join(spec.fed_back)}) | `last` | `last` -> "
+                    f"`last_out` | float[{len(spec.fed_back)}] |")
+        fb = (f" The network also sees {', '.join(f'`{f}`' for f in spec.fed_back)}: the "
+              "commands this function returned on the previous tick. They are kept in the state "
+              "(`last`), not fed: on the first tick of an episode they take the simulation's "
+              "values (`last_brake = -1`, brake off; `last_motor = 0`). If the device limits or "
+              "overrides a command, the network still sees the command it gave.")
     chk = ""
     if check:
         chk = f"""
@@ -672,9 +731,12 @@ function (`cc -O2`) replayed the recorded observations:
 |---|---|---|
 | ONNX (onnxruntime, one thread, `session.run` from Python) | {check['max_abs_diff_onnx']:.3g} | {check['onnxruntime_run_us']:.3g} µs |
 | C `hapticgym_policy_step` (mean over all ticks) | {check['max_abs_diff_c']:.3g} | {check['c_step_us']:.3g} µs |
-| C, decision ticks only (the network runs) | | {check['c_decision_tick_us']:.3g} µs |
+| C, decision ticks only (the network runs) | | {check['c_decision_tick_us']:.3g} µs (fastest 200-tick run: {check['c_decision_tick_best_us']:.3g} µs) |
 
-Tolerance: {check['tolerance']:g}.
+Tolerance: {check['tolerance']:g}. The times are means over all recorded ticks, measured in C
+(`clock_gettime`), on a machine possibly shared with other jobs; the fastest 200-tick run is the
+function's own cost with the least interference. The onnxruntime time is one `session.run` per
+tick called from Python (it includes the Python call overhead).
 """
     scale = ("`clip(obs / scale, -10, 10)` with the fixed device scales "
              + ", ".join(f"{f} {s:.6g}" for f, s in zip(spec.fields, spec.scale))
@@ -691,16 +753,14 @@ measured observation, once per control tick at **{spec.control_rate:g} Hz** ({dt
 | `policy.h`, `policy.c` | C99, weights as `static const float` arrays, libm only (`cc -O2 -c policy.c`, link with `-lm`) |
 | `spec.json` | the folded parameters (fields, scales, history, action repeat, partition) |
 
-## Observation: `obs[{spec.n_obs}]`, float32, SI units, in this order
+## Observation: `obs[{spec.n_fed}]`, float32, SI units, in this order
 
 | index | field | unit | meaning |
 |---|---|---|---|
 {rows}
 
 Feed the device's own measurements (same filtering as the simulated sensors:
-`hapticgym.envs.hybrid`). `last_brake`/`last_motor` are the commands this function returned
-on the previous tick, as sent to the amplifiers (clipped to [-1, 1]); on the first tick of an
-episode `last_brake = -1` (brake off) and `last_motor = 0`, as in the simulation.
+`hapticgym.envs.hybrid`).{fb}
 
 ## Action: `action[2]`, float32 in [-1, 1]
 
@@ -722,11 +782,12 @@ episode `last_brake = -1` (brake off) and `last_motor = 0`, as in the simulation
 ## State: reset between episodes
 
 Reset the state at the start of every episode (every new contact session, and after a fault):
-C `hapticgym_policy_reset(&s)` (zeroes `hapticgym_state`); ONNX: feed zeros.
+C `hapticgym_policy_reset(&s)` (zeroes `hapticgym_state`); ONNX: feed zeros (the started flag
+0 makes the first tick fill the history and use the first-tick last action).
 
 | state | C field | ONNX input -> output | shape |
 |---|---|---|---|
-| history of scaled observations | `hist` | `hist` -> `hist_out` | float[{spec.n_in}] |
+| history of scaled observations | `hist` | `hist` -> `hist_out` | float[{spec.n_in}] |{last_row}
 | held agent action | `held` | `held` -> `held_out` | float[{spec.agent_dim}] |
 | tick within the action repeat (0 = decide) | `phase` | `phase` -> `phase_out` | int64[1] |
 | started flag (0 at the first tick) | `started` | `started` -> `started_out` | int64[1] |
@@ -748,8 +809,9 @@ for (;;) {{                                   /* every {dt_us:g} µs */
 
 def spec_json(spec: ExportSpec) -> dict:
     return {"name": spec.name, "algo": spec.algo, "preset": spec.preset,
-            "control_rate_hz": spec.control_rate, "obs_fields": list(spec.fields),
-            "obs_units": [UNITS.get(f, "-") for f in spec.fields],
+            "control_rate_hz": spec.control_rate, "obs_inputs": list(spec.inputs),
+            "obs_units": [UNITS.get(f, "-") for f in spec.inputs],
+            "fed_back": list(spec.fed_back), "network_fields": list(spec.fields),
             "obs_scale": None if spec.scale is None else [float(s) for s in spec.scale],
             "obs_clip": CLIP, "history": spec.history, "action_repeat": spec.action_repeat,
             "agent_dim": spec.agent_dim, "squash": spec.squash, "partition": spec.partition,
@@ -775,15 +837,18 @@ def export(agent: AgentPolicy, preset, algo: str, name: str, out: Path, source: 
         onnx_ctrl = OnnxController(out / "policy.onnx")
         d_onnx = float(np.max(np.abs(replay(onnx_ctrl, rec) - rec["action"])))
         with tempfile.TemporaryDirectory() as tmp:
-            c_ctrl = CController(compile_c(out, Path(tmp)), spec.n_obs)
+            c_ctrl = CController(compile_c(out, Path(tmp)), spec.n_fed)
             d_c = float(np.max(np.abs(replay(c_ctrl, rec) - rec["action"])))
-            c_ns = c_ctrl.bench_ns(rec["obs"])
-            c_dec_ns = c_ctrl.bench_ns(rec["obs"], decide=True)
+            fed = rec["obs"][:, :spec.n_fed]
+            c_ns = c_ctrl.bench_ns(fed)
+            c_dec_ns = c_ctrl.bench_ns(fed, decide=True)
+            c_best_ns = c_ctrl.bench_best_ns(fed, decide=True)
         onnx_us = time_onnx(onnx_ctrl, rec["obs"])
         check = {"ticks": int(len(rec["obs"])), "episodes": int(rec["episodes"]),
                  "seed": check_seed, "max_abs_diff_onnx": d_onnx, "max_abs_diff_c": d_c,
                  "tolerance": TOL, "c_step_us": round(c_ns / 1e3, 3),
                  "c_decision_tick_us": round(c_dec_ns / 1e3, 3),
+                 "c_decision_tick_best_us": round(c_best_ns / 1e3, 3),
                  "onnxruntime_run_us": round(onnx_us, 2)}
         (out / "check.json").write_text(json.dumps(check, indent=1))
         if d_onnx > TOL or d_c > TOL:
