@@ -36,6 +36,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
 def run(args) -> int:
     if args.check_ticks < 0:
         raise UsageError(f"--check-ticks: must be >= 0, got {args.check_ticks}")
+    if Path(args.out).exists() and not Path(args.out).is_dir():
+        raise UsageError(f"--out: {args.out} exists and is not a folder")
     spec = zoo.resolve(args.policy)
     path = Path(spec)
     if not path.exists():
@@ -43,6 +45,11 @@ def run(args) -> int:
     run_dir = path if path.is_dir() else path.parent
     if (run_dir / "vecnormalize.pkl").exists():
         raise ConfigError(f"{run_dir}: VecNormalize statistics are not supported by the export")
+    try:
+        import onnx  # noqa: F401
+        import onnxruntime  # noqa: F401
+    except ImportError as exc:
+        raise ConfigError(f"export: needs {exc.name} (pip install 'hapticgym[rl]')") from None
     import torch
 
     from .export import export

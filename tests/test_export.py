@@ -190,6 +190,9 @@ def test_run_directory_without_a_model(capsys, tmp_path):
                      "no such model file")
     _one_line_exit_2(["export", "--policy", str(tmp_path / "none"), "--out", str(tmp_path)],
                      capsys, "no such run directory")
+    (tmp_path / "file").write_text("")
+    _one_line_exit_2(["export", "--policy", f"zoo:{ZOO}", "--out", str(tmp_path / "file")],
+                     capsys, "is not a folder")
 
 
 def test_env_whose_fields_differ_from_the_model(capsys, tmp_path):
