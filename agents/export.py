@@ -484,8 +484,8 @@ static void actor(const float *in, float *out)
             parts.append(f"    for (i = 0; i < {dim}; ++i) {{ float v = x[i]; x[i] = {expr}; }}\n")
     squash = "tanhf(x[i])" if spec.squash == "tanh" else "clipf(x[i], -1.0f, 1.0f)"
     parts.append(f"    for (i = 0; i < {A}; ++i) out[i] = {squash};\n    (void)y;\n}}\n")
-    scale_line = (f"        o[i] = clipf(x[i] / OBS_SCALE[i], {-CLIP:.1f}f, {CLIP:.1f}f);"
-                  if spec.scale is not None else "        o[i] = x[i];")
+    scale_line = (f"            o[i] = clipf(x[i] / OBS_SCALE[i], {-CLIP:.1f}f, {CLIP:.1f}f);"
+                  if spec.scale is not None else "            o[i] = x[i];")
     fill = ("    for (i = 0; i < HAPTICGYM_N_OBS; ++i)\n        x[i] = obs[i];\n")
     for j, f in enumerate(spec.fed_back):
         fill += (f"    x[HAPTICGYM_N_OBS + {j}] = s->started ? s->last[{j}] : LAST_INIT[{j}];"
@@ -520,7 +520,7 @@ void hapticgym_policy_step(const float *obs, float *action, hapticgym_state *s)
         p = spec.partition
         motor = (f"x[{p['i_tau']}] - x[{p['i_brake']}]" if p["i_brake"] >= 0
                  else f"(1.0f - f) * x[{p['i_tau']}]")
-        resid = (f"    motor += s->held[1] * {_cf(p['residual_scale'] * spec.motor_max_output_torque)};\n"
+        resid = (f"        motor += s->held[1] * {_cf(p['residual_scale'] * spec.motor_max_output_torque)};\n"
                  if p["residual"] else "")
         parts.append(f"""    {{ /* partition: brake fraction f of |tau_d| to the brake, the motor the rest */
         float f = (s->held[0] + 1.0f) * 0.5f;
@@ -752,6 +752,7 @@ measured observation, once per control tick at **{spec.control_rate:g} Hz** ({dt
 | `policy.onnx` | ONNX (opset 17) graph with explicit state inputs/outputs |
 | `policy.h`, `policy.c` | C99, weights as `static const float` arrays, libm only (`cc -O2 -c policy.c`, link with `-lm`) |
 | `spec.json` | the folded parameters (fields, scales, history, action repeat, partition) |
+| `check.json` | the agreement with the SB3 policy and the timings (when checked) |
 
 ## Observation: `obs[{spec.n_fed}]`, float32, SI units, in this order
 
@@ -760,7 +761,8 @@ measured observation, once per control tick at **{spec.control_rate:g} Hz** ({dt
 {rows}
 
 Feed the device's own measurements (same filtering as the simulated sensors:
-`hapticgym.envs.hybrid`).{fb}
+`hapticgym.envs.hybrid`), finite values only (the simulation clips each field to its bound; a
+NaN would propagate to the commands).{fb}
 
 ## Action: `action[2]`, float32 in [-1, 1]
 
