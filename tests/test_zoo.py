@@ -57,6 +57,7 @@ def test_zoo_command_lists_them(capsys):
     assert "reproduce" in capsys.readouterr().out
 
 
+@pytest.mark.slow  # a small Z-width sweep and leaderboard
 def test_evaluate_zwidth_leaderboard_with_zoo(tmp_path, capsys):
     name = NAMES[0]
     assert main(["evaluate", "--policy", f"zoo:{name}", "--episodes", "1", "--env-kwargs",
