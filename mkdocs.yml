@@ -67,6 +67,7 @@ nav:
   - Baselines: baselines.md
   - Metrics and Z-width: metrics.md
   - Training: training.md
+  - Export and model zoo: export.md
   - Calibration: calibration.md
   - Results: results.md
   - Design: design.md
