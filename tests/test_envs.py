@@ -523,7 +523,7 @@ def test_degenerate_strategies_score_worse_than_a_published_split(preset, refere
 
     def episode_return(policy, seed):
         obs, _ = env.reset(seed=seed)
-        total, ended_early = 0.0, False
+        total = 0.0
         while True:
             obs, r, term, trunc, info = env.step(policy(obs))
             total += r
