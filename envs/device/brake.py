@@ -353,12 +353,12 @@ class Brake:
         if cap <= 0.0:
             self.friction = 0.0
             return 0.0
-        tau_stop = -(tau_other + inertia * omega / dt)
+        tau_stop = -(tau_other + omega * (inertia / dt))
         if -cap <= tau_stop <= cap:
             self.friction = -tau_stop
             self.stuck = True
             return tau_stop
-        w_free = omega + tau_other * dt / inertia
+        w_free = omega + tau_other * (dt / inertia)
         tau = -cap if w_free > 0 else cap
         self.friction = -tau
         return tau

@@ -551,6 +551,7 @@ class CamDevice:
         h = self.h
         hh = 0.5 * h
         kr = hh / J
+        J_hh = J / hh
         b = self.damping
         load = self.load_torque
         R = motor.p.resistance
@@ -574,10 +575,10 @@ class CamDevice:
                 brake.update_electrical(h)
                 if plain:  # Karnopp without backlash, inlined (Brake.rotor_torque's rule)
                     cap = brake.capacity
-                    tau_b = -(tau_other + J * w / hh)
+                    tau_b = -(tau_other + w * J_hh)
                     stuck = -cap <= tau_b <= cap
                     if not stuck:
-                        tau_b = -cap if w + tau_other * hh / J > 0 else cap
+                        tau_b = -cap if w + tau_other * kr > 0 else cap
                 else:
                     tau_b = brake.rotor_torque(th, w, tau_other, J, hh, h)
                     stuck = brake.stuck
@@ -591,10 +592,10 @@ class CamDevice:
             tau_other = held + (contact(th, w, slip)[0] if contact is not None else 0.0)
             if brake is not None:
                 if plain:
-                    tau_b = -(tau_other + J * w1 / hh)
+                    tau_b = -(tau_other + w1 * J_hh)
                     stuck = -cap <= tau_b <= cap
                     if not stuck:
-                        tau_b = -cap if w1 + tau_other * hh / J > 0 else cap
+                        tau_b = -cap if w1 + tau_other * kr > 0 else cap
                 else:
                     tau_b = brake.rotor_torque(th, w1, tau_other, J, hh, 0.0)
                     stuck = brake.stuck

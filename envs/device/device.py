@@ -66,11 +66,13 @@ class HybridDevice:
         self.mech.reset(theta)
         self._Jh = self.mech.hand.moment
         h = self.h
-        # what tick reads, in one tuple: bodies, space, J, h, h/2, h/4, half-kick gains (rotor,
-        # hand), brake mode, damping, grip k and b, the per-substep part methods
+        # what tick reads, in one tuple: bodies, space, J, h, h/2, h/4, the rotor's half-kick
+        # gain (h/2)/J and stopping gain J/(h/2), the hand's half-kick gain, brake mode, damping,
+        # grip k and b, the per-substep part methods
         self._tick_constants = (
             self._rb, self._hb, self._sp, self._J, h, 0.5 * h, 0.5 * (0.5 * h),
-            (0.5 * h) / self._J, (0.5 * h) / self._Jh, self._brake_mode, self._damping,
+            (0.5 * h) / self._J, self._J / (0.5 * h), (0.5 * h) / self._Jh, self._brake_mode,
+            self._damping,
             self.k_grip, self.b_grip, self.motor.torque, self.brake.update_electrical,
             self.brake.rotor_torque, self.brake._dahl)
         self.brake.reset()
@@ -147,7 +149,7 @@ class HybridDevice:
         else:
             brake.command(brake_cmd)
         motor.command_value = motor_cmd
-        (rb, hb, sp, J, h, hh, hq, kr, kh, mode, b, kg, bg, m_torque, b_elec, b_rotor,
+        (rb, hb, sp, J, h, hh, hq, kr, J_hh, kh, mode, b, kg, bg, m_torque, b_elec, b_rotor,
          b_dahl) = self._tick_constants
         get_a, get_w, set_w, step = _GET_ANGLE, _GET_W, _SET_W, _STEP
         wb = wm = wg = wd = wgd = dist = 0.0  # works [J], distance [rad]
@@ -155,6 +157,7 @@ class HybridDevice:
         sb = sm = ss = sgd = 0.0  # sums of the kicks' torques (tick means)
         stuck = False
         th, w, thh, wh = get_a(rb), get_w(rb), get_a(hb), get_w(hb)
+        spring = kg * (thh - th)
         for _ in self._substep_range:
             tau_m = m_torque(h, w, th)    # held over the substep
             b_elec(h)
@@ -163,14 +166,14 @@ class HybridDevice:
             g_damp = bg * (wh - w)
             held = tau_m + g_damp + external + tau_d
             hand_held = hand_force + hand_b * (hand_ref_vel - wh) - g_damp + hand_k * hand_ref
-            # first half kick, all torques at the substep's start
-            spring = kg * (thh - th)
+            # first half kick, all torques at the substep's start (the spring at these angles
+            # is the previous second kick's)
             tau_other = held + spring
             if mode == 0:  # Karnopp without backlash, inlined (Brake.rotor_torque's rule)
-                tau_b = -(tau_other + J * w / hh)
+                tau_b = -(tau_other + w * J_hh)
                 stuck = -cap <= tau_b <= cap
                 if not stuck:
-                    tau_b = -cap if w + tau_other * hh / J > 0 else cap
+                    tau_b = -cap if w + tau_other * kr > 0 else cap
             elif mode == 1:  # Dahl without backlash: the strain is already at theta
                 f = brake.friction
                 f = 0.0 if cap <= 0.0 else (cap if f > cap else (-cap if f < -cap else f))
@@ -198,10 +201,10 @@ class HybridDevice:
             spring = kg * (thh - th)
             tau_other = held + spring
             if mode == 0:
-                tau_b = -(tau_other + J * w1 / hh)
+                tau_b = -(tau_other + w1 * J_hh)
                 stuck = -cap <= tau_b <= cap
                 if not stuck:
-                    tau_b = -cap if w1 + tau_other * hh / J > 0 else cap
+                    tau_b = -cap if w1 + tau_other * kr > 0 else cap
             elif mode == 1:
                 b_dahl(th - brake.theta_b)
                 brake.theta_b = th
