@@ -21,18 +21,28 @@ from __future__ import annotations
 from gymnasium.envs.registration import register, registry
 
 _HYBRID = "hapticgym.envs.hybrid:"
+_BATCHED = "hapticgym.envs.batched.env:"
+
+
+def _hybrid(name: str) -> dict:
+    """The single env class and its batched twin (``gym.make_vec(...,
+    vectorization_mode="vector_entry_point")``, docs/batched.md)."""
+    return {"entry_point": _HYBRID + name + "Env",
+            "vector_entry_point": _BATCHED + name + "VectorEnv"}
+
 
 ENVS: dict[str, dict] = {
-    "hapticgym/HybridWall-v0": {"entry_point": _HYBRID + "HybridWallEnv"},
-    "hapticgym/HybridSpring-v0": {"entry_point": _HYBRID + "HybridSpringEnv"},
-    "hapticgym/HybridButton-v0": {"entry_point": _HYBRID + "HybridButtonEnv"},
-    "hapticgym/HybridUnknownStiffness-v0": {"entry_point": _HYBRID + "HybridUnknownStiffnessEnv"},
-    "hapticgym/HybridFreeSpace-v0": {"entry_point": _HYBRID + "HybridFreeSpaceEnv"},
+    "hapticgym/HybridWall-v0": _hybrid("HybridWall"),
+    "hapticgym/HybridSpring-v0": _hybrid("HybridSpring"),
+    "hapticgym/HybridButton-v0": _hybrid("HybridButton"),
+    "hapticgym/HybridUnknownStiffness-v0": _hybrid("HybridUnknownStiffness"),
+    "hapticgym/HybridFreeSpace-v0": _hybrid("HybridFreeSpace"),
 }
 
 # --- wearable cam device (Ge et al.; envs/cam_forearm.py) -------------------------
 # Kept apart from ENVS: the tests parametrised over ENVS exercise the HybridEnv API (its reward
-# terms, ``interaction``, brake passivity); the cam envs have their own tests (tests/test_cam.py).
+# terms, ``interaction``, brake passivity); the cam envs have their own tests (tests/test_cam.py)
+# and no batched twin (their contact table is a per-device polygon query).
 CAM_ENVS: dict[str, dict] = {
     "hapticgym/CamForearm-v0": {"entry_point": "hapticgym.envs.cam_forearm:CamForearmEnv"},
     "hapticgym/CamForearmHybrid-v0": {

@@ -1,0 +1,529 @@
+"""N hybrid devices in one pymunk space: :class:`HybridDevice`'s tick evaluated as numpy over N.
+
+The rotor and hand bodies of all N devices live in one :class:`pymunk.Space`; pymunk drifts
+their angles (``space.step``) and :mod:`pymunk.batch` writes the half-kicked velocities and
+reads the drifted angles as arrays. Every other law (brake, motor, amplifier, sensors, the
+velocity-Verlet kicks) is :meth:`HybridDevice.tick` written over arrays, the float operations in
+the scalar code's order, so the states agree with N scalar devices bit for bit: the
+transcendental functions (``exp``, ``pow``, ``sin``, ``cos``) go through Python's ``math``
+element by element because numpy's vectorised versions differ from libm in the last bit for a
+few per cent of arguments. tests/test_batched.py checks the equivalence for every preset and
+effect.
+
+Bodies carry no shapes and no pivot joints here: the scalar device's pivots pass through the
+centres of mass of bodies at rest in translation, so they apply no impulse, and pymunk's drift
+of a body without torque is ``angle + (omega + 0) h`` either way (checked bit for bit by the
+equivalence test); leaving them out makes the step about three times cheaper.
+
+The batched device keeps the states the env observes and rewards (angles, velocities, coil and
+armature states, sensors, tick-mean torques, copper losses); it does not keep the scalar
+device's work books (``work_*``, ``motor_electrical``, ``brake_peak_friction``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pymunk
+import pymunk.batch as pb
+
+from ..device.brake import eddy_coefficients
+from ..device.device import HybridDevice
+from ..presets import DevicePreset
+
+_ANGLE = pb.BodyFields.ANGLE
+_W = pb.BodyFields.ANGULAR_VELOCITY
+_ANGLE_W = _ANGLE | _W
+NOISE_BLOCK = 128  # standard-normal draws buffered per device (chunking does not change them)
+
+
+def exact(fn, x: np.ndarray, fallback=None) -> np.ndarray:
+    """``fn`` (a ``math`` function) element by element: libm's result, bit for bit. Where
+    ``math`` refuses an argument (inf for ``sin``, overflow), the numpy ``fallback`` answers
+    (only envs whose state has left the valid range, waiting for their reset, get there)."""
+    try:
+        return np.fromiter(map(fn, x.tolist()), dtype=np.float64, count=x.size)
+    except (ValueError, OverflowError):
+        with np.errstate(all="ignore"):
+            return (fallback or getattr(np, fn.__name__))(x)
+
+
+def exact_pow(x: np.ndarray, y: float) -> np.ndarray:
+    """``x ** y`` element by element with Python's float power (libm ``pow``)."""
+    try:
+        return np.fromiter((v ** y for v in x.tolist()), dtype=np.float64, count=x.size)
+    except (ValueError, OverflowError, ZeroDivisionError, TypeError):
+        with np.errstate(all="ignore"):
+            return np.power(x, y)
+
+
+class BatchedNoise:
+    """Per-device standard-normal streams (one :class:`numpy.random.Generator` each), buffered
+    ``NOISE_BLOCK`` at a time: the same values as :class:`~..device.sensors.Noise` draws from
+    the same generator (a generator's standard normals do not depend on how they are chunked)."""
+
+    def __init__(self, n: int):
+        self.rngs: list[np.random.Generator | None] = [None] * n
+        self.buf = np.zeros((n, NOISE_BLOCK))
+        self.idx = np.full(n, NOISE_BLOCK, dtype=np.intp)
+        self._rows = np.arange(n)
+
+    def reset(self, i: int, rng: np.random.Generator) -> None:
+        self.rngs[i] = rng
+        self.idx[i] = NOISE_BLOCK
+
+    def __call__(self) -> np.ndarray:
+        """The next draw of every device [N]."""
+        idx = self.idx
+        for r in np.flatnonzero(idx >= NOISE_BLOCK).tolist():
+            self.buf[r] = self.rngs[r].standard_normal(NOISE_BLOCK)
+            idx[r] = 0
+        v = self.buf[self._rows, idx]
+        idx += 1
+        return v
+
+
+class BatchedDevice:
+    """``n`` devices of one preset. Per-device hand parameters come with :meth:`reset`;
+    :meth:`tick` takes arrays [n] (or scalars) of the commands and the hand intent."""
+
+    def __init__(self, preset: DevicePreset, n: int):
+        if n < 1:
+            raise ValueError(f"BatchedDevice: n must be >= 1, got {n}")
+        self.preset, self.n = preset, n
+        ref = HybridDevice(preset)  # the scalar device: its constants, computed once by its code
+        self.dt, self.substeps, self.h = ref.dt, ref.substeps, ref.h
+        h = self.h
+        self.J = ref._J
+        self.damping = ref._damping
+        self.mode = ref._brake_mode
+        self.delay = preset.computational_delay
+        br, mo, se = ref.brake, ref.motor, ref.sensors
+        self.bp, self.mp, self.sp = br.p, mo.p, se.p
+        self.brake_ref = br
+        self.linear_brake = br._linear
+        self.delay_ticks = br.delay_ticks
+        bp = br.p
+        self.has_lag, self.has_mag, self.has_dahl = br.has_lag, br.has_mag, br.has_dahl
+        self.has_sat, self.has_backlash, self.has_eddy = br.has_sat, br.has_backlash, br.has_eddy
+        self.drag = br.drag
+        self.a1, self.a2, self.a3 = br.a1, br.a2, br.a3
+        tc = bp.coil_time_constant
+        self.lag_k = 1.0 - math.exp(-h / tc) if tc > 0 else 1.0
+        if self.has_eddy:
+            self.eddy_g, self.eddy_c = eddy_coefficients(
+                bp.eddy_time_constant, tc if bp.coil_model == "first_order" else 0.0, h)
+        self.motor_gain, self.has_cogging = mo.gain, mo.has_cogging
+        self.quantum, self.torque_alpha = se.quantum, se.torque_alpha
+        self.torque_zoh, self.offset, self.vel_alpha = se.torque_zoh, se.offset, se.vel_alpha
+        self.R_h = ref._R * h
+        self.rc_h = ref._rc * h
+        # the space: rotors 0..n-1, then hands 0..n-1 (pymunk iterates bodies in insertion order)
+        space = pymunk.Space()
+        space.iterations = 1
+        self.bodies = [pymunk.Body(1.0, self.J) for _ in range(n)] + \
+            [pymunk.Body(1.0, preset.hand.inertia) for _ in range(n)]
+        space.add(*self.bodies)
+        self.space = space
+        ids = pb.Buffer()
+        pb.get_space_bodies(space, pb.BodyFields.BODY_ID, ids)
+        if list(memoryview(ids.int_buf()).cast("P")) != [b.id for b in self.bodies]:
+            raise RuntimeError("BatchedDevice: pymunk does not iterate bodies in insertion order")
+        self._vel = np.zeros(2 * n)
+        self._vel_buf = pb.Buffer()
+        self._vel_buf.set_float_buf(self._vel)
+        self._ang_buf = pb.Buffer()
+        self._state = np.zeros((2 * n, 2))  # [angle, angular velocity] records (reset)
+        self._state_buf = pb.Buffer()
+        self._state_buf.set_float_buf(self._state.reshape(-1))
+        z = np.zeros
+        # per-device state [n]
+        self.w, self.wh = z(n), z(n)
+        self.th, self.thh = z(n), z(n)
+        self.k_grip, self.b_grip, self.kh = z(n), z(n), z(n)
+        self.t = z(n)
+        self.pending_b, self.pending_m = z(n), z(n)
+        self.current_cmd, self.current, self.flux_current = z(n), z(n), z(n)
+        self.b_integrator, self.b_voltage = z(n), z(n)
+        self.lam, self.x_prev = np.ones(n), z(n)
+        self.tau_c, self.capacity = z(n), np.full(n, self.drag)
+        self.friction, self.theta_b = z(n), z(n)
+        self.stuck = np.zeros(n, dtype=bool)
+        self.queue = z((self.delay_ticks, n)) if self.delay_ticks else None
+        self.qpos = 0
+        self.motor_cmd, self.m_current, self.m_voltage, self.m_integrator = z(n), z(n), z(n), z(n)
+        self.s_theta, self.s_velocity = z(n), z(n)
+        self.torque_state, self.torque_rate = z(n), z(n)
+        self.brake_torque, self.user_torque = np.full(n, self.offset), z(n)
+        self.tau_brake, self.tau_motor, self.tau_grip = z(n), z(n), z(n)
+        self.motor_copper, self.brake_copper = z(n), z(n)
+        self.noise = BatchedNoise(n)
+        self._bt_noise = se.p.torque_sensor != "none" and se.p.torque_sensor_noise > 0
+        self._ut_noise = se.p.user_torque_sensor and se.p.user_torque_noise > 0
+
+    # ------------------------------------------------------------------ state
+    def quantize(self, theta):
+        q = self.quantum
+        return np.floor(theta / q + 0.5) * q if q > 0 else theta
+
+    def reset(self, idx: np.ndarray, theta: np.ndarray, hand_inertia: np.ndarray,
+              k_grip: np.ndarray, b_grip: np.ndarray, noise_rngs) -> None:
+        """Start devices ``idx`` at rest at angles ``theta`` [rad] with the given hands (inertia
+        [kg·m²], grip stiffness [N·m/rad] and damping [N·m·s/rad]) and noise generators
+        (:meth:`HybridDevice.reset`)."""
+        idx = np.asarray(idx, dtype=np.intp)
+        theta = np.asarray(theta, dtype=np.float64)
+        n = self.n
+        buf = pb.Buffer()
+        pb.get_space_bodies(self.space, _ANGLE_W, buf)
+        st = self._state.reshape(-1)
+        st[:] = np.frombuffer(buf.float_buf(), dtype=np.float64)
+        s = self._state
+        s[idx, 0] = s[idx + n, 0] = theta
+        s[idx, 1] = s[idx + n, 1] = 0.0
+        pb.set_space_bodies(self.space, _ANGLE_W, self._state_buf)
+        for i, J in zip((idx + n).tolist(), np.asarray(hand_inertia).tolist()):
+            if self.bodies[i].moment != J:
+                self.bodies[i].moment = J
+        self.th[idx] = self.thh[idx] = theta
+        self.w[idx] = self.wh[idx] = 0.0
+        self.k_grip[idx], self.b_grip[idx] = k_grip, b_grip
+        self.kh[idx] = (0.5 * self.h) / np.asarray(hand_inertia, dtype=np.float64)
+        for a in (self.t, self.pending_b, self.pending_m, self.current_cmd, self.current,
+                  self.flux_current, self.b_integrator, self.b_voltage, self.x_prev, self.tau_c,
+                  self.friction, self.motor_cmd, self.m_current, self.m_voltage,
+                  self.m_integrator, self.s_velocity, self.torque_state, self.torque_rate,
+                  self.user_torque, self.tau_brake, self.tau_motor, self.tau_grip,
+                  self.motor_copper, self.brake_copper):
+            a[idx] = 0.0
+        self.lam[idx] = 1.0
+        self.capacity[idx] = self.drag
+        self.stuck[idx] = False
+        self.theta_b[idx] = theta
+        if self.queue is not None:
+            self.queue[:, idx] = 0.0
+        self.s_theta[idx] = self.quantize(theta)
+        self.brake_torque[idx] = self.offset
+        for i, rng in zip(idx.tolist(), noise_rngs):
+            self.noise.reset(i, rng)
+
+    # ------------------------------------------------------------------ laws
+    def _pi_step(self, i, integ, i_ref, emf, L, R, kp, ki, vmax):
+        """:func:`~..device.amplifier.pi_current_step` over arrays (``emf`` None: zero)."""
+        h = self.h
+        kdt = ki * h
+        a = L / h
+        num = a * i + (kp + kdt) * i_ref + integ
+        if emf is not None:
+            num = num - emf
+        i_new = num / (a + R + kp + kdt)
+        integ_new = integ + kdt * (i_ref - i_new)
+        v = kp * (i_ref - i_new) + integ_new
+        sat = (v > vmax) | (v < -vmax)
+        if sat.any():
+            v = np.where(sat, np.where(v > 0, vmax, -vmax), v)
+            num = a * i + v
+            if emf is not None:
+                num = num - emf
+            i_new = np.where(sat, num / (a + R), i_new)
+            integ_new = np.where(sat, integ, integ_new)
+        return i_new, integ_new, v
+
+    def _motor_torque(self, w, th):
+        """:meth:`DCMotor.torque` over arrays [N·m]."""
+        p = self.mp
+        h = self.h
+        L, R = p.inductance, p.resistance
+        emf = p.back_emf_constant * w * p.ratio
+        vmax, imax = p.max_voltage, p.max_current
+        if p.drive == "current":
+            i_ref = np.clip(self.motor_cmd / self.motor_gain, -imax, imax)
+            i_new, self.m_integrator, v = self._pi_step(
+                self.m_current, self.m_integrator, i_ref, emf, L, R, p.current_kp,
+                p.current_ki, vmax)
+        else:
+            v = np.clip(self.motor_cmd, -vmax, vmax)
+            a = L / h
+            i_new = (a * self.m_current + v - emf) / (a + R)
+        out = ~((-imax <= i_new) & (i_new <= imax))
+        if out.any():
+            a = L / h
+            i_lim = np.where(i_new > 0.0, imax, -imax)
+            v = np.where(out, (a + R) * i_lim - a * self.m_current + emf, v)
+            i_new = np.where(out, i_lim, i_new)
+        self.m_current = i_new
+        self.m_voltage = v
+        tau = self.motor_gain * i_new
+        if self.has_cogging:
+            tau = tau + p.cogging_torque * exact(math.sin, p.cogging_periods * th)
+        return tau
+
+    def _update_electrical(self):
+        """:meth:`Brake.update_electrical` over arrays, for one substep."""
+        p = self.bp
+        i_cmd = self.current_cmd
+        i0 = self.current
+        if not self.has_lag:
+            self.current = i_cmd.copy()
+        elif p.coil_model == "first_order":
+            self.current = self.current + (i_cmd - self.current) * self.lag_k
+        else:
+            self.current, self.b_integrator, self.b_voltage = self._pi_step(
+                self.current, self.b_integrator, i_cmd, None, p.coil_inductance,
+                p.coil_resistance, p.amp_kp, p.amp_ki, p.amp_max_voltage)
+        if self.has_eddy:
+            f0 = self.flux_current
+            if self.eddy_c:
+                self.flux_current = (i_cmd + (f0 - i_cmd) * self.eddy_g
+                                     + (i0 - i_cmd) * self.eddy_c)
+            else:
+                self.flux_current = self.current + (f0 - self.current) * self.eddy_g
+            x = self.flux_current / p.rated_current
+        else:
+            x = self.current / p.rated_current
+        x = np.where(x < 0.0, 0.0, x)
+        tau = p.rated_torque * ((self.a3 * x + self.a2) * x + self.a1) * x
+        if self.has_mag:
+            dx = x - self.x_prev
+            nz = np.flatnonzero(dx != 0.0)
+            if nz.size:
+                d = dx[nz]
+                s = np.where(d > 0, 1.0, -1.0)
+                lam = self.lam
+                lam[nz] = s + (lam[nz] - s) * exact(
+                    math.exp, -np.abs(d) / p.magnetic_hysteresis_current_width)
+            tau = np.where(x < 1.0, tau - self.lam * 4.0 * p.magnetic_hysteresis_width
+                           * p.rated_torque * x * (1.0 - x), tau)
+        self.x_prev = x
+        if self.has_sat:
+            tau = np.where(tau > p.rated_torque, p.rated_torque, tau)
+        self.tau_c = np.where(tau > 0.0, tau, 0.0)
+        self.capacity = self.tau_c + self.drag
+
+    def _dahl(self, dtheta):
+        """:meth:`Brake._dahl` over arrays."""
+        cap = self.capacity
+        f = self.friction
+        live = ~(cap <= 0.0)
+        m = np.flatnonzero(live & (dtheta != 0.0))
+        if m.size:
+            dt_, c = dtheta[m], cap[m]
+            s = np.where(dt_ > 0, 1.0, -1.0)
+            w0 = 1.0 - f[m] * s / c
+            w0 = np.where(w0 < 0.0, 0.0, w0)
+            d = self.bp.dahl_stiffness * np.abs(dt_) / c
+            a = self.bp.dahl_alpha
+            if a == 1.0:
+                w = w0 * exact(math.exp, -d)
+            elif a > 1.0:
+                w = np.zeros_like(w0)
+                pos = w0 > 0
+                if pos.any():
+                    w[pos] = exact_pow(exact_pow(w0[pos], 1.0 - a) + (a - 1.0) * d[pos],
+                                       1.0 / (1.0 - a))
+            else:
+                base = exact_pow(w0, 1.0 - a) - (1.0 - a) * d
+                w = np.zeros_like(w0)
+                pos = base > 0
+                if pos.any():
+                    w[pos] = exact_pow(base[pos], 1.0 / (1.0 - a))
+            f = f.copy()
+            f[m] = s * c * (1.0 - w)
+        f = np.where(f > cap, cap, np.where(f < -cap, -cap, f))
+        self.friction = np.where(live, f, 0.0)
+
+    def _play(self, theta):
+        """:meth:`Brake._play` over arrays: move the brake rotor, return its displacement."""
+        half = 0.5 * self.bp.backlash
+        tb0 = self.theta_b
+        tb = np.where(theta - tb0 > half, theta - half,
+                      np.where(tb0 - theta > half, theta + half, tb0))
+        self.theta_b = tb
+        return tb - tb0
+
+    def _contact_clip(self, theta):
+        """:meth:`Brake._contact_clip` over arrays."""
+        half = 0.5 * self.bp.backlash
+        gap = theta - self.theta_b
+        tol = 1e-12 + 1e-9 * half
+        edge = np.where(gap >= half - tol, 1, np.where(gap <= -half + tol, -1, 0))
+        f = self.friction
+        clear = (edge == 0) | ((edge > 0) & (f < 0.0)) | ((edge < 0) & (f > 0.0))
+        self.friction = np.where(clear, 0.0, f)
+
+    def _rotor_torque(self, theta, omega, tau_other, reach_time):
+        """:meth:`Brake.rotor_torque` over arrays (kick of h/2, inertia J); sets ``stuck``."""
+        J, dt = self.J, 0.5 * self.h
+        if self.has_dahl:
+            self.stuck = np.zeros(self.n, dtype=bool)
+            if self.has_backlash:
+                self._dahl(self._play(theta))
+                self._contact_clip(theta)
+            else:
+                self._dahl(theta - self.theta_b)
+                self.theta_b = theta
+            return -self.friction
+        cap = self.capacity
+        act = ~(cap <= 0.0)
+        if self.has_backlash:
+            self._play(theta)
+            half = 0.5 * self.bp.backlash
+            w_free = omega + tau_other * dt / J
+            reach = theta - self.theta_b + w_free * reach_time
+            act &= ((reach >= half - 1e-12) & (w_free > 0)) | \
+                ((reach <= -half + 1e-12) & (w_free < 0))
+        tau_stop = -(tau_other + J * omega / dt)
+        stuck = act & (-cap <= tau_stop) & (tau_stop <= cap)
+        w_free = omega + tau_other * dt / J
+        tau = np.where(stuck, tau_stop, np.where(w_free > 0, -cap, cap))
+        self.friction = np.where(act, -tau, 0.0)
+        tau = np.where(act, tau, 0.0)
+        self.stuck = stuck
+        return tau
+
+    def command_brake(self, torque):
+        """:meth:`Brake.command` over arrays [N·m]: the coil current command (after the
+        transport delay)."""
+        p = self.bp
+        y = torque / p.rated_torque
+        y = np.where(y < 0.0, 0.0, np.where(y > 1.0, 1.0, y))
+        if self.linear_brake:
+            i_cmd = np.where(y != 0.0, y * p.rated_current, 0.0)
+        else:
+            a1, a2, a3 = self.a1, self.a2, self.a3
+            x = y
+            for _ in range(6):  # Newton as Brake.current_for_torque (f == 0 keeps x exactly)
+                f = ((a3 * x + a2) * x + a1) * x - y
+                x = x - f / ((3 * a3 * x + 2 * a2) * x + a1)
+                x = np.minimum(np.maximum(x, 0.0), 1.0)
+            i_cmd = np.where(y == 0.0, 0.0, x * p.rated_current)
+        if self.queue is not None:  # transport delay: a ring of delay_ticks commands
+            q = self.queue
+            out = q[self.qpos].copy()
+            q[self.qpos] = i_cmd
+            self.qpos = (self.qpos + 1) % self.delay_ticks
+            i_cmd = out
+        self.current_cmd = i_cmd
+
+    # ------------------------------------------------------------------ tick
+    def tick(self, brake_cmd, motor_cmd, hand_force=0.0, hand_ref=0.0, hand_ref_vel=0.0,
+             hand_k=0.0, hand_b=0.0, external=0.0) -> None:
+        """One control tick of every device (:meth:`HybridDevice.tick` over arrays [n])."""
+        brake_cmd = np.asarray(brake_cmd, dtype=np.float64)
+        motor_cmd = np.asarray(motor_cmd, dtype=np.float64)
+        if self.delay:
+            (brake_cmd, self.pending_b) = (self.pending_b, brake_cmd)
+            (motor_cmd, self.pending_m) = (self.pending_m, motor_cmd)
+        self.command_brake(brake_cmd)
+        self.motor_cmd = motor_cmd
+        n = self.n
+        J, h = self.J, self.h
+        hh = 0.5 * h
+        hq = 0.5 * hh  # noqa: F841  (the scalar tick's work books use it)
+        kr = hh / J
+        kh = self.kh
+        mode = self.mode
+        nb = -self.damping
+        kg, bg = self.k_grip, self.b_grip
+        sp, vel, vbuf, abuf = self.space, self._vel, self._vel_buf, self._ang_buf
+        sb = sm = ss = sgd = e_cu = e_bc = 0.0
+        th, w, thh, wh = self.th, self.w, self.thh, self.wh
+        stuck = self.stuck
+        tau_b = None
+        for _ in range(self.substeps):
+            tau_m = self._motor_torque(w, th)
+            self._update_electrical()
+            cap = self.capacity
+            tau_d = nb * w
+            g_damp = bg * (wh - w)
+            held = tau_m + g_damp + external + tau_d
+            hand_held = hand_force + hand_b * (hand_ref_vel - wh) - g_damp + hand_k * hand_ref
+            spring = kg * (thh - th)
+            tau_other = held + spring
+            if mode == 0:
+                tau_b = -(tau_other + J * w / hh)
+                stuck = (-cap <= tau_b) & (tau_b <= cap)
+                tau_b = np.where(stuck, tau_b, np.where(w + tau_other * hh / J > 0, -cap, cap))
+            elif mode == 1:
+                f = self.friction
+                f = np.where(cap <= 0.0, 0.0, np.where(f > cap, cap, np.where(f < -cap, -cap, f)))
+                self.friction = f
+                tau_b = -f
+            else:
+                tau_b = self._rotor_torque(th, w, tau_other, h)
+                stuck = self.stuck
+            if mode == 1:
+                w1 = w + kr * (tau_other + tau_b)
+            else:
+                w1 = np.where(stuck, 0.0, w + kr * (tau_other + tau_b))
+            sb = sb + tau_b
+            ss = ss + spring
+            wh = wh + kh * (hand_held - hand_k * thh - spring)
+            vel[:n] = w1
+            vel[n:] = wh
+            pb.set_space_bodies(sp, _W, vbuf)
+            sp.step(h)
+            abuf.clear()
+            pb.get_space_bodies(sp, _ANGLE, abuf)
+            ang = np.frombuffer(abuf.float_buf(), dtype=np.float64)
+            th, thh = ang[:n].copy(), ang[n:].copy()
+            spring = kg * (thh - th)
+            tau_other = held + spring
+            if mode == 0:
+                tau_b = -(tau_other + J * w1 / hh)
+                stuck = (-cap <= tau_b) & (tau_b <= cap)
+                tau_b = np.where(stuck, tau_b, np.where(w1 + tau_other * hh / J > 0, -cap, cap))
+            elif mode == 1:
+                self._dahl(th - self.theta_b)
+                self.theta_b = th
+                tau_b = -self.friction
+            else:
+                tau_b = self._rotor_torque(th, w1, tau_other, 0.0)
+                stuck = self.stuck
+            if mode == 1:
+                w = w1 + kr * (tau_other + tau_b)
+            else:
+                w = np.where(stuck, 0.0, w1 + kr * (tau_other + tau_b))
+            sb = sb + tau_b
+            ss = ss + spring
+            wh = wh + kh * (hand_held - hand_k * thh - spring)
+            sm = sm + tau_m
+            sgd = sgd + g_damp
+            i = self.m_current
+            e_cu = e_cu + i * i
+            ic = self.current
+            e_bc = e_bc + ic * ic
+        self.th, self.w, self.thh, self.wh = th, w, thh, wh
+        if mode == 0:
+            self.friction, self.stuck = -tau_b, stuck
+        ns = self.substeps
+        self.tau_brake = sb / (2 * ns)
+        self.tau_grip = ss / (2 * ns) + sgd / ns
+        self.tau_motor = sm / ns
+        self.motor_copper = self.motor_copper + e_cu * self.R_h
+        self.brake_copper = self.brake_copper + e_bc * self.rc_h
+        self.t = self.t + self.dt
+        self._measure(th, self.tau_brake, self.tau_grip)
+
+    def _measure(self, theta, brake_torque, grip_torque):
+        """:meth:`Sensors.measure` over arrays."""
+        th = self.quantize(theta)
+        v_raw = (th - self.s_theta) / self.dt
+        self.s_velocity = self.s_velocity + self.vel_alpha * (v_raw - self.s_velocity)
+        self.s_theta = th
+        p = self.sp
+        if p.torque_sensor != "none":
+            if self.torque_zoh is None:
+                self.torque_state = self.torque_state + self.torque_alpha * (
+                    brake_torque - self.torque_state)
+            else:
+                a11, a12, a21, a22 = self.torque_zoh
+                e, v = self.torque_state - brake_torque, self.torque_rate
+                self.torque_state = brake_torque + a11 * e + a12 * v
+                self.torque_rate = a21 * e + a22 * v
+            nz = p.torque_sensor_noise * self.noise() if self._bt_noise else 0.0
+            self.brake_torque = self.torque_state + self.offset + nz
+        if p.user_torque_sensor:
+            nz = p.user_torque_noise * self.noise() if self._ut_noise else 0.0
+            self.user_torque = grip_torque + nz
