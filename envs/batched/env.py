@@ -306,14 +306,14 @@ class HybridVectorEnv(VectorEnv):
             self.u_phase = phase
             self.u_force = f
         elif prot == "hold":
-            self.u_force = self.u_press
+            self.u_force = self.u_press.copy()
             self.u_done = t >= self._duration
         elif prot == "free_space":
             w = 2 * math.pi * self.u_freq
             wt = w * t
             self.u_ref = self.u_amp * exact(math.sin, wt, np.sin)
             self.u_ref_vel = self.u_amp * w * exact(math.cos, wt, np.cos)
-            self.u_k = self.u_arm_k
+            self.u_k = self.u_arm_k.copy()
             self.u_done = t >= self._duration
         else:  # chirp
             up = self._templates[0].user_params
@@ -432,7 +432,7 @@ class HybridVectorEnv(VectorEnv):
             obs = self._observation(a_b, a_m)
         live = ~ar
         info: dict[str, Any] = {}
-        for k, v in (("tau_user", self.u_force), ("tau_grip", dev.tau_grip),
+        step_info = (("tau_user", self.u_force), ("tau_grip", dev.tau_grip),
                      ("tau_brake", tau_b), ("tau_motor", tau_m), ("tau_d", tau_d),
                      ("brake_cmd", brake_cmd), ("motor_cmd", motor_cmd),
                      ("brake_capacity", cap), ("theta", th), ("omega", om),
@@ -440,7 +440,8 @@ class HybridVectorEnv(VectorEnv):
                      ("contact", (tau_d != 0.0) | _CONTACT_CODES[phase]),
                      ("rendering", rend), ("stiction", stic), ("chatter", chat),
                      ("energy", en), ("action_clipped", clipped),
-                     ("termination_reason", _REASONS[reason])):
+                     ("termination_reason", _REASONS[reason]))
+        for k, v in step_info if not ar.all() else ():  # keys of the envs that stepped
             if any_ar:
                 v = v.copy()
                 v[ar] = None if v.dtype == object else 0
