@@ -27,6 +27,7 @@ test-full: $(STAMP)
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_envs.py
+	$(PY) benchmarks/bench_batched.py
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

@@ -131,6 +131,7 @@ class HybridVectorEnv(VectorEnv):
         self._max_angle, self._max_speed = pr.mechanics.max_angle, pr.mechanics.max_speed
         self._has_bt, self._has_ut = base._has_bt, base._has_ut
         self.device = BatchedDevice(pr, n)
+        self._quantize = base.interaction.device.sensors.quantize  # the scalar encoder
         self._engage = ENGAGE_FRACTION * self._rated
         z = np.zeros
         self._rngs: list[np.random.Generator | None] = [None] * n
@@ -199,7 +200,7 @@ class HybridVectorEnv(VectorEnv):
             user = User(up, hand0, rng, tpl.virtual_params.position)
             th0 = user.start_angle
             noise.append(spawn_stream(rng))
-            th_q = float(self.device.quantize(np.array([th0]))[0])
+            th_q = self._quantize(th0)
             tau_d = venv.torque(th_q, 0.0)
             if stiffness is not None:
                 venv.stiffness = stiffness
