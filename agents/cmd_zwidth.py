@@ -27,7 +27,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    "%(default)s)")
     p.add_argument("--hold", type=float, default=0.4, help="hold time per test [s] (default 0.4)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--workers", type=int, default=None, help="processes (default: CPU count)")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: CPU count; "
+                   "--engine single only)")
+    p.add_argument("--engine", choices=("batched", "single"), default="batched",
+                   help="batched: all grid points of a test in one vector env "
+                        "(docs/batched.md); single: one env per test in --workers processes "
+                        "(the same results; default %(default)s)")
     p.add_argument("--no-active", action="store_true",
                    help="skip the active-only (motor_only) reference sweep at B = 0")
     p.add_argument("--out", default=None, help="output folder (default results/zwidth/...)")
@@ -52,11 +57,12 @@ def _key(job) -> str:
 
 
 def sweep(policy: str, params: dict, preset_name: str, ks, bs, tests, seed: int, hold: float,
-          workers: int | None, desc: str, cache: Path | None = None) -> list[dict]:
+          workers: int | None, desc: str, cache: Path | None = None,
+          engine: str = "batched") -> list[dict]:
     """Run the grid; with ``cache`` (a JSON-lines file) finished tests are appended as they
     complete and reused by a rerun (resume after an interruption)."""
     from hapticgym.baselines import make_baseline
-    from hapticgym.envs.zwidth import grid_jobs, run_jobs
+    from hapticgym.envs.zwidth import grid_jobs, run_jobs, run_jobs_batched
     from tqdm import tqdm
 
     jobs = grid_jobs(policy, preset_name, ks, bs, tests, seed=seed, params=params,
@@ -78,7 +84,9 @@ def sweep(policy: str, params: dict, preset_name: str, ks, bs, tests, seed: int,
                 f.write(json.dumps({"key": _key(todo[i]), "result": r}) + "\n")
 
     with tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc=desc, unit="test") as bar:
-        if todo:
+        if todo and engine == "batched":
+            run_jobs_batched(todo, progress=bar.update, on_result=save)
+        elif todo:
             run_jobs(todo, max_workers=workers, progress=bar.update, on_result=save)
     return [done[_key(j)] for j in jobs]
 
@@ -171,13 +179,14 @@ def run(args) -> int:
     out.mkdir(parents=True, exist_ok=True)
     cache = out / "tests.jsonl"  # finished tests; a rerun resumes from here
     results = sweep(name, params, preset.name, ks, bs, tests, args.seed, args.hold, args.workers,
-                    f"zwidth {name} on {preset.name}", cache)
+                    f"zwidth {name} on {preset.name}", cache, args.engine)
     smap = stability_map(results)
     kmax = max_stable_k(smap, 0.0) if 0.0 in bs else float("nan")
     active = None
     if not args.no_active and name != "motor_only":
         ares = sweep("motor_only", {}, preset.name, ks, [0.0], tests, args.seed, args.hold,
-                     args.workers, f"zwidth motor_only on {preset.name} (B = 0)", cache)
+                     args.workers, f"zwidth motor_only on {preset.name} (B = 0)", cache,
+                     args.engine)
         active = max_stable_k(stability_map(ares), 0.0)
     elif name == "motor_only":
         active = kmax

@@ -118,8 +118,15 @@ def run_job(job: ZWidthJob) -> dict:
         reason = info.get("termination_reason")
         if ph in ("release", "exit"):
             break
-    theta = np.asarray(th_list)
-    hold = np.flatnonzero(np.asarray([p == "hold" for p in ph_list]))
+    return judge(job, preset, np.asarray(th_list), ph_list, terminated, reason,
+                 base.virtual_params.position)
+
+
+def judge(job: ZWidthJob, preset, theta: np.ndarray, phases, terminated: bool, reason,
+          surface: float) -> dict:
+    """The result of one test from its recorded true handle angles [rad] and phases (one per
+    step up to the hold's end), whether the env terminated and why; ``surface`` [rad]."""
+    hold = np.flatnonzero(np.asarray([p == "hold" for p in phases]))
     dt = preset.dt
     q = 2 * math.pi / preset.sensors.counts_per_rev if preset.sensors.counts_per_rev else 0.0
     out = {"policy": job.policy, "preset": job.preset, "K": job.stiffness, "B": job.damping,
@@ -128,8 +135,7 @@ def run_job(job: ZWidthJob) -> dict:
         out.update(stable=False, amplitude=float("inf"), growth=float("inf"),
                    reason=reason or "terminated")
         return out
-    judged = hold_oscillation(theta, hold, round(job.settle / dt), q,
-                              base.virtual_params.position)
+    judged = hold_oscillation(theta, hold, round(job.settle / dt), q, surface)
     if judged is None:
         out.update(stable=False, amplitude=float("nan"), growth=float("nan"),
                    reason="no contact/hold reached")
@@ -139,6 +145,76 @@ def run_job(job: ZWidthJob) -> dict:
     out.update(stable=bool(stable), amplitude=a_late, growth=a_late / max(a_early, 1e-15),
                threshold=thr, depth=depth,
                reason="" if stable else "sustained or growing oscillation")
+    return out
+
+
+def _group_key(job: ZWidthJob):
+    return (job.policy, job.preset, job.test, job.seed, job.params, job.factory, job.hold_time,
+            job.settle, job.press_fraction, job.sensor_noise)
+
+
+def run_jobs_batched(jobs: list[ZWidthJob], progress: Callable[[int], None] | None = None,
+                     on_result: Callable[[int, dict], None] | None = None) -> list[dict]:
+    """Run the jobs on the batched engine (docs/batched.md): the jobs that differ only in K and
+    B share one vector env (one sub-env each) and one batched policy
+    (:func:`hapticgym.baselines.batched.make_batched_baseline`); the same results as
+    :func:`run_job`, job by job (the engine and the batched baselines equal the single ones)."""
+    from ..baselines.batched import Looped, make_batched_baseline
+    from .batched.env import HybridVectorEnv
+    from .presets import load_preset
+
+    groups: dict = {}
+    for i, j in enumerate(jobs):
+        groups.setdefault(_group_key(j), []).append(i)
+    out: list = [None] * len(jobs)
+    for idx in groups.values():
+        job0 = jobs[idx[0]]
+        preset = load_preset(job0.preset)
+        n = len(idx)
+        env = HybridVectorEnv(
+            num_envs=n, preset=preset, sensor_noise=job0.sensor_noise,
+            user=user_for(job0.test, preset, job0.press_fraction, job0.hold_time),
+            per_env=[{"virtual": {"kind": "wall", "stiffness": jobs[i].stiffness,
+                                  "damping": jobs[i].damping}} for i in idx])
+        if job0.factory is None:
+            from .validation import ConfigError
+            raise ConfigError("zwidth: job.factory: a policy factory is required")
+        from ..baselines import make_baseline
+        params = dict(job0.params)
+        policy = (make_batched_baseline(job0.policy, env, n, **params)
+                  if job0.factory is make_baseline else
+                  Looped(job0.policy, env, n, factory=job0.factory, **params))
+        obs, _ = env.reset(seed=[job0.seed] * n)
+        policy.reset()
+        active = np.ones(n, dtype=bool)
+        terminated = np.zeros(n, dtype=bool)
+        reasons: list = [None] * n
+        length = np.zeros(n, dtype=np.intp)
+        thetas, phases = [], []
+        start = np.ones(n, dtype=bool)
+        while active.any():
+            a, _ = policy.predict(obs, episode_start=start, deterministic=True)
+            start = np.zeros(n, dtype=bool)
+            obs, _r, te, tr, info = env.step(a)
+            thetas.append(info["theta"].copy())
+            ph = info["phase"]
+            phases.append(ph)
+            length[active] += 1
+            newly = active & te
+            for i in np.flatnonzero(newly).tolist():
+                reasons[i] = info["termination_reason"][i]
+            terminated |= newly
+            active &= ~(te | tr | (ph == "release") | (ph == "exit"))
+        th = np.array(thetas)
+        ph = np.array(phases, dtype=object)
+        for c, i in enumerate(idx):
+            L = length[c]
+            out[i] = judge(jobs[i], preset, th[:L, c], ph[:L, c], bool(terminated[c]),
+                           reasons[c], float(env._vpos[c]))
+            if on_result:
+                on_result(i, out[i])
+            if progress:
+                progress(1)
     return out
 
 

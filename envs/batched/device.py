@@ -190,12 +190,21 @@ class BatchedDevice:
         self.w[idx] = self.wh[idx] = 0.0
         self.k_grip[idx], self.b_grip[idx] = k_grip, b_grip
         self.kh[idx] = (0.5 * self.h) / np.asarray(hand_inertia, dtype=np.float64)
-        for a in (self.t, self.pending_b, self.pending_m, self.current_cmd, self.current,
-                  self.flux_current, self.b_integrator, self.b_voltage, self.x_prev, self.tau_c,
-                  self.friction, self.motor_cmd, self.m_current, self.m_voltage,
-                  self.m_integrator, self.s_velocity, self.torque_state, self.torque_rate,
-                  self.user_torque, self.tau_brake, self.tau_motor, self.tau_grip,
-                  self.motor_copper, self.brake_copper):
+        for a in (self.t, self.pending_b, self.pending_m, self.motor_cmd, self.m_current,
+                  self.m_voltage, self.m_integrator, self.s_velocity, self.torque_state,
+                  self.torque_rate, self.user_torque, self.tau_brake, self.tau_motor,
+                  self.tau_grip, self.motor_copper, self.brake_copper):
+            a[idx] = 0.0
+        self.reset_brake(idx, theta)
+        self.s_theta[idx] = self.quantize(theta)
+        self.brake_torque[idx] = self.offset
+        for i, rng in zip(idx.tolist(), noise_rngs):
+            self.noise.reset(i, rng)
+
+    def reset_brake(self, idx: np.ndarray, theta) -> None:
+        """:meth:`Brake.reset` then :meth:`Brake.set_angle` for devices ``idx``."""
+        for a in (self.current_cmd, self.current, self.flux_current, self.b_integrator,
+                  self.b_voltage, self.x_prev, self.tau_c, self.friction):
             a[idx] = 0.0
         self.lam[idx] = 1.0
         self.capacity[idx] = self.drag
@@ -203,10 +212,6 @@ class BatchedDevice:
         self.theta_b[idx] = theta
         if self.queue is not None:
             self.queue[:, idx] = 0.0
-        self.s_theta[idx] = self.quantize(theta)
-        self.brake_torque[idx] = self.offset
-        for i, rng in zip(idx.tolist(), noise_rngs):
-            self.noise.reset(i, rng)
 
     # ------------------------------------------------------------------ laws
     def _pi_step(self, i, integ, i_ref, emf, L, R, kp, ki, vmax):
