@@ -102,9 +102,11 @@ def plot_map(path: Path, preset, results_map: dict, ks, bs, title: str,
 
     r2 = preset.moment_arm ** 2
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for (k, b), ok in results_map.items():
-        ax.scatter(b, k, marker="o" if ok else "x", color="tab:green" if ok else "tab:red",
-                   s=40)
+    for want, marker, color in ((True, "o", "tab:green"), (False, "x", "tab:red")):
+        pts = [(b, k) for (k, b), ok in results_map.items() if ok == want]
+        if pts:  # one scatter per kind (one per point costs seconds on a 20 x 21 grid)
+            ax.scatter([b for b, _ in pts], [k for _, k in pts], marker=marker, color=color,
+                       s=40)
     low = min(min(ks), colgate_bound(preset, 0.0) or min(ks)) / 3.0
     bb = np.linspace(min(bs), max(bs), 401)
     kc = np.array([colgate_bound(preset, x) for x in bb])
