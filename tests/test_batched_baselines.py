@@ -1,0 +1,66 @@
+"""Baselines over a batch (baselines/batched.py) give the scalar baselines' actions bit for bit,
+and the Z-width sweep on the batched engine gives the single-env sweep's results."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import hapticgym.envs  # noqa: F401
+import numpy as np
+import pytest
+from hapticgym.baselines import make_baseline
+from hapticgym.baselines.batched import Looped, make_batched_baseline
+from hapticgym.envs.zwidth import grid_jobs, run_job, run_jobs_batched
+
+
+@pytest.mark.parametrize("name, env_id, preset, params", [
+    ("motor_only", "hapticgym/HybridWall-v0", "rossa_loadcell", {}),
+    ("brake_only", "hapticgym/HybridSpring-v0", "rossa_mr", {}),
+    ("constant_ratio", "hapticgym/HybridWall-v0", "rossa_loadcell", {"c": 0.6}),
+    ("dills_model_based", "hapticgym/HybridButton-v0", "dills_particle", {}),
+    ("dills_model_based", "hapticgym/HybridWall-v0", "dills_particle", {"stiffness": 30.0}),
+    ("dills_model_based", "hapticgym/HybridWall-v0", "rossa_loadcell", {}),
+    ("loadcell_deltaF", "hapticgym/HybridWall-v0", "rossa_loadcell", {}),
+])
+def test_batched_baseline_equals_scalar_baselines(name, env_id, preset, params):
+    n = 3
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
+                        preset=preset)
+    singles = [gym.make(env_id, preset=preset) for _ in range(n)]
+    policy = make_batched_baseline(name, venv, n, **params)
+    assert isinstance(policy, Looped) == (name == "loadcell_deltaF")
+    scalars = [make_baseline(name, e, **params) for e in singles]
+    obs, _ = venv.reset(seed=3)
+    sobs = [e.reset(seed=3 + i)[0] for i, e in enumerate(singles)]
+    start = np.ones(n, dtype=bool)
+    done = np.zeros(n, dtype=bool)
+    for _ in range(20_000):
+        a, _ = policy.predict(obs, episode_start=start)
+        for i, (p, e) in enumerate(zip(scalars, singles)):
+            if done[i]:
+                continue
+            ai, _ = p.predict(sobs[i], episode_start=np.array([start[i]]))
+            assert np.array_equal(a[i], ai), (name, i)
+            sobs[i], _, te, tr, _ = e.step(ai)
+            done[i] = te or tr
+        if done.all():
+            break
+        start = np.zeros(n, dtype=bool)
+        obs, _, te, tr, _ = venv.step(a)
+        assert np.array_equal(obs[~done], np.array(sobs)[~done])
+    assert done.all()
+
+
+@pytest.mark.parametrize("policy, preset", [("dills_model_based", "dills_particle"),
+                                            ("motor_only", "rossa_loadcell"),
+                                            ("loadcell_deltaF", "rossa_loadcell")])
+def test_zwidth_on_the_batched_engine_gives_the_single_env_results(policy, preset):
+    ks = [0.5, 40.0, 2000.0] if preset == "dills_particle" else [0.2, 5.0, 400.0]
+    jobs = grid_jobs(policy, preset, ks, [-0.002, 0.0], factory=make_baseline, hold_time=0.25)
+    batched = run_jobs_batched(jobs)
+    single = [run_job(j) for j in jobs]
+    assert len({r["stable"] for r in single}) == 2  # the grid has both outcomes
+    for b, s in zip(batched, single):
+        assert b.keys() == s.keys()
+        for k in s:
+            assert b[k] == s[k] or (isinstance(s[k], float) and np.isnan(s[k])
+                                    and np.isnan(b[k])), (k, b, s)
