@@ -30,7 +30,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    help="training run directories (best_model.zip + config.yaml) to rank too")
     p.add_argument("--baselines", default=None, help="comma list (default: all)")
     p.add_argument("--presets", default=None, help="comma list (default: the set's presets)")
-    p.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    p.add_argument("--workers", type=int, default=1, help="processes (default 1; --engine "
+                   "single, and the agents)")
+    p.add_argument("--engine", choices=("batched", "single"), default="single",
+                   help="batched: the baselines' episodes of a preset and scenario in one "
+                        "vector env (docs/batched.md; pays off with many users, not with the "
+                        "standard set's 6); single: one env per job (the same results; "
+                        "default %(default)s)")
     p.add_argument("--out", default="results", help="output folder (default %(default)s)")
     return p
 
@@ -133,6 +139,36 @@ def scenario_env_kwargs(job: BoardJob) -> dict:
         user["amplitude"] = (a, a)
     kw.update(preset=job.preset, virtual=dict(sc.virtual), user=user)
     return kw
+
+
+def _board_result(job: BoardJob, episodes, preset, band) -> dict:
+    """The result of a job from its recorded episodes (one per seed, in seed order)."""
+    from hapticgym.envs.evaluation import episode_metrics
+
+    rows, trace = [], None
+    for s, ep in zip(job.seeds, episodes):
+        m = episode_metrics(ep, preset, band)
+        m.update(seed=s)
+        rows.append(m)
+        if trace is None and job.scenario.name == "wall":
+            trace = {k: ep.data[k] for k in ("t", "theta", "tau_d", "tau_brake", "tau_motor",
+                                              "tau_user", "phase")}
+    return {"partitioner": job.partitioner, "preset": job.preset,
+            "scenario": job.scenario.name, "rows": rows, "trace": trace}
+
+
+def run_board_jobs_batched(jobs: list[BoardJob]) -> list[dict]:
+    """Baseline jobs of one preset and scenario on the batched engine: every partitioner's
+    users in one vector env (the same results as :func:`run_board_job`, job by job)."""
+    from hapticgym.envs.evaluation import chirp_band, run_episodes_batched
+    from hapticgym.envs.presets import load_preset
+
+    kw = scenario_env_kwargs(jobs[0])
+    per_job = run_episodes_batched(kw, [(j.partitioner, {}) for j in jobs], list(jobs[0].seeds))
+    preset = load_preset(jobs[0].preset)
+    from hapticgym.envs.hybrid import HybridEnv
+    band = chirp_band(HybridEnv(**kw).user_params)
+    return [_board_result(j, eps, preset, band) for j, eps in zip(jobs, per_job)]
 
 
 def run_board_job(job: BoardJob) -> dict:
@@ -393,7 +429,22 @@ def run(args) -> int:
 
     results: list[dict] = []
     with tqdm(total=len(jobs), desc="leaderboard", unit="job") as bar:
-        if args.workers == 1:
+        if args.engine == "batched":
+            groups: dict = {}
+            for i, j in enumerate(jobs):
+                if not j.partitioner.startswith("agent:"):
+                    groups.setdefault((j.preset, j.scenario.name), []).append(i)
+            by_index: dict[int, dict] = {}
+            for idx in groups.values():
+                for i, r in zip(idx, run_board_jobs_batched([jobs[i] for i in idx])):
+                    by_index[i] = r
+                bar.update(len(idx))
+            for i, j in enumerate(jobs):
+                if i not in by_index:
+                    by_index[i] = run_board_job(j)
+                    bar.update(1)
+            results = [by_index[i] for i in range(len(jobs))]
+        elif args.workers == 1:
             for j in jobs:
                 results.append(run_board_job(j))
                 bar.update(1)

@@ -237,3 +237,72 @@ def evaluate(policy, env, episodes: int = 5, seed: int = 0, options: Mapping | N
         if keep:
             eps.append(ep)
     return rows, eps
+
+
+def run_episodes_batched(env_kwargs: Mapping, policies: list, seeds: list[int]
+                         ) -> list[list[Episode]]:
+    """One episode per (policy, seed) on the batched engine (docs/batched.md): all of them in
+    one vector env of ``HybridEnv(**env_kwargs)`` sub-envs, each policy a batched policy over
+    its seeds' sub-envs. ``policies`` are ``(baseline name, params)`` pairs; returns, per
+    policy, the episodes in seed order, the same as :func:`run_episode` gives them one by one
+    (the engine and the batched baselines equal the single ones)."""
+    from ..baselines.batched import make_batched_baseline
+    from .batched.env import HybridVectorEnv
+
+    ns = len(seeds)
+    n = len(policies) * ns
+    env = HybridVectorEnv(num_envs=n, **env_kwargs)
+    obs, info0 = env.reset(seed=[s for _ in policies for s in seeds])
+    batched = [make_batched_baseline(name, env, ns, **dict(params)) for name, params in policies]
+    dev = env.device
+    rows: list[np.ndarray] = []
+    phases: list[np.ndarray] = []
+    active = np.ones(n, dtype=bool)
+    length = np.zeros(n, dtype=np.intp)
+    terminated = np.zeros(n, dtype=bool)
+    reasons: list = [None] * n
+    energy = [None] * n
+    start = np.ones(ns, dtype=bool)
+    acts = np.empty((n, 2), dtype=np.float32)
+    while active.any():
+        for j, p in enumerate(batched):
+            acts[j * ns:(j + 1) * ns] = p.predict(obs[j * ns:(j + 1) * ns], episode_start=start,
+                                                 deterministic=True)[0]
+        start = np.zeros(ns, dtype=bool)
+        obs, _r, te, tr, info = env.step(acts)
+        tau_d = info["tau_d"]
+        contact = np.where(info["contact"], 1.0, 0.0)
+        rows.append(np.array([dev.t, dev.th, dev.s_theta, dev.w, dev.s_velocity, tau_d,
+                              dev.tau_brake, dev.tau_motor, env.u_force, dev.tau_grip,
+                              info["brake_cmd"], info["motor_cmd"], dev.capacity, dev.current,
+                              dev.m_current, dev.brake_torque, contact]))
+        phases.append(np.array([PHASE_CODE.get(p, -1) for p in info["phase"]], dtype=float))
+        length[active] += 1
+        done = active & (te | tr)
+        for i in np.flatnonzero(done).tolist():
+            reasons[i] = info["termination_reason"][i]
+            energy[i] = {"motor_drive_J": float(dev.motor_electrical[i]),
+                         "motor_copper_J": float(dev.motor_copper[i]),
+                         "brake_copper_J": float(dev.brake_copper[i]),
+                         "energy_J": float(dev.motor_copper[i] + dev.brake_copper[i])}
+        terminated |= active & te
+        active &= ~done
+    data = np.array(rows)  # [steps, field, env]
+    ph = np.array(phases)
+    keys = tuple(k for k in info0 if not k.startswith("_"))
+    out: list[list[Episode]] = []
+    protocol = env._protocol
+    for j in range(len(policies)):
+        eps = []
+        for c, s in enumerate(seeds):
+            i = j * ns + c
+            L = length[i]
+            d = {k: data[:L, f, i].copy() for f, k in enumerate(FIELDS)}
+            d["phase"] = ph[:L, i].copy()
+            eps.append(Episode(data=d, energy=energy[i], protocol=protocol,
+                               stiffness=float(info0["stiffness"][i]),
+                               terminated=bool(terminated[i]), reason=reasons[i], seed=s,
+                               info={k: info0[k][i] for k in keys},
+                               surface=float(env._vpos[i])))
+        out.append(eps)
+    return out

@@ -64,3 +64,24 @@ def test_zwidth_on_the_batched_engine_gives_the_single_env_results(policy, prese
         for k in s:
             assert b[k] == s[k] or (isinstance(s[k], float) and np.isnan(s[k])
                                     and np.isnan(b[k])), (k, b, s)
+
+
+def test_leaderboard_jobs_on_the_batched_engine_give_the_single_env_results():
+    from hapticgym.agents.cmd_leaderboard import (
+        BoardJob,
+        load_scenarios,
+        run_board_job,
+        run_board_jobs_batched,
+    )
+    sset = load_scenarios("standard", quick=True)
+    for sc in sset.scenarios[:2]:
+        jobs = [BoardJob(n, "rossa_loadcell", sc, sset.seeds)
+                for n in ("constant_ratio", "power_flow", "loadcell_deltaF")]
+        batched = run_board_jobs_batched(jobs)
+        for j, b in zip(jobs, batched):
+            s = run_board_job(j)
+            assert b["rows"] == s["rows"] or all(
+                all(x == y or (x != x and y != y) for x, y in zip(rb.values(), rs.values()))
+                and rb.keys() == rs.keys() for rb, rs in zip(b["rows"], s["rows"]))
+            if s["trace"] is not None:
+                assert all(np.array_equal(b["trace"][k], s["trace"][k]) for k in s["trace"])

@@ -16,8 +16,9 @@ of a body without torque is ``angle + (omega + 0) h`` either way (checked bit fo
 equivalence test); leaving them out makes the step about three times cheaper.
 
 The batched device keeps the states the env observes and rewards (angles, velocities, coil and
-armature states, sensors, tick-mean torques, copper losses); it does not keep the scalar
-device's work books (``work_*``, ``motor_electrical``, ``brake_peak_friction``).
+armature states, sensors, tick-mean torques) and the electrical energy books
+(``motor_electrical``, ``motor_copper``, ``brake_copper``); it does not keep the scalar device's
+mechanical work books (``work_*``, ``brake_peak_friction``).
 """
 
 from __future__ import annotations
@@ -157,7 +158,7 @@ class BatchedDevice:
         self.torque_state, self.torque_rate = z(n), z(n)
         self.brake_torque, self.user_torque = np.full(n, self.offset), z(n)
         self.tau_brake, self.tau_motor, self.tau_grip = z(n), z(n), z(n)
-        self.motor_copper, self.brake_copper = z(n), z(n)
+        self.motor_copper, self.brake_copper, self.motor_electrical = z(n), z(n), z(n)
         self.noise = BatchedNoise(n)
         self._bt_noise = se.p.torque_sensor != "none" and se.p.torque_sensor_noise > 0
         self._ut_noise = se.p.user_torque_sensor and se.p.user_torque_noise > 0
@@ -193,7 +194,7 @@ class BatchedDevice:
         for a in (self.t, self.pending_b, self.pending_m, self.motor_cmd, self.m_current,
                   self.m_voltage, self.m_integrator, self.s_velocity, self.torque_state,
                   self.torque_rate, self.user_torque, self.tau_brake, self.tau_motor,
-                  self.tau_grip, self.motor_copper, self.brake_copper):
+                  self.tau_grip, self.motor_copper, self.brake_copper, self.motor_electrical):
             a[idx] = 0.0
         self.reset_brake(idx, theta)
         self.s_theta[idx] = self.quantize(theta)
@@ -432,7 +433,7 @@ class BatchedDevice:
         nb = -self.damping
         kg, bg = self.k_grip, self.b_grip
         sp, vel, vbuf, abuf = self.space, self._vel, self._vel_buf, self._ang_buf
-        sb = sm = ss = sgd = e_cu = e_bc = 0.0
+        sb = sm = ss = sgd = e_el = e_cu = e_bc = 0.0
         th, w, thh, wh = self.th, self.w, self.thh, self.wh
         stuck = self.stuck
         tau_b = None
@@ -496,6 +497,7 @@ class BatchedDevice:
             sm = sm + tau_m
             sgd = sgd + g_damp
             i = self.m_current
+            e_el = e_el + self.m_voltage * i
             e_cu = e_cu + i * i
             ic = self.current
             e_bc = e_bc + ic * ic
@@ -506,6 +508,7 @@ class BatchedDevice:
         self.tau_brake = sb / (2 * ns)
         self.tau_grip = ss / (2 * ns) + sgd / ns
         self.tau_motor = sm / ns
+        self.motor_electrical = self.motor_electrical + e_el * self.h
         self.motor_copper = self.motor_copper + e_cu * self.R_h
         self.brake_copper = self.brake_copper + e_bc * self.rc_h
         self.t = self.t + self.dt
