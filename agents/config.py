@@ -177,7 +177,10 @@ class WrapperParams:
 class EnvSection:
     id: str = param("hapticgym/HybridWall-v0", src="registered Gymnasium id")
     kwargs: dict = field(default_factory=dict)
-    n_envs: int = param(1, "", 1, 64, "parallel training envs (DummyVecEnv)")
+    n_envs: int = param(1, "", 1, 65536, "parallel training envs (DummyVecEnv: at most 64; "
+                        "batched: any)")
+    batched: bool = param(False, src="step the n_envs envs on the batched engine "
+                          "(docs/batched.md) instead of a DummyVecEnv")
 
 
 @dataclass(frozen=True)
@@ -239,6 +242,14 @@ class AgentConfig:
             raise ConfigError(f"{where}: policy_kwargs: n_quantiles: only for tqc")
         if a == "td3" and p.log_std_init != 0.0:
             raise ConfigError(f"{where}: policy_kwargs: log_std_init: not used by td3")
+        if self.env.n_envs > 64 and not self.env.batched:
+            raise ConfigError(f"{where}: env: n_envs: at most 64 without env.batched: true, "
+                              f"got {self.env.n_envs}")
+        if self.env.batched:
+            from hapticgym.envs.registration import ENVS
+            if self.env.id not in ENVS:
+                raise ConfigError(f"{where}: env: batched: only for the hybrid env ids "
+                                  f"({', '.join(ENVS)}), got {self.env.id!r}")
         hp = self.algo_kwargs
         rollout = hp.n_steps * self.env.n_envs if a in ON_POLICY and hp is not None else 0
         if rollout and rollout % hp.batch_size:

@@ -87,6 +87,9 @@ def make_bare_env(env_id: str, kwargs: dict | None = None):
 
 def make_train_env(cfg: AgentConfig, seed: int):
     """The vectorized, wrapped, monitored training env."""
+    if cfg.env.batched:  # the batched engine with the same wrappers (docs/batched.md)
+        from hapticgym.envs.batched.sb3 import make_sb3_vec_env
+        return make_sb3_vec_env(cfg.env.id, cfg.env.kwargs, cfg.env.n_envs, cfg.wrappers, seed)
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 

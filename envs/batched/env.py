@@ -7,7 +7,8 @@ sub-env has its own :class:`numpy.random.Generator` (seeded as :class:`SyncVecto
 envs: ``reset(seed=s)`` gives env i the seed ``s + i``, or a list gives one seed each) and
 draws its episodes (user, stiffness, virtual object, noise stream) exactly as the single env
 does, in scalar Python at reset; the per-tick laws run over arrays. Autoreset is Gymnasium's
-``NEXT_STEP`` mode. Observations, rewards, terminations, truncations and infos equal those of N
+``NEXT_STEP`` mode (or ``DISABLED``: ``autoreset_mode="Disabled"``, the caller resets ended
+envs with ``reset(options={"reset_mask": mask})``). Observations, rewards, terminations, truncations and infos equal those of N
 single envs with the same seeds and actions (tests/test_batched.py), infos batched as
 :class:`SyncVectorEnv` batches them (a value array and a ``_key`` mask per key).
 """
@@ -51,7 +52,7 @@ class HybridVectorEnv(VectorEnv):
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
     def __init__(self, num_envs: int = 1, per_env: Sequence[Mapping[str, Any]] | None = None,
-                 **kwargs: Any):
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP, **kwargs: Any):
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs < 1:
             raise ConfigError(f"{type(self).__name__}: num_envs: expected an integer >= 1, "
                               f"got {num_envs!r}")
@@ -62,6 +63,17 @@ class HybridVectorEnv(VectorEnv):
         if kwargs.get("record_trace") or kwargs.get("render_mode") is not None:
             raise ConfigError(f"{type(self).__name__}: record_trace and render_mode are not "
                               f"available on the batched engine (use the single env)")
+        try:
+            mode = AutoresetMode(autoreset_mode) if isinstance(autoreset_mode, str) \
+                else autoreset_mode
+        except ValueError:
+            mode = None
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.DISABLED):
+            raise ConfigError(f"{type(self).__name__}: autoreset_mode: must be NEXT_STEP or "
+                              f"DISABLED (reset ended envs with options['reset_mask']), got "
+                              f"{autoreset_mode!r}")
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self._auto = mode == AutoresetMode.NEXT_STEP
         n = self.num_envs = num_envs
         self.render_mode = None
         if per_env is not None:
@@ -469,7 +481,8 @@ class HybridVectorEnv(VectorEnv):
                     info["_" + k] = np.ones(n, dtype=bool)
                 else:
                     info[k], info["_" + k] = rinfo[k], rinfo["_" + k]
-        self._autoreset = terminated | truncated
+        if self._auto:
+            self._autoreset = terminated | truncated
         self._obs = obs
         return obs.copy(), reward, terminated, truncated, info
 
