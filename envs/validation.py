@@ -9,6 +9,7 @@ anything is wrong: unknown key, wrong type, NaN/inf, out of range.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import re
 import typing
@@ -80,12 +81,18 @@ def _check_value(where: str, key: str, value: Any, ftype: Any, meta: Mapping[str
     return value
 
 
+@functools.lru_cache(maxsize=None)
+def _type_hints(cls: type) -> dict[str, Any]:
+    """The resolved field types of a (frozen, never redefined) parameter dataclass, once."""
+    return typing.get_type_hints(cls)
+
+
 def build(cls: type[T], mapping: Mapping[str, Any] | None, where: str) -> T:
     """Validate ``mapping`` against dataclass ``cls``; nested dataclasses are built recursively."""
     mapping = {} if mapping is None else mapping
     if not isinstance(mapping, Mapping):
         raise ConfigError(f"{where}: expected a mapping of keys to values, got {mapping!r}")
-    hints = typing.get_type_hints(cls)
+    hints = _type_hints(cls)
     fields = {f.name: f for f in dataclasses.fields(cls)}
     unknown = sorted(set(mapping) - set(fields))
     if unknown:

@@ -149,14 +149,13 @@ def judge(job: ZWidthJob, preset, theta: np.ndarray, phases, terminated: bool, r
 
 
 def _group_key(job: ZWidthJob):
-    return (job.policy, job.preset, job.test, job.seed, job.params, job.factory, job.hold_time,
-            job.settle, job.press_fraction, job.sensor_noise)
+    return (job.policy, job.preset, job.seed, job.params, job.factory, job.sensor_noise)
 
 
 def run_jobs_batched(jobs: list[ZWidthJob], progress: Callable[[int], None] | None = None,
                      on_result: Callable[[int, dict], None] | None = None) -> list[dict]:
-    """Run the jobs on the batched engine (docs/batched.md): the jobs that differ only in K and
-    B share one vector env (one sub-env each) and one batched policy
+    """Run the jobs on the batched engine (docs/batched.md): the jobs that differ only in K, B
+    and the test's user share one vector env (one sub-env each) and one batched policy
     (:func:`hapticgym.baselines.batched.make_batched_baseline`); the same results as
     :func:`run_job`, job by job (the engine and the batched baselines equal the single ones)."""
     from ..baselines.batched import Looped, make_batched_baseline
@@ -173,9 +172,10 @@ def run_jobs_batched(jobs: list[ZWidthJob], progress: Callable[[int], None] | No
         n = len(idx)
         env = HybridVectorEnv(
             num_envs=n, preset=preset, sensor_noise=job0.sensor_noise,
-            user=user_for(job0.test, preset, job0.press_fraction, job0.hold_time),
             per_env=[{"virtual": {"kind": "wall", "stiffness": jobs[i].stiffness,
-                                  "damping": jobs[i].damping}} for i in idx])
+                                  "damping": jobs[i].damping},
+                      "user": user_for(jobs[i].test, preset, jobs[i].press_fraction,
+                                       jobs[i].hold_time)} for i in idx])
         if job0.factory is None:
             from .validation import ConfigError
             raise ConfigError("zwidth: job.factory: a policy factory is required")
