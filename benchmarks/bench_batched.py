@@ -1,6 +1,7 @@
 """Device-ticks per second of the batched engine next to the single env (``make bench``).
 
-One run measures, in interleaved rounds (best round each, robust to other load):
+One run measures, in interleaved rounds (best round each, robust to other load; the CPU
+time of this process is reported too, less sensitive to other processes on a shared machine):
 ``gym.make("hapticgym/HybridWall-v0")`` stepped one device at a time, and
 ``gym.make_vec(..., vectorization_mode="vector_entry_point")`` at N = 1, 64 and 4096 devices
 (autoresets included, actions sampled before the timed loop). A device-tick is one control
@@ -28,26 +29,33 @@ import numpy as np
 WALL = "hapticgym/HybridWall-v0"
 
 
+def _clocks() -> tuple[float, float]:
+    return time.perf_counter(), time.process_time()
+
+
 class Single:
     def __init__(self, env_id: str, seconds: float):
         self.env = gym.make(env_id)
         self.env.action_space.seed(0)
         self.actions = [self.env.action_space.sample() for _ in range(5000)]
         self.env.reset(seed=0)
-        self.steps = max(2000, int(seconds / (self._run(500) / 500)))
-        self.best = 0.0
+        self.steps = max(2000, int(seconds / (self._run(500)[0] / 500)))
+        self.best = self.best_cpu = 0.0
 
-    def _run(self, n: int) -> float:
+    def _run(self, n: int) -> tuple[float, float]:
         env, acts, step = self.env, self.actions, self.env.step
-        t0 = time.perf_counter()
+        t0, c0 = _clocks()
         for k in range(n):
             _, _, te, tr, _ = step(acts[k % 5000])
             if te or tr:
                 env.reset()
-        return time.perf_counter() - t0
+        t1, c1 = _clocks()
+        return t1 - t0, c1 - c0
 
     def round(self) -> None:
-        self.best = max(self.best, self.steps / self._run(self.steps))
+        wall, cpu = self._run(self.steps)
+        self.best = max(self.best, self.steps / wall)
+        self.best_cpu = max(self.best_cpu, self.steps / cpu)
 
 
 class Batched:
@@ -57,19 +65,22 @@ class Batched:
         rng = np.random.default_rng(0)
         self.actions = rng.uniform(-1, 1, (64, n, 2)).astype(np.float32)
         self.env.reset(seed=0)
-        est = self._run(20) / 20
+        est = self._run(20)[0] / 20
         self.steps = max(20, int(seconds / est))
-        self.best = 0.0
+        self.best = self.best_cpu = 0.0
 
-    def _run(self, k: int) -> float:
+    def _run(self, k: int) -> tuple[float, float]:
         step, acts = self.env.step, self.actions
-        t0 = time.perf_counter()
+        t0, c0 = _clocks()
         for i in range(k):
             step(acts[i % 64])
-        return time.perf_counter() - t0
+        t1, c1 = _clocks()
+        return t1 - t0, c1 - c0
 
     def round(self) -> None:
-        self.best = max(self.best, self.n * self.steps / self._run(self.steps))
+        wall, cpu = self._run(self.steps)
+        self.best = max(self.best, self.n * self.steps / wall)
+        self.best_cpu = max(self.best_cpu, self.n * self.steps / cpu)
 
 
 MEMORY = """
@@ -108,11 +119,16 @@ def main(argv=None) -> int:
         for b in batched.values():
             b.round()
     ref = single.best
-    print(f"{args.env}: device-ticks/s, best of {args.rounds} interleaved rounds")
-    print(f"{'engine':<22}{'device-ticks/s':>16}{'us/device-tick':>16}{'x single':>10}")
-    print(f"{'single env':<22}{ref:>16.0f}{1e6 / ref:>16.3f}{1.0:>10.2f}")
+    refc = single.best_cpu
+    print(f"{args.env}: device-ticks per second of wall time (and per CPU second of this "
+          f"process), best of {args.rounds} interleaved rounds")
+    print(f"{'engine':<22}{'device-ticks/s':>16}{'us/device-tick':>16}{'x single':>10}"
+          f"{'per CPU s':>14}{'x single':>10}")
+    print(f"{'single env':<22}{ref:>16.0f}{1e6 / ref:>16.3f}{1.0:>10.2f}{refc:>14.0f}"
+          f"{1.0:>10.2f}")
     for n, b in batched.items():
-        print(f"{f'batched N = {n}':<22}{b.best:>16.0f}{1e6 / b.best:>16.3f}{b.best / ref:>10.2f}")
+        print(f"{f'batched N = {n}':<22}{b.best:>16.0f}{1e6 / b.best:>16.3f}{b.best / ref:>10.2f}"
+              f"{b.best_cpu:>14.0f}{b.best_cpu / refc:>10.2f}")
     big = batched.get(4096)
     if big is not None:
         ok = big.best >= 1e6 and big.best >= 20 * ref

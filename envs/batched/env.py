@@ -123,7 +123,7 @@ class HybridVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, n)
         # per-env constants
         tps = self._templates
-        self._bounds = np.array([[b for _, b in t._clip_bounds] for t in tps]).T  # [k, n]
+        self._bounds_nk = np.array([[b for _, b in t._clip_bounds] for t in tps])  # [n, k]
         self._weights = np.array([t._weights for t in tps]).T  # [4, n]
         self._scales = base._scales
         vps = [t.virtual_params for t in tps]
@@ -375,13 +375,19 @@ class HybridVectorEnv(VectorEnv):
             cols.append(dev.user_torque)
         cols.append(dev.current)
         cols.append(dev.m_current)
-        v = np.array(cols)
-        b = self._bounds
-        v = np.where((-b <= v) & (v <= b), v, np.where(v > 0.0, b, -b))
-        out = np.empty((self.num_envs, v.shape[0] + 2), dtype=np.float32)
-        out[:, :-2] = v.T
-        out[:, -2] = a_b
-        out[:, -1] = a_m
+        n, k = self.num_envs, len(cols)
+        v = np.empty((n, k))
+        for j, c in enumerate(cols):
+            v[:, j] = c
+        b = self._bounds_nk
+        np.clip(v, -b, b, out=v)  # the single env's clip; NaN -> the lower bound, below
+        nan = np.isnan(v)
+        if nan.any():
+            v[nan] = -b[nan]
+        out = np.empty((n, k + 2), dtype=np.float32)
+        out[:, :k] = v
+        out[:, k] = a_b
+        out[:, k + 1] = a_m
         return out
 
     def step(self, actions):
