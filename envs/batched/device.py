@@ -226,7 +226,7 @@ class BatchedDevice:
         i_new = num / (a + R + kp + kdt)
         integ_new = integ + kdt * (i_ref - i_new)
         v = kp * (i_ref - i_new) + integ_new
-        sat = (v > vmax) | (v < -vmax)
+        sat = np.abs(v) > vmax  # v > vmax or v < -vmax (False for NaN, as there)
         if sat.any():
             v = np.where(sat, np.where(v > 0, vmax, -vmax), v)
             num = a * i + v
@@ -244,7 +244,7 @@ class BatchedDevice:
         emf = p.back_emf_constant * w * p.ratio
         vmax, imax = p.max_voltage, p.max_current
         if p.drive == "current":
-            i_ref = np.clip(self.motor_cmd / self.motor_gain, -imax, imax)
+            i_ref = self._i_ref  # the held command's current reference (command_motor)
             i_new, self.m_integrator, v = self._pi_step(
                 self.m_current, self.m_integrator, i_ref, emf, L, R, p.current_kp,
                 p.current_ki, vmax)
@@ -252,7 +252,7 @@ class BatchedDevice:
             v = np.clip(self.motor_cmd, -vmax, vmax)
             a = L / h
             i_new = (a * self.m_current + v - emf) / (a + R)
-        out = ~((-imax <= i_new) & (i_new <= imax))
+        out = ~(np.abs(i_new) <= imax)  # not -imax <= i_new <= imax (True for NaN, as there)
         if out.any():
             a = L / h
             i_lim = np.where(i_new > 0.0, imax, -imax)
@@ -289,7 +289,10 @@ class BatchedDevice:
         else:
             x = self.current / p.rated_current
         x = np.where(x < 0.0, 0.0, x)
-        tau = p.rated_torque * ((self.a3 * x + self.a2) * x + self.a1) * x
+        if self.linear_brake:  # (0 x + 0) x + 1 = 1 exactly for the finite coil current
+            tau = p.rated_torque * x
+        else:
+            tau = p.rated_torque * ((self.a3 * x + self.a2) * x + self.a1) * x
         if self.has_mag:
             dx = x - self.x_prev
             nz = np.flatnonzero(dx != 0.0)
@@ -423,6 +426,9 @@ class BatchedDevice:
             (motor_cmd, self.pending_m) = (self.pending_m, motor_cmd)
         self.command_brake(brake_cmd)
         self.motor_cmd = motor_cmd
+        if self.mp.drive == "current":  # DCMotor.torque's i_ref, the same every substep
+            imax = self.mp.max_current
+            self._i_ref = np.clip(motor_cmd / self.motor_gain, -imax, imax)
         n = self.n
         J, h = self.J, self.h
         hh = 0.5 * h
