@@ -52,11 +52,11 @@ def _compare_infos(got: dict, want: dict, where: str) -> float:
 
 
 def compare(env_id: str, n: int = 3, seed: int = 7, episodes: int = 1, max_steps: int = 40_000,
-            **kwargs) -> tuple[float, int]:
+            **kwargs) -> tuple[float, int, int]:
     """Step ``n`` batched and ``n`` single envs (SyncVectorEnv) with the same random actions
     (10 % beyond the action bounds, so clipping is exercised) until every env finished
     ``episodes`` episodes and then 3 steps more (through its autoreset). Returns the worst
-    relative difference and the number of steps."""
+    relative difference, the number of steps and the number of terminations."""
     batched = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
                            **kwargs)
     single = gym.make_vec(env_id, num_envs=n, vectorization_mode="sync", **kwargs)
@@ -67,6 +67,7 @@ def compare(env_id: str, n: int = 3, seed: int = 7, episodes: int = 1, max_steps
     assert np.array_equal(ob, os_)
     worst = _compare_infos(ib, is_, f"{env_id} reset")
     ended = np.zeros(n, dtype=int)
+    terminations = 0
     extra = 0
     for t in range(max_steps):
         a = rng.uniform(-1.1, 1.1, (n, 2)).astype(np.float32)
@@ -77,6 +78,7 @@ def compare(env_id: str, n: int = 3, seed: int = 7, episodes: int = 1, max_steps
         worst = max(worst, _rel(ob, os_), _rel(rb, rs), _compare_infos(ib, is_, where))
         assert worst <= REL, f"{where}: obs {ob} vs {os_}, rewards {rb} vs {rs}"
         ended += tb | trb
+        terminations += int(tb.sum())
         if (ended >= episodes).all():
             extra += 1
             if extra > 3:
@@ -85,15 +87,15 @@ def compare(env_id: str, n: int = 3, seed: int = 7, episodes: int = 1, max_steps
         raise AssertionError(f"{env_id}: episodes did not end within {max_steps} steps")
     batched.close()
     single.close()
-    return worst, t + 1
+    return worst, t + 1, terminations
 
 
 # ------------------------------------------------------------------ every preset x every env
 @pytest.mark.parametrize("preset", PRESET_NAMES)
 @pytest.mark.parametrize("env_id", IDS)
 def test_batched_equals_single_envs(env_id, preset, full):
-    worst, steps = compare(env_id, n=4 if full else 2, episodes=2 if full else 1,
-                           preset=preset)
+    worst, steps, _ = compare(env_id, n=4 if full else 2, episodes=2 if full else 1,
+                              preset=preset)
     assert worst <= REL
 
 
@@ -195,6 +197,22 @@ def test_effect_cases_cover_every_named_effect():
 ])
 def test_batched_equals_single_envs_for_kwargs(kwargs):
     assert compare(WALL, n=2, **kwargs)[0] <= REL
+
+
+@pytest.mark.parametrize("mechanics, reason", [({"max_angle": 0.095}, "angle out of range"),
+                                               ({"max_speed": 0.3}, "speed out of range")])
+def test_terminations_match(mechanics, reason):
+    """Episodes that end by leaving the valid range (terminated, not truncated)."""
+    preset = _variant("rossa_loadcell", mechanics=mechanics)
+    worst, _, terminations = compare(WALL, n=3, episodes=2, preset=preset)
+    assert worst <= REL and terminations >= 3
+    env = gym.make(WALL, preset=preset)
+    env.reset(seed=0)
+    for _ in range(5000):
+        *_, te, tr, info = env.step(np.array([-1.0, 0.5], dtype=np.float32))
+        if te or tr:
+            break
+    assert te and info["termination_reason"] == reason
 
 
 def test_unknown_stiffness_with_hardening():
