@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
@@ -132,8 +133,11 @@ def main(argv=None) -> int:
     big = batched.get(4096)
     if big is not None:
         ok = big.best >= 1e6 and big.best >= 20 * ref
+        ok_cpu = big.best_cpu >= 1e6 and big.best_cpu >= 20 * refc
+        load = os.getloadavg()[0]
         print(f"target batched N = 4096 >= 1 M device-ticks/s and >= 20x the single env: "
-              f"{'met' if ok else 'NOT met'}")
+              f"{'met' if ok else 'NOT met'} (wall time, load average {load:.1f} on "
+              f"{os.cpu_count()} CPUs); per CPU second: {'met' if ok_cpu else 'NOT met'}")
     if args.memory_n:
         m = memory(args.env, args.memory_n)
         ok = m["total"] <= 2 * 2**30
