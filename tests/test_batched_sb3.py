@@ -68,3 +68,19 @@ def test_batched_config_key_checks():
     _with_env(cfg, n_envs=100, batched=True).check("cfg")
     with pytest.raises(ConfigError, match="batched: only for the hybrid env ids"):
         _with_env(cfg, id="hapticgym/CamForearm-v0", batched=True).check("cfg")
+
+
+def test_train_runs_on_the_batched_engine(tmp_path):
+    from hapticgym.agents.train import load_run_config, train
+    cfg = load_config(CONFIGS[0].parent / "ppo_wall_fast.yaml")
+    cfg = _with_env(cfg, n_envs=8, batched=True)
+    cfg = dataclasses.replace(
+        cfg, algo_kwargs=dataclasses.replace(cfg.algo_kwargs, n_steps=64),
+        train=dataclasses.replace(cfg.train, total_timesteps=2048, checkpoint_freq=1024,
+                                  progress_bar=False),
+        eval=dataclasses.replace(cfg.eval, freq=2048, episodes=1, zwidth_freq=0))
+    state = train(cfg, tmp_path / "run")
+    assert state["finished"] and state["num_timesteps"] >= 2048
+    assert (tmp_path / "run" / "best_model.zip").exists()
+    back = load_run_config(tmp_path / "run")
+    assert back.env.batched and back.env.n_envs == 8
