@@ -234,7 +234,10 @@ def test_make_vec_returns_a_next_step_vector_env_for_every_hybrid_id():
 
 
 def test_per_env_kwargs_and_seed_list_match_single_envs():
-    per_env = [{"virtual": {"stiffness": k}} for k in (0.3, 0.9, 1.5)]
+    per_env = [{"virtual": {"stiffness": k, "position": x}, "reward_weights": {"energy": w},
+                "user": {"press_torque": [p, p]}}
+               for k, x, w, p in ((0.3, 0.1, 1.0, 0.1), (0.9, 0.0, 0.1, 0.15),
+                                  (1.5, -0.2, 0.0, 0.05))]
     b = gym.make_vec(WALL, num_envs=3, vectorization_mode="vector_entry_point",
                      per_env=per_env, stiffness_range=None, sensor_noise=False)
     singles = [gym.make(WALL, stiffness_range=None, sensor_noise=False, **p) for p in per_env]
