@@ -61,12 +61,22 @@ def sweep(policy: str, params: dict, preset_name: str, ks, bs, tests, seed: int,
           engine: str = "batched") -> list[dict]:
     """Run the grid; with ``cache`` (a JSON-lines file) finished tests are appended as they
     complete and reused by a rerun (resume after an interruption)."""
+    return sweep_grids([(policy, params, bs)], preset_name, ks, tests, seed, hold, workers,
+                       desc, cache, engine)[0]
+
+
+def sweep_grids(grids, preset_name: str, ks, tests, seed: int, hold: float,
+                workers: int | None, desc: str, cache: Path | None = None,
+                engine: str = "batched") -> list[list[dict]]:
+    """:func:`sweep` of several ``(policy, params, damping grid)`` at once (on the batched
+    engine in one vector env); one result list per grid."""
     from hapticgym.baselines import make_baseline
     from hapticgym.envs.zwidth import grid_jobs, run_jobs, run_jobs_batched
     from tqdm import tqdm
 
-    jobs = grid_jobs(policy, preset_name, ks, bs, tests, seed=seed, params=params,
-                     factory=make_baseline, hold_time=hold)
+    per = [grid_jobs(policy, preset_name, ks, bs, tests, seed=seed, params=params,
+                     factory=make_baseline, hold_time=hold) for policy, params, bs in grids]
+    jobs = [j for js in per for j in js]
     done: dict[str, dict] = {}
     if cache is not None and cache.exists():
         for line in cache.read_text().splitlines():
@@ -88,7 +98,7 @@ def sweep(policy: str, params: dict, preset_name: str, ks, bs, tests, seed: int,
             run_jobs_batched(todo, progress=bar.update, on_result=save)
         elif todo:
             run_jobs(todo, max_workers=workers, progress=bar.update, on_result=save)
-    return [done[_key(j)] for j in jobs]
+    return [[done[_key(j)] for j in js] for js in per]
 
 
 def plot_map(path: Path, preset, results_map: dict, ks, bs, title: str,
@@ -180,16 +190,18 @@ def run(args) -> int:
     out = Path(args.out) if args.out else Path("results/zwidth") / f"{tag}__{preset.name}"
     out.mkdir(parents=True, exist_ok=True)
     cache = out / "tests.jsonl"  # finished tests; a rerun resumes from here
-    results = sweep(name, params, preset.name, ks, bs, tests, args.seed, args.hold, args.workers,
-                    f"zwidth {name} on {preset.name}", cache, args.engine)
+    reference = not args.no_active and name != "motor_only"
+    grids = [(name, params, bs)] + ([("motor_only", {}, [0.0])] if reference else [])
+    out_grids = sweep_grids(grids, preset.name, ks, tests, args.seed, args.hold, args.workers,
+                            f"zwidth {name} on {preset.name}"
+                            + (" and motor_only (B = 0)" if reference else ""), cache,
+                            args.engine)
+    results = out_grids[0]
     smap = stability_map(results)
     kmax = max_stable_k(smap, 0.0) if 0.0 in bs else float("nan")
     active = None
-    if not args.no_active and name != "motor_only":
-        ares = sweep("motor_only", {}, preset.name, ks, [0.0], tests, args.seed, args.hold,
-                     args.workers, f"zwidth motor_only on {preset.name} (B = 0)", cache,
-                     args.engine)
-        active = max_stable_k(stability_map(ares), 0.0)
+    if reference:
+        active = max_stable_k(stability_map(out_grids[1]), 0.0)
     elif name == "motor_only":
         active = kmax
     r2 = preset.moment_arm ** 2

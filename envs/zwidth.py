@@ -149,14 +149,18 @@ def judge(job: ZWidthJob, preset, theta: np.ndarray, phases, terminated: bool, r
 
 
 def _group_key(job: ZWidthJob):
-    return (job.policy, job.preset, job.seed, job.params, job.factory, job.sensor_noise)
+    return (job.preset, job.seed, job.sensor_noise)
+
+
+def _policy_key(job: ZWidthJob):
+    return (job.policy, job.params, job.factory)
 
 
 def run_jobs_batched(jobs: list[ZWidthJob], progress: Callable[[int], None] | None = None,
                      on_result: Callable[[int, dict], None] | None = None) -> list[dict]:
-    """Run the jobs on the batched engine (docs/batched.md): the jobs that differ only in K, B
-    and the test's user share one vector env (one sub-env each) and one batched policy
-    (:func:`hapticgym.baselines.batched.make_batched_baseline`); the same results as
+    """Run the jobs on the batched engine (docs/batched.md): the jobs of one preset, seed and
+    sensor noise share one vector env (one sub-env each), the jobs of one policy one batched
+    policy (:func:`hapticgym.baselines.batched.make_batched_baseline`); the same results as
     :func:`run_job`, job by job (the engine and the batched baselines equal the single ones)."""
     from ..baselines.batched import Looped, make_batched_baseline
     from .batched.env import HybridVectorEnv
@@ -167,6 +171,10 @@ def run_jobs_batched(jobs: list[ZWidthJob], progress: Callable[[int], None] | No
         groups.setdefault(_group_key(j), []).append(i)
     out: list = [None] * len(jobs)
     for idx in groups.values():
+        pol: dict = {}
+        for i in idx:  # each policy's envs contiguous
+            pol.setdefault(_policy_key(jobs[i]), []).append(i)
+        idx = [i for members in pol.values() for i in members]
         job0 = jobs[idx[0]]
         preset = load_preset(job0.preset)
         n = len(idx)
@@ -176,16 +184,20 @@ def run_jobs_batched(jobs: list[ZWidthJob], progress: Callable[[int], None] | No
                                   "damping": jobs[i].damping},
                       "user": user_for(jobs[i].test, preset, jobs[i].press_fraction,
                                        jobs[i].hold_time)} for i in idx])
-        if job0.factory is None:
-            from .validation import ConfigError
-            raise ConfigError("zwidth: job.factory: a policy factory is required")
         from ..baselines import make_baseline
-        params = dict(job0.params)
-        policy = (make_batched_baseline(job0.policy, env, n, **params)
-                  if job0.factory is make_baseline else
-                  Looped(job0.policy, env, n, factory=job0.factory, **params))
+        policies, lo = [], 0
+        for members in pol.values():
+            j = jobs[members[0]]
+            if j.factory is None:
+                from .validation import ConfigError
+                raise ConfigError("zwidth: job.factory: a policy factory is required")
+            m, params = len(members), dict(j.params)
+            p = (make_batched_baseline(j.policy, env, m, **params) if j.factory is make_baseline
+                 else Looped(j.policy, env, m, factory=j.factory, **params))
+            policies.append((slice(lo, lo + m), p))
+            lo += m
         obs, _ = env.reset(seed=[job0.seed] * n)
-        policy.reset()
+        acts = np.empty((n, 2), dtype=np.float32)
         active = np.ones(n, dtype=bool)
         terminated = np.zeros(n, dtype=bool)
         reasons: list = [None] * n
@@ -193,9 +205,10 @@ def run_jobs_batched(jobs: list[ZWidthJob], progress: Callable[[int], None] | No
         thetas, phases = [], []
         start = np.ones(n, dtype=bool)
         while active.any():
-            a, _ = policy.predict(obs, episode_start=start, deterministic=True)
+            for sl, p in policies:
+                acts[sl] = p.predict(obs[sl], episode_start=start[sl], deterministic=True)[0]
             start = np.zeros(n, dtype=bool)
-            obs, _r, te, tr, info = env.step(a)
+            obs, _r, te, tr, info = env.step(acts)
             thetas.append(info["theta"].copy())
             ph = info["phase"]
             phases.append(ph)

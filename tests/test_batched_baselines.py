@@ -85,3 +85,15 @@ def test_leaderboard_jobs_on_the_batched_engine_give_the_single_env_results():
                 and rb.keys() == rs.keys() for rb, rs in zip(b["rows"], s["rows"]))
             if s["trace"] is not None:
                 assert all(np.array_equal(b["trace"][k], s["trace"][k]) for k in s["trace"])
+
+
+def test_zwidth_batched_runs_several_policies_in_one_vector_env():
+    jobs = (grid_jobs("dills_model_based", "dills_particle", [1.0, 60.0], [0.0, 0.005],
+                      factory=make_baseline)
+            + grid_jobs("motor_only", "dills_particle", [1.0, 3000.0], [0.0],
+                        factory=make_baseline))
+    batched = run_jobs_batched(jobs)
+    single = [run_job(j) for j in jobs]
+    assert [r["policy"] for r in batched] == [j.policy for j in jobs]
+    for b, s in zip(batched, single):
+        assert all(b[k] == s[k] or (s[k] != s[k] and b[k] != b[k]) for k in s)
