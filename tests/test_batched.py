@@ -193,6 +193,7 @@ def test_effect_cases_cover_every_named_effect():
     {"stiffness_range": [0.5, 0.5]},
     {"user": {"protocol": "hold", "duration": 0.3}},
     {"user": {"protocol": "chirp", "duration": 0.4}},
+    {"user": {"protocol": "chirp", "duration": 0.3, "chirp_f0": 2.0, "chirp_f1": 40.0}},
     {"virtual": {"kind": "damper", "damping": 0.02}},
 ])
 def test_batched_equals_single_envs_for_kwargs(kwargs):
@@ -295,6 +296,8 @@ def test_bad_input_raises_one_clear_error():
         env.step(np.array([[0.0, 0.0], [np.nan, 0.0]]))
     with pytest.raises(ConfigError, match="stiffness"):
         env.reset(options={"stiffness": -1.0})
+    with pytest.raises(ConfigError, match="protocol"):
+        env.reset(options={"user": {"protocol": "chirp"}})
 
 
 def test_exact_transcendentals_match_math_where_numpy_differs():

@@ -432,7 +432,6 @@ class BatchedDevice:
         n = self.n
         J, h = self.J, self.h
         hh = 0.5 * h
-        hq = 0.5 * hh  # noqa: F841  (the scalar tick's work books use it)
         kr = hh / J
         kh = self.kh
         mode = self.mode

@@ -136,6 +136,8 @@ class HybridVectorEnv(VectorEnv):
         self._protocol = base.user_params.protocol
         self._timeout = np.array([t.user_params.approach_timeout for t in tps])
         self._duration = np.array([t.user_params.duration for t in tps])
+        self._chirp_f0 = np.array([t.user_params.chirp_f0 for t in tps])
+        self._chirp_f1 = np.array([t.user_params.chirp_f1 for t in tps])
         pr = self.preset
         self._rated = pr.brake.rated_torque
         m = pr.motor
@@ -202,6 +204,9 @@ class HybridVectorEnv(VectorEnv):
             tpl = self._templates[i]
             up = tpl.user_params if user_opt is None else tpl._build_user(
                 user_opt, "reset options: user", base=tpl.user_params)
+            if up.protocol != self._protocol:
+                raise ConfigError(f"reset options: user: protocol: the batched envs run "
+                                  f"{self._protocol!r}, got {up.protocol!r}")
             stiffness = stiff_opt[i]
             if stiffness is None and tpl.stiffness_range is not None:
                 lo, hi = tpl.stiffness_range
@@ -243,6 +248,7 @@ class HybridVectorEnv(VectorEnv):
             self.u_max_duration[i] = user.max_duration
             self._timeout[i] = up.approach_timeout
             self._duration[i] = up.duration
+            self._chirp_f0[i], self._chirp_f1[i] = up.chirp_f0, up.chirp_f1
         ia = np.array(idx, dtype=np.intp)
         dev = self.device
         dev.reset(ia, np.array(theta0), np.array(inertia), np.array(kg), np.array(bg), noise)
@@ -329,8 +335,7 @@ class HybridVectorEnv(VectorEnv):
             self.u_k = self.u_arm_k.copy()
             self.u_done = t >= self._duration
         else:  # chirp
-            up = self._templates[0].user_params
-            f0, f1, T = up.chirp_f0, up.chirp_f1, up.duration
+            f0, f1, T = self._chirp_f0, self._chirp_f1, self._duration
             ph = 2 * math.pi * (f0 * t + 0.5 * (f1 - f0) / T * t * t)
             self.u_ext = self.u_amp * exact(math.sin, ph, np.sin)
             self.u_done = t >= self._duration

@@ -30,7 +30,6 @@ def make_vector_env(env_id: str, n: int, kwargs: dict | None = None):
     """``gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")`` with
     autoreset disabled (the adapter resets ended envs itself)."""
     import gymnasium as gym
-
     import hapticgym.envs  # noqa: F401  (registers the ids)
     return gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
                         autoreset_mode=AutoresetMode.DISABLED, **(kwargs or {}))
