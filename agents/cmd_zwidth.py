@@ -23,6 +23,7 @@ from hapticgym.envs.zwidth import (
     max_stable_k,
     quantization_bound,
     run_jobs,
+    run_jobs_batched,
     stability_map,
 )
 from tqdm import tqdm
@@ -52,7 +53,12 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    "%(default)s)")
     p.add_argument("--hold", type=float, default=0.4, help="hold time per test [s] (default 0.4)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--workers", type=int, default=None, help="processes (default: CPU count)")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: CPU count; "
+                   "--engine single only)")
+    p.add_argument("--engine", choices=("batched", "single"), default="batched",
+                   help="batched: all grid points of a test in one vector env "
+                        "(docs/batched.md); single: one env per test in --workers processes "
+                        "(the same results; default %(default)s)")
     p.add_argument("--no-active", action="store_true",
                    help="skip the active-only (motor_only) reference sweep at B = 0")
     p.add_argument("--out", default=None, help="output folder (default results/zwidth/...)")
@@ -75,11 +81,21 @@ def _key(job) -> str:
 
 def sweep(policy: str, params: dict, preset_name: str, ks, bs, tests, seed: int, hold: float,
           workers: int | None, desc: str, cache: Path | None = None,
-          factory=make_baseline) -> list[dict]:
+          factory=make_baseline, engine: str = "batched") -> list[dict]:
     """Run the grid; with ``cache`` (a JSON-lines file) finished tests are appended as they
     complete and reused by a rerun (resume after an interruption)."""
-    jobs = grid_jobs(policy, preset_name, ks, bs, tests, seed=seed, params=params,
-                     factory=factory, hold_time=hold)
+    return sweep_grids([(policy, params, bs, factory)], preset_name, ks, tests, seed, hold,
+                       workers, desc, cache, engine)[0]
+
+
+def sweep_grids(grids, preset_name: str, ks, tests, seed: int, hold: float,
+                workers: int | None, desc: str, cache: Path | None = None,
+                engine: str = "batched") -> list[list[dict]]:
+    """:func:`sweep` of several ``(policy, params, damping grid, factory)`` at once (on the
+    batched engine in one vector env); one result list per grid."""
+    per = [grid_jobs(policy, preset_name, ks, bs, tests, seed=seed, params=params,
+                     factory=factory, hold_time=hold) for policy, params, bs, factory in grids]
+    jobs = [j for js in per for j in js]
     done: dict[str, dict] = {}
     if cache is not None and cache.exists():
         for line in cache.read_text().splitlines():
@@ -97,9 +113,11 @@ def sweep(policy: str, params: dict, preset_name: str, ks, bs, tests, seed: int,
                 f.write(json.dumps({"key": _key(todo[i]), "result": r}) + "\n")
 
     with tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc=desc, unit="test") as bar:
-        if todo:
+        if todo and engine == "batched":
+            run_jobs_batched(todo, progress=bar.update, on_result=save)
+        elif todo:
             run_jobs(todo, max_workers=workers, progress=bar.update, on_result=save)
-    return [done[_key(j)] for j in jobs]
+    return [[done[_key(j)] for j in js] for js in per]
 
 
 def plot_map(path: Path, preset, results_map: dict, ks, bs, title: str,
@@ -111,9 +129,11 @@ def plot_map(path: Path, preset, results_map: dict, ks, bs, title: str,
 
     r2 = preset.moment_arm ** 2
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    for (k, b), ok in results_map.items():
-        ax.scatter(b, k, marker="o" if ok else "x", color="tab:green" if ok else "tab:red",
-                   s=40)
+    for want, marker, color in ((True, "o", "tab:green"), (False, "x", "tab:red")):
+        pts = [(b, k) for (k, b), ok in results_map.items() if ok == want]
+        if pts:  # one scatter per kind (one per point costs seconds on a 20 x 21 grid)
+            ax.scatter([b for b, _ in pts], [k for _, k in pts], marker=marker, color=color,
+                       s=40)
     low = min(min(ks), colgate_bound(preset, 0.0) or min(ks)) / 3.0
     bb = np.linspace(min(bs), max(bs), 401)
     kc = np.array([colgate_bound(preset, x) for x in bb])
@@ -206,15 +226,19 @@ def run(args) -> int:
     out = Path(args.out) if args.out else Path("results/zwidth") / f"{tag}__{preset.name}"
     out.mkdir(parents=True, exist_ok=True)
     cache = out / "tests.jsonl"  # finished tests; a rerun resumes from here
-    results = sweep(name, params, preset.name, ks, bs, tests, args.seed, args.hold, args.workers,
-                    f"zwidth {label} on {preset.name}", cache, factory=factory)
+    reference = not args.no_active and name != "motor_only"
+    grids = [(name, params, bs, factory)] + (
+        [("motor_only", {}, [0.0], make_baseline)] if reference else [])
+    out_grids = sweep_grids(grids, preset.name, ks, tests, args.seed, args.hold, args.workers,
+                            f"zwidth {label} on {preset.name}"
+                            + (" and motor_only (B = 0)" if reference else ""), cache,
+                            args.engine)
+    results = out_grids[0]
     smap = stability_map(results)
     kmax = max_stable_k(smap, 0.0) if 0.0 in bs else float("nan")
     active = None
-    if not args.no_active and name != "motor_only":
-        ares = sweep("motor_only", {}, preset.name, ks, [0.0], tests, args.seed, args.hold,
-                     args.workers, f"zwidth motor_only on {preset.name} (B = 0)", cache)
-        active = max_stable_k(stability_map(ares), 0.0)
+    if reference:
+        active = max_stable_k(stability_map(out_grids[1]), 0.0)
     elif name == "motor_only":
         active = kmax
     r2 = preset.moment_arm ** 2
