@@ -11,6 +11,7 @@ import gymnasium as gym
 import hapticgym.envs  # noqa: F401  (registers the ids)
 import numpy as np
 import pytest
+from fullrun import FULL
 from gymnasium.vector import AutoresetMode, VectorEnv
 from hapticgym.envs.batched.device import exact
 from hapticgym.envs.presets import PRESET_NAMES, load_preset
@@ -93,8 +94,8 @@ def compare(env_id: str, n: int = 3, seed: int = 7, episodes: int = 1, max_steps
 # ------------------------------------------------------------------ every preset x every env
 @pytest.mark.parametrize("preset", PRESET_NAMES)
 @pytest.mark.parametrize("env_id", IDS)
-def test_batched_equals_single_envs(env_id, preset, full):
-    worst, steps, _ = compare(env_id, n=4 if full else 2, episodes=2 if full else 1,
+def test_batched_equals_single_envs(env_id, preset):
+    worst, steps, _ = compare(env_id, n=4 if FULL else 2, episodes=2 if FULL else 1,
                               preset=preset)
     assert worst <= REL
 

@@ -71,7 +71,8 @@ def test_batched_config_key_checks():
 
 
 def test_train_runs_on_the_batched_engine(tmp_path):
-    from hapticgym.agents.train import load_run_config, train
+    from hapticgym.agents.rundir import load_run_config
+    from hapticgym.agents.train import train
     cfg = load_config(CONFIGS[0].parent / "ppo_wall_fast.yaml")
     cfg = _with_env(cfg, n_envs=8, batched=True)
     cfg = dataclasses.replace(

@@ -382,9 +382,9 @@ class BatchedDevice:
             reach = theta - self.theta_b + w_free * reach_time
             act &= ((reach >= half - 1e-12) & (w_free > 0)) | \
                 ((reach <= -half + 1e-12) & (w_free < 0))
-        tau_stop = -(tau_other + J * omega / dt)
+        tau_stop = -(tau_other + omega * (J / dt))
         stuck = act & (-cap <= tau_stop) & (tau_stop <= cap)
-        w_free = omega + tau_other * dt / J
+        w_free = omega + tau_other * (dt / J)
         tau = np.where(stuck, tau_stop, np.where(w_free > 0, -cap, cap))
         self.friction = np.where(act, -tau, 0.0)
         tau = np.where(act, tau, 0.0)
@@ -433,6 +433,7 @@ class BatchedDevice:
         J, h = self.J, self.h
         hh = 0.5 * h
         kr = hh / J
+        J_hh = J / hh
         kh = self.kh
         mode = self.mode
         nb = -self.damping
@@ -453,16 +454,16 @@ class BatchedDevice:
             spring = kg * (thh - th)
             tau_other = held + spring
             if mode == 0:
-                tau_b = -(tau_other + J * w / hh)
+                tau_b = -(tau_other + w * J_hh)
                 stuck = (-cap <= tau_b) & (tau_b <= cap)
-                tau_b = np.where(stuck, tau_b, np.where(w + tau_other * hh / J > 0, -cap, cap))
+                tau_b = np.where(stuck, tau_b, np.where(w + tau_other * kr > 0, -cap, cap))
             elif mode == 1:
                 f = self.friction
                 f = np.where(cap <= 0.0, 0.0, np.where(f > cap, cap, np.where(f < -cap, -cap, f)))
                 self.friction = f
                 tau_b = -f
             else:
-                tau_b = self._rotor_torque(th, w, tau_other, h)
+                tau_b = self._rotor_torque(th, w, tau_other, 0.0)
                 stuck = self.stuck
             if mode == 1:
                 w1 = w + kr * (tau_other + tau_b)
@@ -482,9 +483,9 @@ class BatchedDevice:
             spring = kg * (thh - th)
             tau_other = held + spring
             if mode == 0:
-                tau_b = -(tau_other + J * w1 / hh)
+                tau_b = -(tau_other + w1 * J_hh)
                 stuck = (-cap <= tau_b) & (tau_b <= cap)
-                tau_b = np.where(stuck, tau_b, np.where(w1 + tau_other * hh / J > 0, -cap, cap))
+                tau_b = np.where(stuck, tau_b, np.where(w1 + tau_other * kr > 0, -cap, cap))
             elif mode == 1:
                 self._dahl(th - self.theta_b)
                 self.theta_b = th

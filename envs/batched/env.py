@@ -25,7 +25,7 @@ from gymnasium.vector.utils import batch_space
 
 from .. import hybrid as _hybrid
 from ..hybrid import _CONTACT_PHASES, _KWARGS, _OPTIONS, _STIFFNESS_KINDS, HybridEnv
-from ..metrics import ENGAGE_FRACTION, REWARD_TERMS
+from ..metrics import ENGAGE_FRACTION, REWARD_TERMS, termination_rate
 from ..spaces import action_to_commands
 from ..streams import spawn_stream
 from ..users import PHASES, User
@@ -124,8 +124,9 @@ class HybridVectorEnv(VectorEnv):
         # per-env constants
         tps = self._templates
         self._bounds_nk = np.array([[b for _, b in t._clip_bounds] for t in tps])  # [n, k]
-        self._weights = np.array([t._weights for t in tps]).T  # [4, n]
+        self._weights = np.array([t._weights for t in tps]).T  # [terms, n]
         self._scales = base._scales
+        self._termination_rate = termination_rate(base.preset)
         vps = [t.virtual_params for t in tps]
         self._vkind = base.virtual_params.kind
         self._vp = base.virtual_params
@@ -153,7 +154,7 @@ class HybridVectorEnv(VectorEnv):
         self._tau_d = z(n)
         self._was_engaged = np.zeros(n, dtype=bool)
         self._mc, self._bc = z(n), z(n)
-        self._sums = z((4, n))
+        self._sums = z((len(REWARD_TERMS), n))
         # the users' per-episode draws and per-tick intent
         for name in ("u_approach", "u_press", "u_pull", "u_t1", "u_t2", "u_t3", "u_t4",
                      "u_release", "u_amp", "u_freq", "u_wall", "u_force", "u_ref", "u_ref_vel",
@@ -424,8 +425,8 @@ class HybridVectorEnv(VectorEnv):
                      self.u_b, self.u_ext)
             self._tau_d = self._virtual_torque(dev.s_theta, dev.s_velocity)
             tau_b, tau_m = dev.tau_brake, dev.tau_motor
-            s_r, s_s, s_c, s_e = self._scales
-            w_r, w_s, w_c, w_e = self._weights
+            s_r, s_s, s_c, s_e, _ = self._scales
+            w_r, w_s, w_c, w_e, w_t = self._weights
             e = tau_b + tau_m - tau_d
             rend = e * e * s_r
             stic = np.where(tau_d > 0.0, np.where(tau_b < 0.0, -tau_b, 0.0), np.where(
@@ -452,6 +453,12 @@ class HybridVectorEnv(VectorEnv):
                               np.where(bad_w, np.where(om == om, 2, 3), 0))
             terminated = reason != 0
             truncated = self.u_done & ~terminated
+            # metrics.termination_term over arrays: the unrun protocol at the worst rate
+            left = self.u_max_duration - dev.t
+            term = np.where(terminated, self._termination_rate * np.where(left > 0.0, left, 0.0),
+                            0.0)
+            reward = reward - w_t * term
+            sums[4] += term
             phase = self.u_phase
             obs = self._observation(a_b, a_m)
         live = ~ar
@@ -463,7 +470,7 @@ class HybridVectorEnv(VectorEnv):
                      ("phase", _PHASE_OBJ[phase]),
                      ("contact", (tau_d != 0.0) | _CONTACT_CODES[phase]),
                      ("rendering", rend), ("stiction", stic), ("chatter", chat),
-                     ("energy", en), ("action_clipped", clipped),
+                     ("energy", en), ("termination", term), ("action_clipped", clipped),
                      ("termination_reason", _REASONS[reason]))
         for k, v in step_info if not ar.all() else ():  # keys of the envs that stepped
             if any_ar:
