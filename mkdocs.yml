@@ -64,6 +64,7 @@ nav:
       - CamForearm-v0: environments/cam-forearm.md
       - CamForearmHybrid-v0: environments/cam-forearm-hybrid.md
   - Use it from your RL library: rl-libraries.md
+  - Batched engine: batched.md
   - Baselines: baselines.md
   - Metrics and Z-width: metrics.md
   - Training: training.md

@@ -239,6 +239,19 @@ def test_cleanrl_ppo_continuous_action_update(env_id):
     envs.close()
 
 
+# --------------------------------------------------------------------- the batched engine
+@pytest.mark.parametrize("env_id", list(ENVS))  # the cam envs have no batched twin
+def test_batched_engine_under_torchrl_skrl_and_sb3(env_id):
+    """The native vector env through TorchRL's GymWrapper (specs checked, a [4, 50] rollout),
+    skrl's gymnasium wrapper (torch actions) and SB3's PPO on the batched adapter."""
+    ns = run_snippet("The batched engine", env_id)
+    assert tuple(ns["torchrl_env"].batch_size) == (4,)
+    assert tuple(ns["rollout"].batch_size) == (4, 50)
+    assert ns["obs"].shape[0] == 4 and ns["reward"].shape == (4, 1)
+    assert torch.isfinite(ns["obs"]).all()
+    assert ns["model"].num_timesteps >= 256
+
+
 # ------------------------------------------------------------------ Stable-Baselines3, rl_zoo3
 def test_sb3_example():
     model = run_snippet("Stable-Baselines3")["model"]

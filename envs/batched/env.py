@@ -73,6 +73,7 @@ class HybridVectorEnv(VectorEnv):
                               f"DISABLED (reset ended envs with options['reset_mask']), got "
                               f"{autoreset_mode!r}")
         self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self.autoreset_mode = mode  # as Gymnasium's SyncVectorEnv exposes it
         self._auto = mode == AutoresetMode.NEXT_STEP
         n = self.num_envs = num_envs
         self.render_mode = None
