@@ -315,7 +315,7 @@ class AgentPolicy:
         self.model = model
         self.name = name
         self.wp = wp
-        self.fields = tuple(fields)
+        self.fields = tuple(fields) if fields is not None else None  # None: a foreign env
         # an env that measures more (device sensors) than the agent was trained on (light):
         # the agent sees only its own fields
         self.select = None
