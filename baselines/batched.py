@@ -216,10 +216,12 @@ class Looped(BatchedPartitioner):
         factory = factory or make_baseline
         self.policies = [factory(name, env, **params) for _ in range(n)]
         self.name = name
-        p0, base = self.policies[0], env.unwrapped
-        # a baseline knows its preset and fields; another policy (a trained agent) reads the env's
-        super().__init__(getattr(p0, "preset", None) or base.preset,
-                         getattr(p0, "obs_fields", None) or tuple(base.obs_fields), n)
+        p0 = self.policies[0]
+        if hasattr(p0, "preset"):  # a baseline knows its preset and fields
+            super().__init__(p0.preset, p0.obs_fields, n)
+        else:  # another policy (a trained agent) on the env's
+            base = env.unwrapped
+            super().__init__(base.preset, tuple(base.obs_fields), n)
 
     def _reset(self, mask):
         for i in np.flatnonzero(mask).tolist():
