@@ -16,6 +16,11 @@ from hapticgym.envs.spaces import observation_fields
 from . import baseline_class, make_baseline
 
 
+class NoArrayVersion(Exception):
+    """A baseline's array version does not cover this configuration (the looped scalar
+    policies run it instead)."""
+
+
 class BatchedPartitioner:
     """N controllers of one kind; subclasses implement :meth:`partition` over arrays and
     :meth:`_reset` for the envs in a mask."""
@@ -40,7 +45,9 @@ class BatchedPartitioner:
         pass
 
     def partition(self, o: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
-        raise NotImplementedError
+        """(brake request [N·m], motor torque [N·m]) per env from the named observations;
+        the array baselines define it (:class:`Looped` overrides ``predict`` instead)."""
+        raise TypeError(f"{type(self).__name__}: no array partition")
 
     def predict(self, observation, state: Any = None, episode_start=None,
                 deterministic: bool = True):
@@ -150,7 +157,7 @@ class BatchedDillsModelBased(BatchedPartitioner):
         from hapticgym.envs.batched.device import BatchedDevice
         ref = baseline_class(self.name)(preset, obs_fields, **params)  # its checks and constants
         if ref.model.has_backlash:
-            raise NotImplementedError("batched dills_model_based: a brake model with backlash")
+            raise NoArrayVersion("batched dills_model_based: a brake model with backlash")
         self.ref = ref
         self.stiffness = ref.stiffness
         self.k_lo, self.k_hi = ref.k_lo, ref.k_hi
@@ -249,7 +256,7 @@ def make_batched_baseline(name: str, env, n: int, **params) -> BatchedPartitione
     if cls is not None:
         try:
             return cls(preset, fields, n, **params)
-        except NotImplementedError:
+        except NoArrayVersion:  # this configuration runs as one scalar policy per env
             pass
         except TypeError as exc:
             from hapticgym.envs.validation import ConfigError
