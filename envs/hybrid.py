@@ -21,15 +21,12 @@ from .interaction import Interaction, make_interaction
 from .metrics import (
     REWARD_TERMS,
     brake_engaged,
-    chatter_term,
-    energy_term,
-    rendering_term,
     reward_scales,
-    stiction_term,
     termination_term,
+    tick_terms,
 )
 from .presets import DevicePreset, load_preset
-from .spaces import ALL_OBS_FIELDS, action_to_commands, observation_fields
+from .spaces import ALL_OBS_FIELDS, command_scales, observation_fields
 from .users import UserParams
 from .validation import ConfigError, build, reject_unknown_kwargs
 from .virtual import VirtualEnvironment, VirtualParams
@@ -80,6 +77,11 @@ def _check_range(value: Any, where: str) -> tuple[float, float]:
     if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
         raise ConfigError(f"{where}: expected [lo, hi] in N·m/rad with 0 < lo <= hi, got {value!r}")
     return lo, hi
+
+
+def _clip(x: float, bound: float) -> float:
+    """The end of [-bound, bound] that a value x outside it is clipped to (NaN: -bound)."""
+    return bound if x > 0.0 else -bound
 
 
 class HybridEnv(gym.Env):
@@ -272,6 +274,7 @@ class HybridEnv(gym.Env):
         self._scales = tuple(self.reward_scales[k] for k in REWARD_TERMS)
         self._weights = tuple(self.reward_weights[k] for k in REWARD_TERMS)
         self._rated_brake = self.preset.brake.rated_torque
+        self._command_scales = command_scales(self.preset)
         self._max_angle = self.preset.mechanics.max_angle
         self._max_speed = self.preset.mechanics.max_speed
         self.sensors_mode = sensors
@@ -281,8 +284,11 @@ class HybridEnv(gym.Env):
         lo, hi = self._obs_bounds()
         self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        # (index, bound) of every measured field (the last action is clipped already)
-        self._clip_bounds = tuple((k, float(hi[k])) for k in range(len(hi) - 2))
+        # the bound of each measured field (0 for a field this env does not observe; the last
+        # action is clipped already), in ALL_OBS_FIELDS order
+        self._measured_bounds = tuple(hi.tolist()[:-2])  # in observation order
+        bound = dict(zip(self.obs_fields, self._measured_bounds))
+        self._field_bounds = tuple(bound.get(f, 0.0) for f in ALL_OBS_FIELDS[:7])
         self.record_trace = record_trace
         self._trace = None
         self._episode_stiffness = self.interaction.virtual.stiffness
@@ -437,23 +443,40 @@ class HybridEnv(gym.Env):
         return self._observation(-1.0, 0.0), dict(info)
 
     def _observation(self, a_b: float, a_m: float) -> np.ndarray:
-        """The measured fields, clipped to the bounds (NaN -> lower bound), as float32."""
-        it = self.interaction
-        s = it.device.sensors
-        dev = it.device
-        vals = [s.theta, s.velocity, it.tau_d]
+        """The measured fields, clipped to the bounds (NaN -> lower bound), as float32
+        (plain-float clipping, field by field: cheaper than numpy on 9 values)."""
+        s, dev = self._dev.sensors, self._dev
+        b_th, b_om, b_td, b_bt, b_ut, b_ib, b_im = self._field_bounds
+        th, om, td = s.theta, s.velocity, self.interaction.tau_d
+        ib, im = dev.brake.current, dev.motor.current
+        if not -b_th <= th <= b_th:
+            th = _clip(th, b_th)
+        if not -b_om <= om <= b_om:
+            om = _clip(om, b_om)
+        if not -b_td <= td <= b_td:
+            td = _clip(td, b_td)
+        if not -b_ib <= ib <= b_ib:
+            ib = _clip(ib, b_ib)
+        if not -b_im <= im <= b_im:
+            im = _clip(im, b_im)
         if self._has_bt:
-            vals.append(s.brake_torque)
-        if self._has_ut:
-            vals.append(s.user_torque)
-        vals.append(dev.brake.current)
-        vals.append(dev.motor.current)
-        for k, b in self._clip_bounds:  # plain-float clipping: cheaper than numpy on 8 values
-            x = vals[k]
-            if not -b <= x <= b:
-                vals[k] = b if x > 0.0 else -b
-        vals.append(a_b)
-        vals.append(a_m)
+            bt = s.brake_torque
+            if not -b_bt <= bt <= b_bt:
+                bt = _clip(bt, b_bt)
+            if self._has_ut:
+                ut = s.user_torque
+                if not -b_ut <= ut <= b_ut:
+                    ut = _clip(ut, b_ut)
+                vals = [th, om, td, bt, ut, ib, im, a_b, a_m]
+            else:
+                vals = [th, om, td, bt, ib, im, a_b, a_m]
+        elif self._has_ut:
+            ut = s.user_torque
+            if not -b_ut <= ut <= b_ut:
+                ut = _clip(ut, b_ut)
+            vals = [th, om, td, ut, ib, im, a_b, a_m]
+        else:
+            vals = [th, om, td, ib, im, a_b, a_m]
         return np.array(vals, dtype=np.float32)
 
     def step(self, action):
@@ -478,7 +501,8 @@ class HybridEnv(gym.Env):
             a_m = 1.0 if a_m > 1.0 else -1.0
             clipped = True
         preset = self.preset
-        brake_cmd, motor_cmd = action_to_commands(a_b, a_m, preset)
+        brake_full, motor_full = self._command_scales  # spaces.action_to_commands
+        brake_cmd, motor_cmd = 0.5 * (a_b + 1.0) * brake_full, a_m * motor_full
         it = self.interaction
         dev, user = self._dev, self._user
         tau_d = it.tau_d  # the desired torque this action answers
@@ -487,13 +511,15 @@ class HybridEnv(gym.Env):
         brake = dev.brake
         s_r, s_s, s_c, s_e, _ = self._scales
         w_r, w_s, w_c, w_e, w_t = self._weights
-        rend = rendering_term(tau_b + tau_m, tau_d) * s_r
-        stic = stiction_term(tau_b, tau_d) * s_s
-        engaged = brake_engaged(brake.capacity, self._rated_brake, brake.drag)
-        chat = chatter_term(engaged, self._was_engaged) * s_c
-        self._was_engaged = engaged
         mc, bc = dev.motor_copper, dev.brake_copper
-        en = energy_term(mc - self._mc, bc - self._bc) * s_e
+        rend, stic, engaged, chat, en = tick_terms(
+            tau_b, tau_m, tau_d, brake.capacity, brake.drag, self._rated_brake,
+            self._was_engaged, mc - self._mc, bc - self._bc)
+        rend *= s_r
+        stic *= s_s
+        chat *= s_c
+        en *= s_e
+        self._was_engaged = engaged
         self._mc, self._bc = mc, bc
         reward = -(w_r * rend + w_s * stic + w_c * chat + w_e * en)
         sums = self._sums

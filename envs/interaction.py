@@ -12,7 +12,7 @@ import dataclasses
 
 import numpy as np
 
-from .device.device import HybridDevice
+from .device.device import _GET_ANGLE, HybridDevice
 from .presets import DevicePreset
 from .streams import spawn_stream
 from .users import User, UserParams
@@ -52,7 +52,7 @@ class Interaction:
     def tick(self, brake_cmd: float, motor_cmd: float) -> None:
         """Apply one tick of commands (brake torque request >= 0 [N·m], motor command)."""
         dev, user = self.device, self.user
-        user.update(dev.t, dev.mech.rotor.angle)
+        user.update(dev.t, _GET_ANGLE(dev._rb))  # the rotor angle, without the property
         dev.tick(brake_cmd, motor_cmd, user.force, user.ref, user.ref_vel, user.k, user.b,
                  user.external)
         s = dev.sensors

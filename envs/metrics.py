@@ -41,6 +41,25 @@ def chatter_term(engaged: bool, was_engaged: bool) -> float:
     return 1.0 if engaged != was_engaged else 0.0
 
 
+def tick_terms(tau_b: float, tau_m: float, tau_d: float, capacity: float, drag: float,
+               rated_torque: float, was_engaged: bool, motor_copper: float,
+               brake_copper: float) -> tuple[float, float, bool, float, float]:
+    """The per-tick terms in one call (the env's hot path): ``(rendering_term(tau_b + tau_m,
+    tau_d), stiction_term(tau_b, tau_d), brake_engaged(capacity, rated_torque, drag),
+    chatter_term(engaged, was_engaged), energy_term(motor_copper, brake_copper))``, the same
+    arithmetic as those functions (tests/test_metrics.py checks them equal)."""
+    e = tau_b + tau_m - tau_d
+    if tau_d > 0.0:
+        stic = -tau_b if tau_b < 0.0 else 0.0
+    elif tau_d < 0.0:
+        stic = tau_b if tau_b > 0.0 else 0.0
+    else:
+        stic = -tau_b if tau_b < 0.0 else tau_b
+    engaged = capacity - drag > ENGAGE_FRACTION * rated_torque
+    return (e * e, stic, engaged, 1.0 if engaged != was_engaged else 0.0,
+            motor_copper + brake_copper)
+
+
 # ------------------------------------------------------------------ energy and reward scaling
 REWARD_TERMS = ("rendering", "stiction", "chatter", "energy", "termination")
 

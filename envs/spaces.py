@@ -41,12 +41,19 @@ def observation_fields(preset, sensors: str = "device") -> tuple[str, ...]:
     return tuple(out)
 
 
-def action_to_commands(a_brake: float, a_motor: float, preset) -> tuple[float, float]:
-    """Map a clipped action pair to (brake torque request [N·m], motor command)."""
-    brake = 0.5 * (a_brake + 1.0) * preset.brake.rated_torque
+def command_scales(preset) -> tuple[float, float]:
+    """(brake torque request at a_brake = +1 [N·m], motor command at a_motor = +1: output
+    torque [N·m] for a current drive, voltage [V] for a voltage drive)."""
     m = preset.motor
-    motor = a_motor * (m.max_output_torque if m.drive == "current" else m.max_voltage)
-    return brake, motor
+    return preset.brake.rated_torque, (m.max_output_torque if m.drive == "current"
+                                       else m.max_voltage)
+
+
+def action_to_commands(a_brake: float, a_motor: float, preset) -> tuple[float, float]:
+    """Map a clipped action pair to (brake torque request [N·m], motor command):
+    ``0.5 (a_brake + 1)`` and ``a_motor`` times :func:`command_scales`."""
+    brake_full, motor_full = command_scales(preset)
+    return 0.5 * (a_brake + 1.0) * brake_full, a_motor * motor_full
 
 
 def commands_to_action(brake: float, motor: float, preset) -> tuple[float, float]:

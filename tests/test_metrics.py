@@ -202,3 +202,19 @@ def test_breakthrough_and_divergence_are_told_apart():
     wall = make_env(preset="rossa_loadcell")
     rows, _ = evaluate(make_baseline("loadcell_deltaF", wall), wall, episodes=8, seed=0)
     assert all(r["diverged"] == 0.0 for r in rows)
+
+
+def test_fused_tick_terms_equal_the_individual_definitions():
+    """metrics.tick_terms (the env's hot path) is bit-identical to the per-term functions,
+    including tau_d = 0, a brake torque of either sign and an engage transition."""
+    rng = np.random.default_rng(3)
+    for _ in range(2000):
+        tau_b, tau_m = rng.normal(0.0, 0.05, 2)
+        tau_d = rng.choice([0.0, *rng.normal(0.0, 0.05, 2)])
+        cap, drag = abs(rng.normal(0.0, 0.05)), abs(rng.normal(0.0, 0.002))
+        was = bool(rng.integers(2))
+        mc, bc = abs(rng.normal(0.0, 1e-4, 2))
+        engaged = M.brake_engaged(cap, 0.11, drag)
+        assert M.tick_terms(tau_b, tau_m, tau_d, cap, drag, 0.11, was, mc, bc) == (
+            M.rendering_term(tau_b + tau_m, tau_d), M.stiction_term(tau_b, tau_d), engaged,
+            M.chatter_term(engaged, was), M.energy_term(mc, bc))

@@ -124,7 +124,7 @@ class HybridVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, n)
         # per-env constants
         tps = self._templates
-        self._bounds_nk = np.array([[b for _, b in t._clip_bounds] for t in tps])  # [n, k]
+        self._bounds_nk = np.array([t._measured_bounds for t in tps])  # [n, k]
         self._weights = np.array([t._weights for t in tps]).T  # [terms, n]
         self._scales = base._scales
         self._termination_rate = termination_rate(base.preset)

@@ -14,6 +14,7 @@ from ..presets import DevicePreset
 from ..users import HandParams
 from .brake import Brake
 from .mechanics import Mechanics
+from .amplifier import limit_current
 from .motor import DCMotor
 from .sensors import Sensors
 
@@ -69,12 +70,16 @@ class HybridDevice:
         # what tick reads, in one tuple: bodies, space, J, h, h/2, h/4, the rotor's half-kick
         # gain (h/2)/J and stopping gain J/(h/2), the hand's half-kick gain, brake mode, damping,
         # grip k and b, the per-substep part methods
+        # the motor's current loop and the brake coil, inlined in tick where they have a form
+        # to inline (None: tick calls DCMotor.torque / Brake.update_electrical)
+        self._coil_lags = self.brake.has_lag
         self._tick_constants = (
             self._rb, self._hb, self._sp, self._J, h, 0.5 * h, 0.5 * (0.5 * h),
             (0.5 * h) / self._J, self._J / (0.5 * h), (0.5 * h) / self._Jh, self._brake_mode,
             self._damping,
             self.k_grip, self.b_grip, self.motor.torque, self.brake.update_electrical,
-            self.brake.rotor_torque, self.brake._dahl)
+            self.brake.rotor_torque, self.brake._dahl,
+            self.motor.pi_constants(h), self.brake.lag_constants(h))
         self.brake.reset()
         self.brake.set_angle(theta)
         self.motor.reset()
@@ -150,7 +155,17 @@ class HybridDevice:
             brake.command(brake_cmd)
         motor.command_value = motor_cmd
         (rb, hb, sp, J, h, hh, hq, kr, J_hh, kh, mode, b, kg, bg, m_torque, b_elec, b_rotor,
-         b_dahl) = self._tick_constants
+         b_dahl, m_inline, c_inline) = self._tick_constants
+        if m_inline is not None:  # DCMotor.torque's current drive (pi_current_step), inlined
+            (m_gain, i_max, ce, ratio, a_m, kp_kdt, den_m, a_r, kdt, kp, v_max, L_m,
+             R_m) = m_inline
+            i_ref = motor_cmd / m_gain
+            i_ref = i_max if i_ref > i_max else (-i_max if i_ref < -i_max else i_ref)
+            im, integ, vm = motor.current, motor.integrator, motor.voltage
+        if c_inline is not None:  # Brake.update_electrical, inlined
+            lag_k, i_rated, t_rated, a1, a2, a3, sat, drag = c_inline
+            lags = self._coil_lags
+            i_cmd, ic, x = brake.current_cmd, brake.current, brake.x_prev
         get_a, get_w, set_w, step = _GET_ANGLE, _GET_W, _SET_W, _STEP
         wb = wm = wg = wd = wgd = dist = 0.0  # works [J], distance [rad]
         e_el = e_cu = e_bc = 0.0
@@ -159,9 +174,38 @@ class HybridDevice:
         th, w, thh, wh = get_a(rb), get_w(rb), get_a(hb), get_w(hb)
         spring = kg * (thh - th)
         for _ in self._substep_range:
-            tau_m = m_torque(h, w, th)    # held over the substep
-            b_elec(h)
-            cap = brake.capacity
+            if m_inline is not None:
+                emf = ce * w * ratio
+                i_new = (a_m * im + kp_kdt * i_ref + integ - emf) / den_m
+                integ_new = integ + kdt * (i_ref - i_new)
+                v = kp * (i_ref - i_new) + integ_new
+                if v > v_max or v < -v_max:  # voltage saturation, the integrator holds
+                    v = v_max if v > 0 else -v_max
+                    i_new = (a_m * im + v - emf) / a_r
+                    integ_new = integ
+                if not -i_max <= i_new <= i_max:
+                    i_new, v = limit_current(im, i_new, v, emf, h, L_m, R_m, i_max)
+                im, integ, vm = i_new, integ_new, v
+                tau_m = m_gain * i_new    # held over the substep
+            else:
+                tau_m = m_torque(h, w, th)
+                im, vm = motor.current, motor.voltage
+            if c_inline is not None:
+                ic = ic + (i_cmd - ic) * lag_k if lags else i_cmd
+                x = ic / i_rated
+                if x < 0.0:
+                    x = 0.0
+                tau_c = t_rated * ((a3 * x + a2) * x + a1) * x
+                if sat and tau_c > t_rated:
+                    tau_c = t_rated
+                tau_c = tau_c if tau_c > 0.0 else 0.0
+                cap = tau_c + drag
+                if mode:
+                    brake.capacity = cap  # read by Brake.rotor_torque and Brake._dahl
+            else:
+                b_elec(h)
+                cap = brake.capacity
+                ic = brake.current
             tau_d = -b * w
             g_damp = bg * (wh - w)
             held = tau_m + g_damp + external + tau_d
@@ -230,13 +274,15 @@ class HybridDevice:
             dist += d
             sm += tau_m
             sgd += g_damp
-            i = motor.current
-            e_el += motor.voltage * i
-            e_cu += i * i
-            ic = brake.current
+            e_el += vm * im
+            e_cu += im * im
             e_bc += ic * ic
         set_w(rb, w)
         set_w(hb, wh)
+        if m_inline is not None:
+            motor.current, motor.integrator, motor.voltage = im, integ, vm
+        if c_inline is not None:
+            brake.current, brake.x_prev, brake.tau_c, brake.capacity = ic, x, tau_c, cap
         if mode == 0:  # the state Brake.rotor_torque would have left
             brake.friction, brake.stuck = -tau_b, stuck
         n = self.substeps

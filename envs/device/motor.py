@@ -70,6 +70,21 @@ class DCMotor:
         """Output-torque command [N·m] (``current`` drive) or armature voltage [V] (``voltage``)."""
         self.command_value = value
 
+    def pi_constants(self, dt: float) -> tuple | None:
+        """The constants of :meth:`torque`'s current-drive step over ``dt`` [s], for a caller
+        that inlines it (HybridDevice.tick): ``(gain, imax, Ce, ratio, L/dt, Kp + Ki dt,
+        L/dt + R + Kp + Ki dt, L/dt + R, Ki dt, Kp, vmax, L, R)``, each computed by the same
+        expression :func:`.amplifier.pi_current_step` evaluates (so the inlined step is
+        bit-identical). ``None`` for a voltage drive or with cogging (no inlined form)."""
+        p = self.p
+        if p.drive != "current" or self.has_cogging:
+            return None
+        L, R, kp, ki = p.inductance, p.resistance, p.current_kp, p.current_ki
+        kdt = ki * dt
+        a = L / dt
+        return (self.gain, p.max_current, p.back_emf_constant, p.ratio, a, kp + kdt,
+                a + R + kp + kdt, a + R, kdt, kp, p.max_voltage, L, R)
+
     def torque(self, dt: float, omega_out: float, theta_out: float = 0.0) -> float:
         """Advance the armature over dt and return the torque on the output shaft [N·m]."""
         p = self.p
