@@ -145,6 +145,7 @@ def run(args) -> int:
             raise
         raise UsageError(f"--env {args.env}: {str(exc).splitlines()[0]}") from None
     policy = load_policy(args.policy, env)
+    note = getattr(policy, "device_note", None)  # an agent on another device than its own
     rows, _ = evaluate(policy, env, episodes=args.episodes, seed=args.seed)
     env.close()
     summary = summarize(rows)
@@ -157,9 +158,11 @@ def run(args) -> int:
                                      for k in keys})
     atomic_write_text(out / "summary.json", json.dumps(
         {"policy": args.policy, "env": args.env, "env_kwargs": kwargs, "episodes": args.episodes,
-         "seed": args.seed, "summary": summary}, indent=2, default=float))
+         "seed": args.seed, "device_note": note, "summary": summary}, indent=2, default=float))
     print(f"hapticgym evaluate — policy {args.policy} on {args.env}, {args.episodes} episodes "
           f"from seed {args.seed}")
+    if note:
+        print(f"device: {note}")
     print(f"{'metric':<22}{'unit':>8}{'mean':>12}{'std':>12}")
     for k in [m for m in METRICS if m in summary]:
         v = np.array([r.get(k, np.nan) for r in rows], dtype=float)

@@ -240,7 +240,10 @@ def best_of(values: dict[str, float], better: str) -> set[str]:
 
 
 def markdown(board, partitioners, presets, sset: ScenarioSet, quick: bool,
-             supported: dict) -> str:
+             supported: dict, notes: dict | None = None) -> str:
+    """The leaderboard page; ``notes[(partitioner, preset)]``: an agent on another device than
+    the one it was trained on, marked † in its row and explained under the table."""
+    notes = notes or {}
     cols = [c for c in COLUMNS if any(c in board.get((p, pr), {}) for p in partitioners
                                       for pr in presets)]
     lines = [f"# hapticgym leaderboard ({sset.name}{', quick' if quick else ''})", "",
@@ -248,7 +251,9 @@ def markdown(board, partitioners, presets, sset: ScenarioSet, quick: bool,
              f"{', '.join(map(str, sset.seeds))}. Means over every episode that has the metric "
              f"(press scenarios: wall, spring, button; transparency: free space; bandwidth: "
              f"chirp). **Bold**: best in the column; `—`: the partitioner cannot run on this "
-             f"device (a sensor it needs is missing) or the metric does not apply. "
+             f"device (a sensor it needs is missing; for an agent, also another control rate or "
+             f"motor drive) or the metric does not apply; †: an agent on another device than "
+             f"it was trained on. "
              f"`release_delay` averages the released episodes; `stuck` is the share of "
              f"episodes in which the handle never left the object."), ""]
     for pr in presets:
@@ -270,8 +275,12 @@ def markdown(board, partitioners, presets, sset: ScenarioSet, quick: bool,
                 v = board.get((p, pr), {}).get(c)
                 s = fmt(c, v) if v is not None else "—"
                 cells.append(f"**{s}**" if p in best[c] and s != "—" else s)
-            lines.append(f"| {p} | " + " | ".join(cells) + " |")
+            mark = " †" if (p, pr) in notes and supported.get((p, pr)) else ""
+            lines.append(f"| {p}{mark} | " + " | ".join(cells) + " |")
         lines.append("")
+        for p in partitioners:
+            if (p, pr) in notes and supported.get((p, pr)):
+                lines += [f"† {p}: {notes[(p, pr)]}.", ""]
     lines += ["Units: " + ", ".join(f"{c}: {METRICS[c][0]}" + (
         f" (x{SCALE[c]:g} of SI)" if c in SCALE else "") for c in cols if c in METRICS), ""]
     return "\n".join(lines)
@@ -374,8 +383,9 @@ def _expand_agents(items: list[str]) -> list[str]:
     return out
 
 
-def _agent_info(run_dir: str) -> tuple[str, str, dict]:
-    """(label, preset, env kwargs) of a training run directory or ``zoo:NAME``."""
+def _agent_info(run_dir: str) -> tuple[str, str, dict, Path]:
+    """(label, training preset name, env kwargs, model zip) of a training run directory or
+    ``zoo:NAME``."""
     label = run_dir if zoo.is_zoo(run_dir) else None
     d = Path(zoo.resolve(run_dir))
     if not (d / "best_model.zip").exists():
@@ -390,7 +400,22 @@ def _agent_info(run_dir: str) -> tuple[str, str, dict]:
     # the agent sees the same scenario env as the baselines (same noise, users, objects);
     # only the observation-field selection it was trained with is kept
     merged = {k: v for k, v in merged.items() if k in ("sensors",)}
-    return label or f"agent:{d}", preset, merged
+    return label or f"agent:{d}", preset, merged, d / "best_model.zip"
+
+
+def agent_on_preset(zip_path: Path, preset: str, kw: dict) -> tuple[bool, str | None]:
+    """(can run, device note) of an agent on a preset: it runs wherever the env measures its
+    fields at its control rate and motor drive (:func:`~hapticgym.agents.loading.
+    check_compatible`); on another device than its own the note says which."""
+    from .loading import load_agent
+
+    env = make_env(preset=preset, **kw)
+    try:
+        return True, load_agent(zip_path, env).device_note
+    except ConfigError:
+        return False, None
+    finally:
+        env.close()
 
 
 def run(args) -> int:
@@ -413,6 +438,7 @@ def run(args) -> int:
     agents = [_agent_info(d) for d in _expand_agents(args.include_agents)]
     partitioners = names + [a[0] for a in agents]
     supported = {}
+    notes: dict[tuple[str, str], str] = {}  # agents on another device than their own
     jobs = []
     for pr in presets:
         preset = load_preset(pr)
@@ -420,9 +446,12 @@ def run(args) -> int:
             supported[(n, pr)] = supports(n, preset)
             if supported[(n, pr)]:
                 jobs += [BoardJob(n, pr, sc, sset.seeds) for sc in sset.scenarios]
-        for label, apreset, kw in agents:
-            supported[(label, pr)] = apreset == pr
-            if apreset == pr:
+        for label, apreset, kw, zip_path in agents:
+            ok, note = agent_on_preset(zip_path, pr, kw) if apreset != pr else (True, None)
+            supported[(label, pr)] = ok
+            if note:
+                notes[(label, pr)] = note
+            if ok:
                 jobs += [BoardJob(label, pr, sc, sset.seeds, tuple(sorted(kw.items())))
                          for sc in sset.scenarios]
     results: list[dict] = []
@@ -454,7 +483,7 @@ def run(args) -> int:
     board = aggregate(results)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    md = markdown(board, partitioners, presets, sset, args.quick, supported)
+    md = markdown(board, partitioners, presets, sset, args.quick, supported, notes)
     atomic_write_text(out / "leaderboard.md", md)
     write_csv(out / "leaderboard.csv", results)
     summary = {f"{p}|{pr}": board.get((p, pr)) for p in partitioners for pr in presets

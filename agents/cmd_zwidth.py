@@ -158,7 +158,10 @@ def plot_map(path: Path, preset, results_map: dict, ks, bs, title: str,
 
 
 def _agent(spec: str, preset_arg: str | None):
-    """(model zip path, preset name, label) of a run directory / zoo:NAME policy, or None."""
+    """(model zip path, preset name or YAML path, label, device note) of a run directory /
+    zoo:NAME policy, or None. ``--preset`` may name another device than the agent's own: only a
+    mismatch of observation fields, motor drive or control rate is refused
+    (:func:`hapticgym.agents.loading.check_compatible`); another device is reported."""
     if not (zoo.is_zoo(spec) or Path(spec).is_dir() or spec.endswith(".zip")):
         return None
     path = Path(zoo.resolve(spec))
@@ -170,17 +173,19 @@ def _agent(spec: str, preset_arg: str | None):
     from .rundir import load_run_config
 
     cfg = load_run_config(run_dir)
-    env = make_bare_env(cfg.env.id, eval_env_kwargs(cfg))
-    _, own = env_contract(env)
-    env.close()
-    if preset_arg is not None and preset_arg != own.name:
-        raise UsageError(f"--preset {preset_arg}: the agent {spec} was trained on {own.name}")
-    # load once here: a mismatch (fields, wrappers, model spaces) fails before any job runs
-    zenv = make_env("hapticgym/HybridWall-v0", preset=own.name)
-    load_agent(zip_path, zenv)
+    if preset_arg is None:
+        env = make_bare_env(cfg.env.id, eval_env_kwargs(cfg))
+        _, own = env_contract(env)
+        env.close()
+        own_spec = cfg.env.kwargs.get("preset")
+        preset_arg = own_spec if isinstance(own_spec, str) else own.name
+    # load once here: a mismatch (fields, drive, control rate, wrappers, model spaces) fails
+    # before any job runs
+    zenv = make_env("hapticgym/HybridWall-v0", preset=preset_arg)
+    agent = load_agent(zip_path, zenv)
     zenv.close()
     label = spec.replace("/", "_").strip("_") if not zoo.is_zoo(spec) else spec
-    return str(zip_path), own.name, label
+    return str(zip_path), preset_arg, label, agent.device_note
 
 
 def run(args) -> int:
@@ -202,6 +207,8 @@ def run(args) -> int:
         name, params = agent[0], {}
         preset = load_preset(agent[1])
         factory, label = agent_factory, agent[2]
+    note = agent[3] if agent is not None else None
+    preset_spec = agent[1] if agent is not None else (args.preset or "dills_particle")
     tests = [t.strip() for t in args.tests.split(",") if t.strip()]
     bad = [t for t in tests if t not in TESTS]
     if bad or not tests:
@@ -229,7 +236,7 @@ def run(args) -> int:
     reference = not args.no_active and name != "motor_only"
     grids = [(name, params, bs, factory)] + (
         [("motor_only", {}, [0.0], make_baseline)] if reference else [])
-    out_grids = sweep_grids(grids, preset.name, ks, tests, args.seed, args.hold, args.workers,
+    out_grids = sweep_grids(grids, preset_spec, ks, tests, args.seed, args.hold, args.workers,
                             f"zwidth {label} on {preset.name}"
                             + (" and motor_only (B = 0)" if reference else ""), cache,
                             args.engine)
@@ -251,7 +258,7 @@ def run(args) -> int:
                     int(r["stable"]), f"{r['amplitude']:.4g}", f"{r.get('threshold', 0):.4g}",
                     r.get("reason", "")])
     atomic_write_text(out / "map.csv", buf.getvalue())
-    summary = {"policy": args.policy, "preset": preset.name, "tests": tests,
+    summary = {"policy": args.policy, "preset": preset.name, "device_note": note, "tests": tests,
                "max_stable_K_B0_N_m_per_rad": kmax, "max_stable_K_B0_N_per_mm": kmax / r2 / 1e3,
                "active_only_max_K_N_per_mm": (active / r2 / 1e3) if active else None,
                "ratio_to_active_only": (kmax / active) if active else None,
@@ -263,6 +270,8 @@ def run(args) -> int:
              f"{label} on {preset.name}: max stable K(B=0) = {kmax / r2 / 1e3:.3g} N/mm", active)
     print(f"hapticgym zwidth — {label} on {preset.name}, {len(ks)} K x {len(bs)} B x "
           f"{len(tests)} tests")
+    if note:
+        print(f"  device: {note}")
     print(f"  max stable K at B = 0: {kmax:.4g} N·m/rad = {kmax / r2 / 1e3:.4g} N/mm")
     if active:
         print(f"  active only (motor_only): {active / r2 / 1e3:.4g} N/mm; ratio "

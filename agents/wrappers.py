@@ -315,6 +315,8 @@ class AgentPolicy:
         self.model = model
         self.name = name
         self.wp = wp
+        self.trained_preset = preset  # the device its fixed transforms are built for
+        self.device_note = None  # set by load_agent when the env's device differs
         self.fields = tuple(fields) if fields is not None else None  # None: a foreign env
         # an env that measures more (device sensors) than the agent was trained on (light):
         # the agent sees only its own fields

@@ -69,7 +69,7 @@ def test_evaluate_zwidth_leaderboard_with_zoo(tmp_path, capsys):
     s = json.loads((tmp_path / "zw" / "summary.json").read_text())
     assert s["preset"] == zoo.load_card(name)["preset"] and s["grid_points"] == 2
     assert main(["zwidth", "--policy", f"zoo:{name}", "--preset", "dills_particle"]) == 2
-    assert "trained on rossa_loadcell" in capsys.readouterr().err
+    assert "control rate of 1000 Hz" in capsys.readouterr().err
     assert main(["leaderboard", "--quick", "--scenarios", "standard", "--baselines",
                  "motor_only", "--presets", "rossa_loadcell", "--include-agents", "zoo",
                  "--out", str(tmp_path / "lb")]) == 0
