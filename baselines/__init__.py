@@ -15,12 +15,13 @@ from hapticgym.envs.spaces import observation_fields
 from .base import Partitioner
 from .dills_model_based import DillsModelBased
 from .loadcell_deltaF import LoadCellDeltaF
+from .rossa2013_bounding import EnergyStiffnessBounding
 from .rossa2014_powerflow import PowerFlow, PowerFlowDetection, PowerFlowMeasurement
 from .simple import BrakeOnly, ConstantRatio, MotorOnly
 
 _CLASSES: dict[str, type[Partitioner]] = {c.name: c for c in (
     MotorOnly, BrakeOnly, ConstantRatio, PowerFlow, PowerFlowMeasurement, PowerFlowDetection,
-    LoadCellDeltaF, DillsModelBased)}
+    LoadCellDeltaF, DillsModelBased, EnergyStiffnessBounding)}
 
 BASELINES: tuple[str, ...] = tuple(_CLASSES)
 
