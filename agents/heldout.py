@@ -6,7 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from hapticgym.baselines import BASELINES, make_baseline, supports
+from hapticgym.baselines import BASELINES, baseline_class, make_baseline, supports
 from hapticgym.envs import zwidth as Z
 from hapticgym.envs.evaluation import SCALE, summarize
 
@@ -56,6 +56,55 @@ def score_heldout(run_dirs: list[Path], episodes: int | None = None,
         if progress:
             progress(label, row)
     env.close()
+    return rows
+
+
+HELDOUT_DEVICE_SEED = 20160  # the held-out devices' own seed (fixed: the same set for every run)
+
+
+def heldout_devices(preset, ranges=None, n: int = 8, seed: int = HELDOUT_DEVICE_SEED) -> list:
+    """``n`` copies of ``preset`` with every randomized factor outside its training range
+    (:func:`hapticgym.envs.randomization.heldout_factors`; ``ranges``: the training
+    ``device_randomization`` ranges, default theirs), named ``<preset>_heldout<i>``. A device
+    randomized agent is scored on these as well as on the nominal preset."""
+    from hapticgym.envs.randomization import DEFAULT_RANGES, apply_factors, heldout_factors
+
+    rng = np.random.default_rng(seed)
+    ranges = dict(DEFAULT_RANGES if ranges is None else ranges)
+    return [apply_factors(preset, heldout_factors(rng, ranges), f"{preset.name}_heldout{i}")
+            for i in range(n)]
+
+
+def score_heldout_devices(run_dirs: list[Path], n_devices: int = 8, episodes: int | None = None,
+                          baselines: bool = True) -> list[dict]:
+    """Each run and every applicable baseline on the first run's held-out users, on each
+    held-out device (:func:`heldout_devices` of the training preset and ranges): one row per
+    policy and device, episode means, plus ``device`` and the factors."""
+    from hapticgym.envs.randomization import parse_randomization
+
+    run_dirs = [Path(r) for r in run_dirs]
+    cfg = load_run_config(run_dirs[0])
+    kwargs = {**cfg.env.kwargs, **cfg.heldout.env_kwargs}
+    ranges = parse_randomization(cfg.env.kwargs.get("device_randomization"))
+    kwargs.pop("device_randomization", None)
+    n = episodes or cfg.heldout.episodes
+    env0 = make_bare_env(cfg.env.id, kwargs)
+    _, nominal = env_contract(env0)
+    env0.close()
+    sensors = kwargs.get("sensors", "device")
+    rows = []
+    for dev in heldout_devices(nominal, ranges, n_devices):
+        env = make_bare_env(cfg.env.id, {**kwargs, "preset": dev})
+        names = [b for b in BASELINES if supports(b, nominal, sensors)] if baselines else []
+        for b in names:
+            # a baseline knows the nominal device only, like the agents
+            policy = baseline_class(b)(nominal, env.unwrapped.obs_fields)
+            ep = evaluate_agent(policy, env, n, cfg.heldout.seed)
+            rows.append({"policy": b, "device": dev.name, **summarize(ep)})
+        for r in run_dirs:
+            ep = evaluate_agent(load_agent(r / "best_model.zip", env), env, n, cfg.heldout.seed)
+            rows.append({"policy": f"agent:{r.name}", "device": dev.name, **summarize(ep)})
+        env.close()
     return rows
 
 

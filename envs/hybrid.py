@@ -29,6 +29,8 @@ from .metrics import (
     termination_term,
 )
 from .presets import DevicePreset, load_preset
+from .randomization import apply_factors, draw_factors, parse_randomization
+from .streams import spawn_stream
 from .spaces import ALL_OBS_FIELDS, action_to_commands, observation_fields
 from .users import UserParams
 from .validation import ConfigError, build, reject_unknown_kwargs
@@ -43,7 +45,8 @@ _STIFFNESS_KINDS = ("wall", "spring")
 _CONTACT_PHASES = frozenset(("press", "hold", "release"))
 _SENSORS = ("device", "light")
 _KWARGS = ("preset", "virtual", "user", "sensors", "sensor_noise", "control_rate", "substeps",
-           "reward_weights", "stiffness_range", "record_trace", "render_mode")
+           "reward_weights", "stiffness_range", "record_trace", "render_mode",
+           "device_randomization")
 _OPTIONS = ("stiffness", "user")
 # Margins of the tau_d observation bound past the valid range: tau_d is computed from the
 # measured state, which may pass the true state's limits a little before the episode ends (the
@@ -197,6 +200,8 @@ class HybridEnv(gym.Env):
     | `stiffness_range` | preset             | `[lo, hi]` N·m/rad, wall and spring            |
     | `record_trace`    | `False`            | per-tick trace for `unwrapped.save_trace(png)` |
     | `render_mode`     | `None`             | `"rgb_array"`: handle, wall and torque bars    |
+    | `device_randomization` | `None`        | `true` or factor -> `[lo, hi]`: a perturbed    |
+    |                   |                    | device per episode (`hapticgym.envs.randomization`) |
 
     (*) Each env id is a subclass with its own `DEFAULT_PRESET`, `DEFAULT_VIRTUAL` and
     `DEFAULT_USER`; the `virtual` and `user` kwargs are merged over them key by key (so
@@ -232,7 +237,8 @@ class HybridEnv(gym.Env):
                  control_rate: float | None = None, substeps: int | None = None,
                  reward_weights: Mapping[str, float] | None = None,
                  stiffness_range: tuple[float, float] | None = None, record_trace: bool = False,
-                 render_mode: str | None = None, **unknown: Any):
+                 render_mode: str | None = None, device_randomization: Any = None,
+                 **unknown: Any):
         reject_unknown_kwargs(type(self).__name__, unknown, _KWARGS)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ConfigError(f"HybridEnv: render_mode: must be None or 'rgb_array', "
@@ -252,6 +258,12 @@ class HybridEnv(gym.Env):
             raise ConfigError(f"HybridEnv: user: expected a mapping, got {user!r}")
         vmap = {**self.DEFAULT_VIRTUAL, **(virtual or {})}
         vparams = build(VirtualParams, vmap, "HybridEnv: virtual")
+        self._vparams_in = vparams
+        self.device_randomization = parse_randomization(device_randomization,
+                                                        "HybridEnv: device_randomization")
+        # the episode's physical device: the preset, or its randomized copy (reset)
+        self.device_preset = self.preset
+        self.device_factors: dict[str, float] = {}
         self.user_params = self._build_user({**self.DEFAULT_USER, **(user or {})},
                                             "HybridEnv: user")
         self.interaction: Interaction = make_interaction(self.preset, vparams, self.user_params)
@@ -411,6 +423,12 @@ class HybridEnv(gym.Env):
             if options.get("user"):
                 user_params = self._build_user(options["user"], "reset options: user",
                                                base=self.user_params)
+        if self.device_randomization is not None:
+            # its own stream: draws nothing from the scenario stream (users, stiffness)
+            self.device_factors = draw_factors(spawn_stream(rng), self.device_randomization)
+            self.device_preset = apply_factors(self.preset, self.device_factors)
+            self.interaction = it = make_interaction(self.device_preset, self._vparams_in,
+                                                     self.user_params)
         if stiffness is None and self.stiffness_range is not None:
             lo, hi = self.stiffness_range
             stiffness = lo if lo == hi else math.exp(rng.uniform(math.log(lo), math.log(hi)))
@@ -434,6 +452,8 @@ class HybridEnv(gym.Env):
         info = {"stiffness": self._episode_stiffness, "phase": it.user.phase,
                 "max_duration": it.user.max_duration, "press_torque": it.user.press,
                 "tau_d": it.tau_d}
+        if self.device_randomization is not None:
+            info["device_factors"] = dict(self.device_factors)
         return self._observation(-1.0, 0.0), dict(info)
 
     def _observation(self, a_b: float, a_m: float) -> np.ndarray:
@@ -478,7 +498,7 @@ class HybridEnv(gym.Env):
             a_m = 1.0 if a_m > 1.0 else -1.0
             clipped = True
         preset = self.preset
-        brake_cmd, motor_cmd = action_to_commands(a_b, a_m, preset)
+        brake_cmd, motor_cmd = action_to_commands(a_b, a_m, self.device_preset)
         it = self.interaction
         dev, user = self._dev, self._user
         tau_d = it.tau_d  # the desired torque this action answers

@@ -1,0 +1,51 @@
+# ppo_wall_light.yaml trained on randomized devices (domain randomization, docs/training.md):
+# the same task, hyperparameters and held-out users, but every training episode runs on a
+# perturbed copy of rossa_loadcell drawn from its own seeded stream (hapticgym.envs.randomization):
+# brake torque, coil time constant and rotor inertia x0.8-1.2, torque-sensor noise x0.5-2,
+# hand impedance x0.8-1.25 (ASSUMPTION: the users' own hand-scale spread), log-uniform.
+# Why: the agent keeps the nominal device model in its transforms (observation scales,
+# brake-fraction map, as the exported controller does), so on a real or calibrated device with
+# other numbers its commands give other torques; training across the spread teaches a split
+# that does not rely on one device's exact brake strength and coil lag.
+# The evaluation env (best-model selection) and the held-out users run on the nominal device
+# (device_randomization: null) so the best model is chosen on a fixed, comparable device; score
+# the randomized held-out devices (every factor outside these ranges) with
+# hapticgym.agents.heldout.score_heldout_devices.
+algo: ppo
+description: sensor-light PPO on randomized devices, brake fraction + residual motor, stiff walls, held-out users
+env:
+  id: hapticgym/HybridWall-v0
+  kwargs:
+    preset: rossa_loadcell
+    sensors: light
+    stiffness_range: [15.0, 50.0]
+    user: {press_torque: [0.05, 0.08], release_time: [0.15, 0.4], hand_scale: [0.85, 1.15]}
+    device_randomization:
+      brake_torque: [0.8, 1.2]
+      coil_time_constant: [0.8, 1.2]
+      inertia: [0.8, 1.2]
+      sensor_noise: [0.5, 2.0]
+      hand_impedance: [0.8, 1.25]
+algo_kwargs:
+  learning_rate: 3.0e-4
+  n_steps: 2048
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.0
+policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -1.0}
+wrappers:
+  action: {mode: brake_fraction, motor: residual, residual_scale: 0.2}
+  action_repeat: 5
+  scale_obs: true
+  history: 4
+train: {total_timesteps: 600000, seed: 0, checkpoint_freq: 50000, progress_bar: true}
+eval: {freq: 50000, episodes: 10, seed: 100000, env_kwargs: {device_randomization: null}}
+heldout:
+  episodes: 30
+  seed: 900000
+  env_kwargs:
+    device_randomization: null
+    stiffness_range: [50.0, 80.0]
+    user: {press_torque: [0.08, 0.10], release_time: [0.08, 0.15], hand_scale: [1.15, 1.3]}
