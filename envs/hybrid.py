@@ -16,7 +16,6 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from .device.device import _GET_ANGLE, _GET_W
 from .interaction import Interaction, make_interaction
 from .metrics import (
     REWARD_TERMS,
@@ -289,6 +288,7 @@ class HybridEnv(gym.Env):
         self._command_scales = command_scales(self.preset)
         self._max_angle = self.preset.mechanics.max_angle
         self._max_speed = self.preset.mechanics.max_speed
+        self._min_angle, self._min_speed = -self._max_angle, -self._max_speed
         self.sensors_mode = sensors
         self.obs_fields: tuple[str, ...] = observation_fields(self.preset, sensors)
         self._has_bt = "brake_torque" in self.obs_fields
@@ -296,11 +296,12 @@ class HybridEnv(gym.Env):
         lo, hi = self._obs_bounds()
         self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        # the bound of each measured field (0 for a field this env does not observe; the last
-        # action is clipped already), in ALL_OBS_FIELDS order
+        # (lower, upper) bound of each measured field (0 for a field this env does not observe;
+        # the last action is clipped already), in ALL_OBS_FIELDS order
         self._measured_bounds = tuple(hi.tolist()[:-2])  # in observation order
         bound = dict(zip(self.obs_fields, self._measured_bounds))
-        self._field_bounds = tuple(bound.get(f, 0.0) for f in ALL_OBS_FIELDS[:7])
+        self._field_bounds = tuple(x for f in ALL_OBS_FIELDS[:7]
+                                   for x in (-bound.get(f, 0.0), bound.get(f, 0.0)))
         self.record_trace = record_trace
         self._trace = None
         self._episode_stiffness = self.interaction.virtual.stiffness
@@ -467,33 +468,34 @@ class HybridEnv(gym.Env):
         """The measured fields, clipped to the bounds (NaN -> lower bound), as float32
         (plain-float clipping, field by field: cheaper than numpy on 9 values)."""
         s, dev = self._dev.sensors, self._dev
-        b_th, b_om, b_td, b_bt, b_ut, b_ib, b_im = self._field_bounds
+        (l_th, b_th, l_om, b_om, l_td, b_td, l_bt, b_bt, l_ut, b_ut, l_ib, b_ib, l_im,
+         b_im) = self._field_bounds
         th, om, td = s.theta, s.velocity, self.interaction.tau_d
         ib, im = dev.brake.current, dev.motor.current
-        if not -b_th <= th <= b_th:
+        if not l_th <= th <= b_th:
             th = _clip(th, b_th)
-        if not -b_om <= om <= b_om:
+        if not l_om <= om <= b_om:
             om = _clip(om, b_om)
-        if not -b_td <= td <= b_td:
+        if not l_td <= td <= b_td:
             td = _clip(td, b_td)
-        if not -b_ib <= ib <= b_ib:
+        if not l_ib <= ib <= b_ib:
             ib = _clip(ib, b_ib)
-        if not -b_im <= im <= b_im:
+        if not l_im <= im <= b_im:
             im = _clip(im, b_im)
         if self._has_bt:
             bt = s.brake_torque
-            if not -b_bt <= bt <= b_bt:
+            if not l_bt <= bt <= b_bt:
                 bt = _clip(bt, b_bt)
             if self._has_ut:
                 ut = s.user_torque
-                if not -b_ut <= ut <= b_ut:
+                if not l_ut <= ut <= b_ut:
                     ut = _clip(ut, b_ut)
                 vals = [th, om, td, bt, ut, ib, im, a_b, a_m]
             else:
                 vals = [th, om, td, bt, ib, im, a_b, a_m]
         elif self._has_ut:
             ut = s.user_torque
-            if not -b_ut <= ut <= b_ut:
+            if not l_ut <= ut <= b_ut:
                 ut = _clip(ut, b_ut)
             vals = [th, om, td, ut, ib, im, a_b, a_m]
         else:
@@ -548,13 +550,12 @@ class HybridEnv(gym.Env):
         sums[1] += stic
         sums[2] += chat
         sums[3] += en
-        rb = dev._rb
-        th, om = _GET_ANGLE(rb), _GET_W(rb)
+        th, om = dev.tick_theta, dev.tick_omega
         reason = None
         max_angle, max_speed = self._max_angle, self._max_speed
-        if not (-max_angle <= th <= max_angle):
+        if not (self._min_angle <= th <= max_angle):
             reason = "angle out of range" if th == th else "non-finite state"
-        elif not (-max_speed <= om <= max_speed):
+        elif not (self._min_speed <= om <= max_speed):
             reason = "speed out of range" if om == om else "non-finite state"
         terminated = reason is not None
         truncated = user.done and not terminated

@@ -12,9 +12,9 @@ from pymunk._chipmunk_cffi import lib as _cp
 
 from ..presets import DevicePreset
 from ..users import HandParams
+from .amplifier import limit_current
 from .brake import Brake
 from .mechanics import Mechanics
-from .amplifier import limit_current
 from .motor import DCMotor
 from .sensors import Sensors
 
@@ -85,6 +85,9 @@ class HybridDevice:
         self.motor.reset()
         self.sensors.reset(theta, rng)
         self.t = 0.0
+        # the rotor's angle [rad] and velocity [rad/s] at the end of the last tick (its state,
+        # as tick left it in the rotor body)
+        self.tick_theta, self.tick_omega = self.theta, self.omega
         self.pending = (0.0, 0.0)  # commands waiting one sample (computational delay)
         # last-substep torques on the rotor [N·m]
         self.tau_brake = 0.0
@@ -160,7 +163,8 @@ class HybridDevice:
             (m_gain, i_max, ce, ratio, a_m, kp_kdt, den_m, a_r, kdt, kp, v_max, L_m,
              R_m) = m_inline
             i_ref = motor_cmd / m_gain
-            i_ref = i_max if i_ref > i_max else (-i_max if i_ref < -i_max else i_ref)
+            i_min, v_min = -i_max, -v_max
+            i_ref = i_max if i_ref > i_max else (i_min if i_ref < i_min else i_ref)
             im, integ, vm = motor.current, motor.integrator, motor.voltage
         if c_inline is not None:  # Brake.update_electrical, inlined
             lag_k, i_rated, t_rated, a1, a2, a3, sat, drag = c_inline
@@ -179,11 +183,11 @@ class HybridDevice:
                 i_new = (a_m * im + kp_kdt * i_ref + integ - emf) / den_m
                 integ_new = integ + kdt * (i_ref - i_new)
                 v = kp * (i_ref - i_new) + integ_new
-                if v > v_max or v < -v_max:  # voltage saturation, the integrator holds
-                    v = v_max if v > 0 else -v_max
+                if v > v_max or v < v_min:  # voltage saturation, the integrator holds
+                    v = v_max if v > 0 else v_min
                     i_new = (a_m * im + v - emf) / a_r
                     integ_new = integ
-                if not -i_max <= i_new <= i_max:
+                if not i_min <= i_new <= i_max:
                     i_new, v = limit_current(im, i_new, v, emf, h, L_m, R_m, i_max)
                 im, integ, vm = i_new, integ_new, v
                 tau_m = m_gain * i_new    # held over the substep
@@ -304,6 +308,7 @@ class HybridDevice:
         if f > self.brake_peak_friction:
             self.brake_peak_friction = f
         self.t += self.dt
+        self.tick_theta, self.tick_omega = th, w
         self.sensors.measure(th, self.tau_brake, self.tau_grip)
 
 
