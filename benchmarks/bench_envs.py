@@ -9,7 +9,7 @@ Robust to other load on the machine: the envs are measured in interleaved rounds
 env 1, env 2, ..., then again), each figure is the best round, and a round lasts ~``--seconds``
 (``--steps`` steps at most, at least 2000).
 
-Targets: default ``hapticgym/HybridWall-v0`` >= 0.6x Pendulum-v1 and >= 4x real time;
+Targets: default ``hapticgym/HybridWall-v0`` >= 0.8x Pendulum-v1 and >= 4x real time;
 ``hapticgym/CamForearm-v0`` and ``hapticgym/CamForearmHybrid-v0`` >= 0.5x Pendulum-v1.
 
     .venv/bin/python benchmarks/bench_envs.py [--rounds 5] [--steps 20000] [--env ID ...]
@@ -83,11 +83,11 @@ def main(argv=None) -> int:
         print(f"{env_id:<38}{sps:>10.0f}{1e6 / sps:>9.2f}{ratio:>12.2f}{r.rate:>11.0f}"
               f"{rtf:>13.1f}")
         if env_id == "hapticgym/HybridWall-v0":
-            ok = ratio >= 0.6 and rtf >= 4.0
+            ok = ratio >= 0.8 and rtf >= 4.0
         if env_id in CAM_ENVS:
             cam[env_id] = ratio >= 0.5
     if ok is not None:
-        print(f"target HybridWall-v0 >= 0.6x {REFERENCE} and >= 4x real time: "
+        print(f"target HybridWall-v0 >= 0.8x {REFERENCE} and >= 4x real time: "
               f"{'met' if ok else 'NOT met'}")
     for env_id, met in cam.items():
         print(f"target {env_id.split('/')[-1]} >= 0.5x {REFERENCE}: {'met' if met else 'NOT met'}")
