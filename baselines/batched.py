@@ -1,13 +1,15 @@
 """Baselines over a batch of envs (the batched engine, docs/batched.md): one policy object
 answers ``predict(obs [N, d], episode_start=[N])`` with actions [N, 2], each env with its own
-controller state. ``motor_only``, ``brake_only``, ``constant_ratio`` and ``dills_model_based``
-(without backlash) are written over arrays in the scalar baselines' float order (the same
-actions, bit for bit; tests/test_batched_baselines.py); every other baseline runs as N scalar
-policies (:class:`Looped`), which gives the same actions too, at the scalar policies' speed.
+controller state. ``motor_only``, ``brake_only``, ``constant_ratio``, ``loadcell_deltaF`` and
+``dills_model_based`` (without backlash) are written over arrays in the scalar baselines' float
+order (the same actions, bit for bit; tests/test_batched_baselines.py); every other baseline
+runs as N scalar policies (:class:`Looped`), which gives the same actions too, at the scalar
+policies' speed.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -216,6 +218,110 @@ class BatchedDillsModelBased(BatchedPartitioner):
         return brake, tau_d - o["brake_torque"]
 
 
+class BatchedDeltaFDetector:
+    """:class:`~.loadcell_deltaF.DeltaFDetector` over N envs: ring buffers of the last
+    ``Nd + 1`` forces and ``N0 + 1`` differences (one write position for all envs; an env that
+    starts fills its own rows, as the scalar detector fills its deques)."""
+
+    def __init__(self, n: int, dt: float, n0: int, nd: int):
+        self.dt = dt
+        self.f = np.zeros((n, nd + 1))
+        self.d = np.zeros((n, n0 + 1))
+        self.fi = self.di = 0  # the oldest entry's column
+        self.k = np.zeros(n)
+        self.started = np.zeros(n, dtype=bool)
+
+    def reset(self, mask: np.ndarray) -> None:
+        self.k[mask] = 0.0
+        self.started[mask] = False
+
+    def update(self, F: np.ndarray) -> np.ndarray:
+        new = ~self.started
+        if new.any():  # start from rest: the past equals the first sample
+            idx = np.flatnonzero(new)
+            self.f[idx] = F[idx, None]
+            self.d[idx] = 0.0
+            self.started[idx] = True
+        self.f[:, self.fi] = F
+        self.fi = (self.fi + 1) % self.f.shape[1]
+        D = F - self.f[:, self.fi]
+        self.d[:, self.di] = D
+        self.di = (self.di + 1) % self.d.shape[1]
+        self.k += self.dt * (D - self.d[:, self.di])
+        return -self.k * _sgn(F)
+
+
+def _sgn(x: np.ndarray) -> np.ndarray:
+    """:func:`~.base.sgn` over an array (0 at 0)."""
+    return np.where(x > 0.0, 1.0, np.where(x < 0.0, -1.0, 0.0))
+
+
+class BatchedLoadCellDeltaF(BatchedPartitioner):
+    """:class:`~.loadcell_deltaF.LoadCellDeltaF` over N envs (Load-cell paper eq. 3-8); its
+    constants from one scalar instance. ``exp(-beta t)`` is taken with ``math.exp`` per env in
+    the brake branch, so the actions equal the scalar baseline's bit for bit."""
+
+    name = "loadcell_deltaF"
+
+    def __init__(self, preset, obs_fields, n: int, **params):
+        self.ref = ref = baseline_class(self.name)(preset, obs_fields, **params)
+        self.alpha, self.beta, self.latch = ref.alpha, ref.beta, ref.latch
+        self.tau_bm, self.dt, self.reengage_speed = ref.tau_bm, ref.dt, ref.reengage_speed
+        det = ref.detector
+        self.detector = BatchedDeltaFDetector(n, det.dt, det.n0, det.nd)
+        self.t_on = np.zeros(n)
+        self.on = np.zeros(n, dtype=bool)        # in the brake branch (scalar: t_on not None)
+        self.offset = np.zeros(n)
+        self.off_sum = np.zeros(n)
+        self.off_n = np.zeros(n)
+        self.calibrating = np.zeros(n, dtype=bool)
+        self.released = np.zeros(n, dtype=bool)
+        self.last_brake = np.zeros(n)
+        super().__init__(preset, obs_fields, n)
+
+    def _reset(self, mask):
+        self.detector.reset(mask)
+        self.on[mask] = False
+        fixed = self.ref.offset_fixed
+        self.offset[mask] = fixed if fixed is not None else 0.0
+        self.off_sum[mask] = 0.0
+        self.off_n[mask] = 0.0
+        self.calibrating[mask] = fixed is None
+        self.released[mask] = False
+        self.last_brake[mask] = 0.0
+
+    def partition(self, o):
+        tau_d, w, raw = o["tau_d"], o["omega"], o["brake_torque"]
+        cal = self.calibrating
+        if cal.any():  # offset: mean reading with the brake off, before any contact
+            add = cal & (tau_d == 0.0) & (self.last_brake == 0.0)
+            self.off_sum = np.where(add, self.off_sum + raw, self.off_sum)
+            self.off_n = np.where(add, self.off_n + 1.0, self.off_n)
+            with np.errstate(invalid="ignore", divide="ignore"):
+                self.offset = np.where(add, self.off_sum / self.off_n, self.offset)
+            self.calibrating = add
+        dF = self.detector.update(raw - self.offset)
+        mag = np.abs(tau_d)
+        s = _sgn(tau_d)
+        clear = (mag == 0.0) | (-s * w > self.reengage_speed)
+        if not self.latch:
+            clear = np.ones(self.n, dtype=bool)
+        self.released = np.where(dF >= self.alpha, True, np.where(clear, False, self.released))
+        branch = (-tau_d * w >= 0.0) & ~self.released & (mag > 0.0)
+        self.t_on = np.where(branch, np.where(self.on, self.t_on + self.dt, 0.0), 0.0)
+        self.on = branch
+        tau_bs = np.maximum(0.0, mag - self.tau_bm)                         # eq. 3
+        h = np.zeros(self.n)
+        if math.isfinite(self.beta):                                        # eq. 5
+            idx = np.flatnonzero(branch)
+            h[idx] = [math.exp(-self.beta * t) for t in self.t_on[idx].tolist()]
+        brake_b = mag - tau_bs                                              # eq. 4
+        brake = np.where(branch, brake_b, 0.0)
+        motor = np.where(branch, (tau_bs + brake_b * h) * s, tau_d)
+        self.last_brake = brake
+        return brake, motor
+
+
 class Looped(BatchedPartitioner):
     """N scalar baselines, one per env (any baseline; the scalar policies' speed)."""
 
@@ -245,7 +351,7 @@ class Looped(BatchedPartitioner):
 
 
 _VECTORISED = {c.name: c for c in (BatchedMotorOnly, BatchedBrakeOnly, BatchedConstantRatio,
-                                   BatchedDillsModelBased)}
+                                   BatchedDillsModelBased, BatchedLoadCellDeltaF)}
 
 
 def make_batched_baseline(name: str, env, n: int, **params) -> BatchedPartitioner:

@@ -20,6 +20,9 @@ from hapticgym.envs.zwidth import grid_jobs, run_job, run_jobs_batched
     ("dills_model_based", "hapticgym/HybridWall-v0", "dills_particle", {"stiffness": 30.0}),
     ("dills_model_based", "hapticgym/HybridWall-v0", "rossa_loadcell", {}),
     ("loadcell_deltaF", "hapticgym/HybridWall-v0", "rossa_loadcell", {}),
+    ("loadcell_deltaF", "hapticgym/HybridSpring-v0", "rossa_loadcell", {"latch": False}),
+    ("loadcell_deltaF", "hapticgym/HybridWall-v0", "rossa_loadcell", {"offset": 0.004,
+                                                                      "beta": float("inf")}),
     ("energy_stiffness_bounding", "hapticgym/HybridWall-v0", "rossa_loadcell", {}),
 ])
 def test_batched_baseline_equals_scalar_baselines(name, env_id, preset, params):
@@ -29,7 +32,7 @@ def test_batched_baseline_equals_scalar_baselines(name, env_id, preset, params):
     singles = [gym.make(env_id, preset=preset) for _ in range(n)]
     policy = make_batched_baseline(name, venv, n, **params)
     # no array version: the looped scalar policies
-    assert isinstance(policy, Looped) == (name in ("loadcell_deltaF", "energy_stiffness_bounding"))
+    assert isinstance(policy, Looped) == (name == "energy_stiffness_bounding")
     scalars = [make_baseline(name, e, **params) for e in singles]
     obs, _ = venv.reset(seed=3)
     sobs = [e.reset(seed=3 + i)[0] for i, e in enumerate(singles)]
