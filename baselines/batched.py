@@ -1,7 +1,7 @@
 """Baselines over a batch of envs (the batched engine, docs/batched.md): one policy object
 answers ``predict(obs [N, d], episode_start=[N])`` with actions [N, 2], each env with its own
-controller state. ``motor_only``, ``brake_only``, ``constant_ratio``, ``loadcell_deltaF`` and
-``dills_model_based`` (without backlash) are written over arrays in the scalar baselines' float
+controller state. ``motor_only``, ``brake_only``, ``constant_ratio``, the three power-flow
+partitioners, ``loadcell_deltaF`` and ``dills_model_based`` (without backlash) are written over arrays in the scalar baselines' float
 order (the same actions, bit for bit; tests/test_batched_baselines.py); every other baseline
 runs as N scalar policies (:class:`Looped`), which gives the same actions too, at the scalar
 policies' speed.
@@ -94,6 +94,56 @@ class BatchedConstantRatio(BatchedPartitioner):
         p = -tau_d * o["omega"] > 0.0
         return (np.where(p, self.c * np.abs(tau_d), 0.0),
                 np.where(p, (1.0 - self.c) * tau_d, tau_d))
+
+
+class BatchedPowerFlow(BatchedPartitioner):
+    """:class:`~.rossa2014_powerflow.PowerFlow` (Rossa, Lozada & Micaelli eq. 3) over N envs."""
+
+    name = "power_flow"
+
+    def __init__(self, preset, obs_fields, n: int, **params):
+        self.zero_velocity = baseline_class(self.name)(preset, obs_fields,
+                                                       **params).zero_velocity
+        super().__init__(preset, obs_fields, n)
+
+    def partition(self, o):
+        tau_d, w = o["tau_d"], o["omega"]
+        p = -tau_d * w >= 0.0
+        moving = np.abs(w) > self.zero_velocity
+        return np.where(p & moving, np.abs(tau_d), 0.0), np.where(p, 0.0, tau_d)
+
+
+class BatchedPowerFlowMeasurement(BatchedPartitioner):
+    """:class:`~.rossa2014_powerflow.PowerFlowMeasurement` (eq. 5) over N envs."""
+
+    name = "power_flow_measurement"
+
+    def __init__(self, preset, obs_fields, n: int, **params):
+        ref = baseline_class(self.name)(preset, obs_fields, **params)
+        self.motor_limit, self.motor_max = ref.motor_limit, ref.motor_max
+        super().__init__(preset, obs_fields, n)
+
+    def partition(self, o):
+        tau_d = o["tau_d"]
+        mag = np.abs(tau_d)
+        ref = np.minimum(mag, self.motor_max) if self.motor_limit else mag
+        brake = (-tau_d * o["omega"] >= 0.0) & (-_sgn(tau_d) * o["user_torque"] >= ref)
+        return np.where(brake, mag, 0.0), np.where(brake, 0.0, tau_d)
+
+
+class BatchedPowerFlowDetection(BatchedPartitioner):
+    """:class:`~.rossa2014_powerflow.PowerFlowDetection` (eq. 6) over N envs."""
+
+    name = "power_flow_detection"
+
+    def __init__(self, preset, obs_fields, n: int, **params):
+        self.threshold = baseline_class(self.name)(preset, obs_fields, **params).threshold
+        super().__init__(preset, obs_fields, n)
+
+    def partition(self, o):
+        tau_d = o["tau_d"]
+        brake = (-tau_d * o["omega"] >= 0.0) & (np.abs(o["user_torque"]) > self.threshold)
+        return np.where(brake, np.abs(tau_d), 0.0), np.where(brake, 0.0, tau_d)
 
 
 class BatchedStiffnessLS:
@@ -351,7 +401,9 @@ class Looped(BatchedPartitioner):
 
 
 _VECTORISED = {c.name: c for c in (BatchedMotorOnly, BatchedBrakeOnly, BatchedConstantRatio,
-                                   BatchedDillsModelBased, BatchedLoadCellDeltaF)}
+                                   BatchedDillsModelBased, BatchedLoadCellDeltaF,
+                                   BatchedPowerFlow, BatchedPowerFlowMeasurement,
+                                   BatchedPowerFlowDetection)}
 
 
 def make_batched_baseline(name: str, env, n: int, **params) -> BatchedPartitioner:

@@ -24,6 +24,11 @@ from hapticgym.envs.zwidth import grid_jobs, run_job, run_jobs_batched
     ("loadcell_deltaF", "hapticgym/HybridWall-v0", "rossa_loadcell", {"offset": 0.004,
                                                                       "beta": float("inf")}),
     ("energy_stiffness_bounding", "hapticgym/HybridWall-v0", "rossa_loadcell", {}),
+    ("power_flow", "hapticgym/HybridWall-v0", "rossa_mr", {}),
+    ("power_flow", "hapticgym/HybridSpring-v0", "rossa_loadcell", {"zero_velocity": 0.05}),
+    ("power_flow_measurement", "hapticgym/HybridWall-v0", "rossa_mr", {}),
+    ("power_flow_measurement", "hapticgym/HybridWall-v0", "rossa_mr", {"motor_limit": False}),
+    ("power_flow_detection", "hapticgym/HybridWall-v0", "rossa_mr", {}),
 ])
 def test_batched_baseline_equals_scalar_baselines(name, env_id, preset, params):
     n = 3
