@@ -1,7 +1,8 @@
 """Baselines over a batch of envs (the batched engine, docs/batched.md): one policy object
 answers ``predict(obs [N, d], episode_start=[N])`` with actions [N, 2], each env with its own
 controller state. ``motor_only``, ``brake_only``, ``constant_ratio``, the three power-flow
-partitioners, ``loadcell_deltaF`` and ``dills_model_based`` (without backlash) are written over arrays in the scalar baselines' float
+partitioners, ``energy_stiffness_bounding``, ``loadcell_deltaF`` and ``dills_model_based``
+(without backlash) are written over arrays in the scalar baselines' float
 order (the same actions, bit for bit; tests/test_batched_baselines.py); every other baseline
 runs as N scalar policies (:class:`Looped`), which gives the same actions too, at the scalar
 policies' speed.
@@ -144,6 +145,53 @@ class BatchedPowerFlowDetection(BatchedPartitioner):
         tau_d = o["tau_d"]
         brake = (-tau_d * o["omega"] >= 0.0) & (np.abs(o["user_torque"]) > self.threshold)
         return np.where(brake, np.abs(tau_d), 0.0), np.where(brake, 0.0, tau_d)
+
+
+class BatchedEnergyStiffnessBounding(BatchedPartitioner):
+    """:class:`~.rossa2013_bounding.EnergyStiffnessBounding` over N envs (the same float
+    order, elementwise)."""
+
+    name = "energy_stiffness_bounding"
+
+    def __init__(self, preset, obs_fields, n: int, **params):
+        ref = baseline_class(self.name)(preset, obs_fields, **params)
+        self.brake_damping, self.k_bound = ref.brake_damping, ref.k_bound
+        self.rated, self.dt = ref.rated, ref.dt
+        self.energy, self.k_hat = np.zeros(n), np.zeros(n)
+        self.prev_theta, self.prev_tau = np.zeros(n), np.zeros(n)
+        self.has_prev = np.zeros(n, dtype=bool)
+        self.resistive = np.zeros(n, dtype=bool)
+        self.tau_r = np.zeros(n)
+        super().__init__(preset, obs_fields, n)
+
+    def _reset(self, mask):
+        for a in (self.energy, self.k_hat, self.tau_r):
+            a[mask] = 0.0
+        self.has_prev[mask] = False
+        self.resistive[mask] = False
+
+    def partition(self, o):
+        tau_d, w, th = o["tau_d"], o["omega"], o["theta"]
+        self.energy = np.maximum(0.0, self.energy - self.tau_r * w * self.dt)
+        dth, dtau = th - self.prev_theta, tau_d - self.prev_tau
+        upd = self.has_prev & (dth != 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self.k_hat = np.where(upd, np.abs(dtau / dth), self.k_hat)
+        self.k_hat = np.where(tau_d == 0.0, 0.0, self.k_hat)
+        self.prev_theta, self.prev_tau = th.copy(), tau_d.copy()
+        self.has_prev[:] = True
+        self.resistive = np.where(w != 0.0, -tau_d * w > 0.0, self.resistive)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            share = np.where(self.k_hat <= self.k_bound, 1.0, self.k_bound / self.k_hat)
+            out = tau_d * w * self.dt
+            free = np.where(out > self.energy, tau_d * (self.energy / out), tau_d)
+        zero = tau_d == 0.0
+        res = ~zero & self.resistive
+        motor = np.where(zero, 0.0, np.where(res, share * tau_d, free))
+        brake = np.where(res, (1.0 - share) * np.abs(tau_d) + self.brake_damping * np.abs(w),
+                         0.0)
+        self.tau_r = -_sgn(w) * np.minimum(brake, self.rated) + motor
+        return brake, motor
 
 
 class BatchedStiffnessLS:
@@ -403,7 +451,7 @@ class Looped(BatchedPartitioner):
 _VECTORISED = {c.name: c for c in (BatchedMotorOnly, BatchedBrakeOnly, BatchedConstantRatio,
                                    BatchedDillsModelBased, BatchedLoadCellDeltaF,
                                    BatchedPowerFlow, BatchedPowerFlowMeasurement,
-                                   BatchedPowerFlowDetection)}
+                                   BatchedPowerFlowDetection, BatchedEnergyStiffnessBounding)}
 
 
 def make_batched_baseline(name: str, env, n: int, **params) -> BatchedPartitioner:

@@ -24,6 +24,8 @@ from hapticgym.envs.zwidth import grid_jobs, run_job, run_jobs_batched
     ("loadcell_deltaF", "hapticgym/HybridWall-v0", "rossa_loadcell", {"offset": 0.004,
                                                                       "beta": float("inf")}),
     ("energy_stiffness_bounding", "hapticgym/HybridWall-v0", "rossa_loadcell", {}),
+    ("energy_stiffness_bounding", "hapticgym/HybridSpring-v0", "dills_particle",
+     {"brake_damping": 0.0}),
     ("power_flow", "hapticgym/HybridWall-v0", "rossa_mr", {}),
     ("power_flow", "hapticgym/HybridSpring-v0", "rossa_loadcell", {"zero_velocity": 0.05}),
     ("power_flow_measurement", "hapticgym/HybridWall-v0", "rossa_mr", {}),
@@ -37,7 +39,7 @@ def test_batched_baseline_equals_scalar_baselines(name, env_id, preset, params):
     singles = [gym.make(env_id, preset=preset) for _ in range(n)]
     policy = make_batched_baseline(name, venv, n, **params)
     # no array version: the looped scalar policies
-    assert isinstance(policy, Looped) == (name == "energy_stiffness_bounding")
+    assert not isinstance(policy, Looped)  # every one of these has its array version
     scalars = [make_baseline(name, e, **params) for e in singles]
     obs, _ = venv.reset(seed=3)
     sobs = [e.reset(seed=3 + i)[0] for i, e in enumerate(singles)]
