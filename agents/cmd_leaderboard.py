@@ -11,6 +11,7 @@ import io
 import json
 import math
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import nullcontext
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -55,8 +56,8 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         "zoo (every zoo model) to rank too")
     p.add_argument("--baselines", default=None, help="comma list (default: all)")
     p.add_argument("--presets", default=None, help="comma list (default: the set's presets)")
-    p.add_argument("--workers", type=int, default=1, help="processes (default 1; --engine "
-                   "single, and the agents)")
+    p.add_argument("--workers", type=int, default=1, help="processes (default 1): one job "
+                   "(single) or one preset and scenario (batched) at a time each")
     p.add_argument("--engine", choices=("batched", "single"), default="single",
                    help="batched: the baselines' episodes of a preset and scenario in one "
                         "vector env (docs/batched.md; pays off with many users, not with the "
@@ -462,10 +463,17 @@ def run(args) -> int:
                 if not j.partitioner.startswith("agent:"):
                     groups.setdefault((j.preset, j.scenario.name), []).append(i)
             by_index: dict[int, dict] = {}
-            for idx in groups.values():
-                for i, r in zip(idx, run_board_jobs_batched([jobs[i] for i in idx])):
-                    by_index[i] = r
-                bar.update(len(idx))
+            # the costliest groups first (control rate x episodes), so workers finish together
+            order = sorted(groups.values(), key=lambda idx: -load_preset(
+                jobs[idx[0]].preset).control_rate * len(idx))
+            batches = [[jobs[i] for i in idx] for idx in order]
+            with (ProcessPoolExecutor(max_workers=args.workers) if args.workers > 1
+                  else nullcontext()) as ex:
+                for idx, rs in zip(order, (ex.map if ex else map)(run_board_jobs_batched,
+                                                                   batches)):
+                    for i, r in zip(idx, rs):
+                        by_index[i] = r
+                    bar.update(len(idx))
             for i, j in enumerate(jobs):
                 if i not in by_index:
                     by_index[i] = run_board_job(j)

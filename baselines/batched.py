@@ -64,8 +64,9 @@ class BatchedPartitioner:
         brake, motor = self.partition(o)
         brake = np.where(0.0 > brake, 0.0, brake)
         a = np.empty((self.n, 2), dtype=np.float32)
-        a[:, 0] = np.clip(2.0 * brake / self._rated - 1.0, -1.0, 1.0)
-        a[:, 1] = np.clip(motor / self._motor_scale, -1.0, 1.0)
+        # clipped to [-1, 1] (np.minimum/np.maximum: np.clip's result, without its overhead)
+        a[:, 0] = np.minimum(np.maximum(2.0 * brake / self._rated - 1.0, -1.0), 1.0)
+        a[:, 1] = np.minimum(np.maximum(motor / self._motor_scale, -1.0), 1.0)
         return a, state
 
 
