@@ -1,11 +1,13 @@
 """Calibration workflow: data validation, the CLI, and the proof on simulated data with
 hidden effects.
 
-The proof (marked slow) runs short recordings (8 s, one seed) by default: one case per library
-effect on the brake rig, nothing hidden, one two-effect case and one device-rig case. With
-``HAPTICGYM_FULL=1`` the same tests run 20 s recordings over 10 seeds, every effect on both rigs,
-three pairs and all four 20 s device-rig hard cases (one by default), and check the >= 90 % rates of the issue (the published matrix comes from
-``python -m hapticgym.calibration.confusion``).
+The proof (marked slow) runs short recordings (8 s, one seed) by default on a representative
+subset: a current hysteresis and a dead band on the brake rig, nothing hidden, one two-effect
+case (a coil lag and a sensor offset) and a friction on the device rig; the independent
+generator's test adds a transport delay (viscous damping and Dahl hysteresis: full run only). With ``HAPTICGYM_FULL=1`` the
+same tests run 20 s recordings over 10 seeds, every effect on both rigs, three pairs and the
+four 20 s device-rig hard cases, and check the >= 90 % rates of the issue (the published matrix
+comes from ``python -m hapticgym.calibration.confusion``).
 """
 
 from __future__ import annotations
@@ -288,8 +290,14 @@ def _proof(rig: str, hidden: tuple, seeds=SEEDS, duration: float = DURATION) -> 
     assert np.mean(good) >= 0.9, rows
 
 
+# default: a current hysteresis and a dead band (electrical_lag and sensor_offset are the pair
+# below, coulomb_drag the device-rig case, transport_delay the independent generator's case);
+# every effect under HAPTICGYM_FULL
+BRAKE_EFFECTS = LIBRARY if FULL else ("magnetic_hysteresis", "backlash")
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("effect", LIBRARY)
+@pytest.mark.parametrize("effect", BRAKE_EFFECTS)
 def test_brake_rig_names_the_hidden_effect(effect):
     _proof("brake", (effect,))
 
@@ -308,19 +316,21 @@ def test_brake_rig_two_hidden_effects_found_in_turn(pair):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("effect", DEVICE_LIB if FULL else ["coulomb_drag", "backlash"])
+@pytest.mark.parametrize("effect", DEVICE_LIB if FULL else ["coulomb_drag"])
 def test_device_rig_names_the_hidden_effect(effect):
     _proof("device", (effect,))
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("hidden, seed", [(("backlash",), 1)] + (
-    [(("magnetic_hysteresis", "transport_delay"), 3),
-     (("magnetic_hysteresis", "transport_delay"), 2),
-     (("viscous_damping", "backlash"), 3)] if FULL else []))
+@pytest.mark.skipif(not FULL, reason="20 s device-rig recordings, 2-3 min each: HAPTICGYM_FULL")
+@pytest.mark.parametrize("hidden, seed", [
+    (("backlash",), 1),
+    (("magnetic_hysteresis", "transport_delay"), 3),
+    (("magnetic_hysteresis", "transport_delay"), 2),
+    (("viscous_damping", "backlash"), 3)])
 def test_device_rig_hard_cases(hidden, seed):
-    """Four 20 s device-rig cases of the published matrix (2-3 min each; by default the first
-    only, all four under HAPTICGYM_FULL). Backlash seed 1 (dills, 3.2 mrad)
+    """Four 20 s device-rig cases of the published matrix (2-3 min each: under
+    HAPTICGYM_FULL only). Backlash seed 1 (dills, 3.2 mrad)
     was named Dahl while every reversal of the excitation crossed the dead band fast, inside
     the inverse dynamics' 20 ms smoothing; the slow triangles at low current make the
     torque-free traversal visible. Hysteresis + delay seed 3 was named nothing: the Wald t of
