@@ -92,8 +92,21 @@ def compare(env_id: str, n: int = 3, seed: int = 7, episodes: int = 1, max_steps
 
 
 # ------------------------------------------------------------------ every preset x every env
-@pytest.mark.parametrize("preset", PRESET_NAMES)
-@pytest.mark.parametrize("env_id", IDS)
+# By default each env id once and each preset at least once (the env's own dynamics and the
+# preset's parts are what differ; the 5 kHz dills_particle runs are the slow ones); under
+# HAPTICGYM_FULL the whole matrix, four envs over two episodes each.
+SUBSET = [("hapticgym/HybridWall-v0", "rossa_loadcell"), ("hapticgym/HybridSpring-v0", "rossa_mr"),
+          ("hapticgym/HybridButton-v0", "dills_particle"),
+          ("hapticgym/HybridUnknownStiffness-v0", "ge_cam"),
+          ("hapticgym/HybridFreeSpace-v0", "rossa_mr")]
+MATRIX = [(e, p) for e in IDS for p in PRESET_NAMES] if FULL else SUBSET
+
+
+def test_the_default_subset_covers_every_env_id_and_preset():
+    assert {e for e, _ in SUBSET} == set(IDS) and {p for _, p in SUBSET} == set(PRESET_NAMES)
+
+
+@pytest.mark.parametrize("env_id, preset", MATRIX)
 def test_batched_equals_single_envs(env_id, preset):
     worst, steps, _ = compare(env_id, n=4 if FULL else 2, episodes=2 if FULL else 1,
                               preset=preset)
