@@ -7,6 +7,7 @@ import csv
 import json
 
 import pytest
+from fullrun import FULL
 from hapticgym.agents.cli import main
 from hapticgym.agents.sweep import parse_seeds, parse_sets
 from hapticgym.envs.errors import UsageError
@@ -40,17 +41,22 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
     assert not any(tmp_path.iterdir())  # nothing written, Ray never started
 
 
+# the first sweep's budget, then twice it on resume: one PPO rollout of the FAST config (512
+# steps) by default, two under HAPTICGYM_FULL
+BUDGET = 1024 if FULL else 512
+
+
 @pytest.mark.slow
 def test_two_job_sweep_on_local_ray_then_resume(tmp_path, capsys):
     ray = pytest.importorskip("ray")
     out = tmp_path / "sweep"
     args = ["sweep", "--config", FAST, "--seeds", "0-1", "--out", str(out), "--num-cpus", "2",
             "--episodes", "1", "--no-zwidth", *TINY]
-    assert main(args + ["--set", "train.total_timesteps=1024"]) == 0
+    assert main(args + ["--set", f"train.total_timesteps={BUDGET}"]) == 0
     assert not ray.is_initialized()  # the local instance was stopped
     for s in (0, 1):
         state = json.loads((out / f"ppo_wall_fast_s{s}" / "state.json").read_text())
-        assert state["finished"] and state["num_timesteps"] >= 1024
+        assert state["finished"] and state["num_timesteps"] >= BUDGET
     md = (out / "sweep.md").read_text()
     assert "mean ± std over 2 seeds" in md and "| seed 0 |" in md and "| seed 1 |" in md
     assert "| constant_ratio |" in md and "| loadcell_deltaF |" in md  # the baselines beside
@@ -60,9 +66,9 @@ def test_two_job_sweep_on_local_ray_then_resume(tmp_path, capsys):
     assert (out / "curves.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # the same sweep with a larger budget continues both runs from where they stopped
     capsys.readouterr()
-    assert main(args + ["--set", "train.total_timesteps=2048"]) == 0
+    assert main(args + ["--set", f"train.total_timesteps={2 * BUDGET}"]) == 0
     log = capsys.readouterr().out
     assert log.count("(resumed)") == 2
     for s in (0, 1):
         state = json.loads((out / f"ppo_wall_fast_s{s}" / "state.json").read_text())
-        assert state["finished"] and state["num_timesteps"] >= 2048
+        assert state["finished"] and state["num_timesteps"] >= 2 * BUDGET

@@ -11,6 +11,7 @@ import sys
 import time
 
 import pytest
+from fullrun import FULL
 from hapticgym.agents.cli import main
 
 pytestmark = pytest.mark.slow  # trains
@@ -33,7 +34,8 @@ def _cli(*args) -> list[str]:
 
 
 def test_killed_run_resumes_to_the_right_step_count(tmp_path):
-    n_steps, total = 256, 6000
+    # killed at >= 1024 steps either way; the resumed part is 2048 steps by default
+    n_steps, total = 256, 6000 if FULL else 3072
     cfg = tmp_path / "ppo.yaml"
     cfg.write_text(CONFIG.format(algo="ppo", hp=f"{{n_steps: {n_steps}, batch_size: 64}}",
                                  total=total, ckpt=512))
