@@ -29,17 +29,22 @@ demo: $(STAMP)
 	$(VENV)/bin/hapticgym leaderboard --quick
 
 # Every test, in parallel over the machine's cores (pytest-xdist); the slow ones in their short
-# versions.
+# versions. loadgroup: a module marked xdist_group runs on one worker (its module fixture, e.g.
+# a training run, is built once); the others are handed out one by one, the slow ones first.
 test: $(STAMP)
-	$(PY) -m pytest -q -n auto --dist worksteal
+	$(PY) -m pytest -q -n auto --dist loadgroup
 
 # The inner loop: everything but the checks marked slow (training, sweeps).
 test-quick: $(STAMP)
-	$(PY) -m pytest -q -n auto --dist worksteal -m "not slow"
+	$(PY) -m pytest -q -n auto --dist loadgroup -m "not slow"
 
-# The long versions of the marked checks (training, full sweeps).
+# The long versions (HAPTICGYM_FULL=1; tests/fullrun.py): the calibration proof on every effect
+# of both rigs over 10 seeds of 20 s, three pairs and the four device-rig hard cases; every
+# calibration case of the independent generator; the batched-engine equivalence on every preset
+# x env id (4 envs, 2 episodes); longer SB3, rl_zoo3, resume and Ray sweep runs; finer Z-width
+# grids and more users in the paper claims; 200 hypothesis examples. Far longer than make test.
 test-full: $(STAMP)
-	HAPTICGYM_FULL=1 $(PY) -m pytest -q -n auto --dist worksteal
+	HAPTICGYM_FULL=1 $(PY) -m pytest -q -n auto --dist loadgroup
 
 bench: $(STAMP)
 	$(PY) benchmarks/bench_envs.py

@@ -17,7 +17,9 @@ import yaml
 from hapticgym.agents.cli import main
 
 pytest.importorskip("onnxruntime")
-pytestmark = pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler (cc)")
+# one xdist worker runs the module, so its module fixtures (the export) are built once
+pytestmark = [pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C compiler (cc)"),
+              pytest.mark.xdist_group("export")]
 
 ZOO = "ppo_wall_full_short"  # history 4, action repeat 5, brake fraction + residual motor
 TOL = 1e-5

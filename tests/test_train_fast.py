@@ -21,7 +21,8 @@ from hapticgym.baselines import make_baseline
 
 FAST = Path(__file__).parents[1] / "configs" / "agents" / "ppo_wall_fast.yaml"
 EPISODES = 5
-pytestmark = pytest.mark.slow  # trains
+# trains; one xdist worker runs the module, so the run of the module fixture is trained once
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("train_fast")]
 SEED = 777_000  # evaluation seeds: neither training (0...) nor model selection (100000...)
 
 
