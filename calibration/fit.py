@@ -36,6 +36,23 @@ EFFECT_PARAMS: dict[str, tuple[str, ...]] = {
     "cogging": (),
 }
 QS_KEYS = ("brake.rated_torque", "brake.qs_a1", "brake.qs_a2")
+
+
+def null_value(key: str, sp: ParamSpec) -> float:
+    """The value at which a newly switched-on parameter reproduces the model without it: zero
+    for a size that enters additively (drag, damping, offset, backlash, delay, hysteresis
+    width), the limit bound for a size fitted in log space (a Dahl length of a tenth of a count,
+    the fastest coil lag, the widest sensor bandwidth: within the resolution of the data, not
+    exactly), and for a shape parameter its reference shape."""
+    if key in ("brake.dahl_stiffness", "sensors.torque_sensor_bandwidth"):
+        return sp.hi
+    if key == "brake.coil_time_constant":
+        return sp.lo
+    if key == "brake.dahl_alpha":
+        return 1.0
+    if key == "brake.magnetic_hysteresis_current_width":
+        return sp.grid[len(sp.grid) // 2]
+    return 0.0
 SMOOTH_FAIL = 1e3  # residual value returned when a parameter set makes the simulation blow up
 
 
@@ -179,6 +196,7 @@ class Fit:
     n_train: int
     t_stats: dict[str, float] = field(default_factory=dict)
     nfev: int = 0
+    null: bool = False  # the reference model kept: no start of the new effect fitted better
 
     @property
     def k(self) -> int:
@@ -248,11 +266,13 @@ class Fitter:
             out[k] = self._to_v(sp, x)
         return out, res
 
-    def _search_1d(self, effects, values: dict, key: str) -> dict:
+    def _search_1d(self, effects, values: dict, key: str, null: float | None = None) -> dict:
         """Grid then local refinement of one (possibly non-smooth) parameter, others fixed."""
         sp = self.spec(key)
         grid = list(sp.grid) if not sp.ticks else [g * sp.ticks for g in sp.grid]
         grid = [g for g in grid if sp.lo <= g <= sp.hi] or [sp.lo]
+        if null is not None and null not in grid:  # the model without the effect is a start
+            grid = sorted(grid + [null])
         best_v, best = None, math.inf
         for g in grid:
             e = self.sse(effects, {**values, key: g})
@@ -297,14 +317,19 @@ class Fitter:
         return {**values, key: best_v}
 
     def fit(self, effects, values: dict, free: list[str], new: list[str] = (),
-            alt_start: dict | None = None) -> Fit:
+            alt_start: dict | None = None, ref: Fit | None = None) -> Fit:
         """Fit ``free`` parameters; the ``new`` ones (just switched on) get a grid start.
 
         ``alt_start`` (values overriding ``values``) is a second start: the base model's effect
         parameters may have absorbed the missing effect (a sensor lowpass smoothing late
         switches at reversals, say) and hide it from a fit started there. Both starts are
         fitted to the end and the lower training SSE is kept (a grid search from the
-        alternative start alone does not tell: its other parameters are not refitted yet)."""
+        alternative start alone does not tell: its other parameters are not refitted yet).
+
+        A nested fit never loses: the searches of the ``new`` parameters include their
+        :func:`null_value` (the model they extend), and with ``ref`` (the fitted model without
+        them) a fit that ends with a higher training SSE than ``ref`` returns ``ref``'s point
+        instead, the new parameters at their null values (``Fit.null``)."""
         starts = [dict(values)]
         if alt_start:
             alt = {**values, **alt_start}
@@ -317,13 +342,18 @@ class Fitter:
             f = self._fit_from(effects, start, free, new)
             if best is None or f.sse_train < best.sse_train:
                 best = f
+        if ref is not None and best.sse_train > ref.sse_train:
+            vals = {**ref.values, **{k: null_value(k, self.spec(k)) for k in new}}
+            vals = {**values, **vals}
+            best = Fit(tuple(sorted(effects)), vals, tuple(free), ref.residual, ref.sse_train,
+                       ref.n_train, {k: 0.0 for k in free if k in new}, null=True)
         best.nfev = self.nsim - nf0
         return best
 
     def _fit_from(self, effects, values: dict, free: list[str], new) -> Fit:
         values = dict(values)
         for k in new:
-            values = self._search_1d(effects, values, k)
+            values = self._search_1d(effects, values, k, null_value(k, self.spec(k)))
         smooth = [k for k in free if self.spec(k).smooth]
         rough = [k for k in free if not self.spec(k).smooth]
         res = None

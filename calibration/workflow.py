@@ -144,8 +144,8 @@ def initial_quasistatic(model, base: set, T: float) -> dict[str, float]:
 
 
 def _job(args):
-    fitter, effects, values, free, new, alt = args
-    return fitter.fit(effects, values, free, new, alt)
+    fitter, effects, values, free, new, alt, ref = args
+    return fitter.fit(effects, values, free, new, alt, ref)
 
 
 class Calibration:
@@ -290,7 +290,7 @@ class Calibration:
             eff = set(cur.effects) | {c}
             alt = {k: v for k, v in self.init_values.items()
                    if k in cur.free and k not in QS_KEYS and k != "mechanics.inertia"}
-            jobs.append((self.fitter, eff, cur.values, list(cur.free) + new, new, alt))
+            jobs.append((self.fitter, eff, cur.values, list(cur.free) + new, new, alt, cur))
         fits: list[Fit] = []
         nsim0 = self.fitter.nsim
         if self.workers > 1 and len(jobs) > 1:

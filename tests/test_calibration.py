@@ -394,3 +394,70 @@ def test_cli_excitation_then_calibrate_writes_the_report(tmp_path):
     assert (out / "report.md").read_text().startswith("# Calibration report")
     for png in ("fit_before_after.png", "residual.png"):
         assert (out / png).stat().st_size > 1000
+
+
+# ------------------------------------------------------------------ nested refits
+def test_dahl_behind_backlash_is_nested_at_zero_band_and_unloads_elastically():
+    """A Dahl brake behind a dead band: a reversal first unloads the presliding strain along
+    the Dahl curve (the massless rotor follows the shaft back), then crosses the band
+    torque-free. At a vanishing band this is the Dahl brake without backlash (no jump of the
+    torque to zero at every reversal, which made the backlash candidate lose to the model it
+    extends)."""
+    import dataclasses
+
+    p0 = load_preset("rossa_loadcell").brake
+
+    def run(bl, alpha):
+        p = dataclasses.replace(p0, effects=("dahl_hysteresis", "backlash"), backlash=bl,
+                                dahl_stiffness=5.0, dahl_alpha=alpha)
+        b = Brake(p, 1e-3)
+        b.reset()
+        b.set_angle(0.0)
+        b.command_current(0.5 * p.rated_current)
+        b.update_electrical(1e-3)
+        th = 0.05 * np.sin(np.linspace(0.0, 4 * np.pi, 2000))
+        return np.array([b.prescribed_torque(x, 1e-3) for x in th]), b
+
+    for alpha in (0.5, 1.0, 2.0):
+        r0, _ = run(0.0, alpha)
+        r1, _ = run(1e-7, alpha)
+        assert np.max(np.abs(r1 - r0)) < 1e-4 * np.max(np.abs(r0))
+    # a reversal from full load unloads gradually: no sample jumps to zero at the turn
+    r, b = run(0.01, 1.0)
+    assert np.max(np.abs(np.diff(r))) < 0.05 * np.max(np.abs(r))
+    # and somewhere in the middle of the band the brake carries nothing
+    assert np.any(r == 0.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("rig", ["brake", "device"])
+def test_every_candidate_fit_is_nested_and_never_loses(rig):
+    """Every library candidate is fitted from the current model (its new parameter at the value
+    that reproduces it) and ends with a training SSE no higher than that model's; switching an
+    additive effect on at a tiny size changes the SSE by almost nothing (the candidate really
+    contains the current model), so the guard is not what keeps the fit from losing."""
+    from hapticgym.calibration.confusion import make_case
+    from hapticgym.calibration.fit import EFFECT_PARAMS, null_value
+    from hapticgym.calibration.workflow import Calibration
+
+    rec, preset, base, _, _ = make_case(rig, ("dahl_hysteresis", "backlash"), 0, 4.0)
+    base = tuple(base) + ("dahl_hysteresis",)  # backlash behind a Dahl brake: the hard case
+    cal = Calibration(rec, preset, base_effects=base, workers=1, progress=False)
+    cur = cal.fit_base()
+    f = cal.fitter
+    for c in cal.candidates:
+        if c in cur.effects:
+            continue
+        new = list(EFFECT_PARAMS[c])
+        eff = set(cur.effects) | {c}
+        at_null = {**cur.values, **{k: null_value(k, f.spec(k)) for k in new}}
+        if new and all(null_value(k, f.spec(k)) == 0.0 for k in new[:1]):
+            tiny = {**at_null, new[0]: 1e-9 * max(f.spec(new[0]).scale, 1e-3)}
+            if f.spec(new[0]).ticks:
+                tiny = at_null
+            assert f.sse(eff, tiny) <= cur.sse_train * (1 + 1e-3), c
+        fit = f.fit(eff, cur.values, list(cur.free) + new, new, ref=cur)
+        assert fit.sse_train <= cur.sse_train * (1 + 1e-12), c
+        if not fit.null:  # a fitted point: its SSE is what the simulation gives there
+            assert f.sse(eff, fit.values) == pytest.approx(fit.sse_train, rel=1e-9), c
+

@@ -268,6 +268,54 @@ class Brake:
         self.theta_b = tb
         return d
 
+    def _dahl_play(self, theta: float) -> None:
+        """Dahl brake behind a backlash dead band (massless brake rotor at ``theta_b``).
+
+        Beyond an edge the shaft pushes the rotor and the Dahl state follows the rotor's
+        displacement. Inside the band the rotor is free of the shaft, so its Dahl strain
+        relaxes: the strain pushes the rotor back along the Dahl unloading curve until the
+        friction reaches zero or the rotor meets the shaft's edge again (then the strain is
+        partly kept). A reversal therefore first unloads the presliding elastically, with the
+        rotor following the shaft, and only then crosses the band torque-free; at a zero band
+        this is the Dahl brake without backlash (the effect is nested at backlash = 0)."""
+        half = 0.5 * self.p.backlash
+        gap = theta - self.theta_b
+        if gap > half:
+            d = gap - half
+        elif gap < -half:
+            d = gap + half
+        else:
+            f = self.friction
+            if f == 0.0:
+                return
+            cap = self.capacity
+            s = -1.0 if f > 0.0 else 1.0  # the rotor relaxes against its friction's sign
+            d = gap + s * half  # the rotor's displacement to the shaft's edge
+            if cap > 0.0 and d * s > 0.0:
+                free = self._dahl_unload_length(abs(f), cap)
+                if d * s >= free:  # the strain is released before the rotor meets the edge
+                    self.theta_b += s * free
+                    self.friction = 0.0
+                    return
+            elif d * s <= 0.0:
+                return
+            else:  # no capacity: no strain
+                self.friction = 0.0
+                return
+        self._dahl(d)
+        self.theta_b += d
+
+    def _dahl_unload_length(self, f: float, cap: float) -> float:
+        """Displacement [rad] over which a Dahl friction of magnitude ``f`` (<= ``cap``) falls
+        to zero when the motion reverses (the inverse of :meth:`_dahl`)."""
+        w0 = 1.0 + min(f, cap) / cap  # in [1, 2]
+        a = self.p.dahl_alpha
+        if a == 1.0:
+            D = math.log(w0)
+        else:
+            D = (w0 ** (1.0 - a) - 1.0) / (1.0 - a)
+        return D * cap / self.p.dahl_stiffness
+
     def _at_edge(self, theta: float) -> int:
         """+1 / -1 when the shaft touches the + / - edge of the backlash dead band, else 0."""
         half = 0.5 * self.p.backlash
@@ -308,15 +356,6 @@ class Brake:
         self.friction = friction
         return friction
 
-    def _contact_clip(self, theta: float) -> None:
-        """Backlash: the massless brake rotor transmits torque only at an edge of the dead band
-        and only resisting the shaft there (friction >= 0 at the + edge, <= 0 at the - edge);
-        inside the band it carries none (its Dahl strain is released)."""
-        edge = self._at_edge(theta)
-        f = self.friction
-        if (edge == 0) or (edge > 0 and f < 0.0) or (edge < 0 and f > 0.0):
-            self.friction = 0.0
-
     def rotor_torque(self, theta: float, omega: float, tau_other: float, inertia: float,
                      dt: float, reach_time: float | None = None) -> float:
         """Brake torque on a free rotor over the next kick of length ``dt`` [s] (N·m).
@@ -332,8 +371,7 @@ class Brake:
         self.stuck = False
         if self.has_dahl:
             if self.has_backlash:
-                self._dahl(self._play(theta))
-                self._contact_clip(theta)
+                self._dahl_play(theta)
             else:
                 self._dahl(theta - self.theta_b)
                 self.theta_b = theta
@@ -371,13 +409,14 @@ class Brake:
         backlash the brake transmits nothing while the shaft is inside the dead band (the same
         rule as :meth:`rotor_torque`).
         """
+        if self.has_dahl and self.has_backlash:
+            self._dahl_play(theta)
+            return self.friction
         d = self._play(theta) if self.has_backlash else theta - self.theta_b
         if not self.has_backlash:
             self.theta_b = theta
         if self.has_dahl:
             self._dahl(d)
-            if self.has_backlash:
-                self._contact_clip(theta)
             return self.friction
         cap = self.capacity
         if self.has_backlash and d == 0.0 and not self._at_edge(theta):
