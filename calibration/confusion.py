@@ -81,6 +81,14 @@ def case_values(preset: DevicePreset, hidden, rng: np.random.Generator, rig: str
             v["brake.transport_delay"] = int(rng.integers(5, 31)) * preset.dt
         elif h == "sensor_offset":
             v["sensors.torque_sensor_offset"] = T * rng.uniform(0.02, 0.06) * rng.choice([-1, 1])
+        elif h == "torque_sensor_delay":  # ASSUMPTION: a few ms of converter/bus latency
+            v["sensors.torque_sensor_delay"] = int(rng.integers(3, 16)) * preset.dt
+        elif h == "encoder_delay":
+            v["sensors.encoder_delay"] = int(rng.integers(3, 16)) * preset.dt
+        elif h == "encoder_backlash":
+            v["sensors.encoder_backlash"] = max(6 * q, 2e-3) * rng.uniform(1.0, 3.0)
+        elif h == "external_torque_offset":
+            v["sensors.user_torque_offset"] = T * rng.uniform(0.02, 0.06) * rng.choice([-1, 1])
     if rig == "device":  # a heavier drag on the device rig: the angle integrates the torques
         v["mechanics.viscous_damping"] *= 3.0
     v["_extra"] = extra

@@ -30,6 +30,7 @@ import math
 
 import numpy as np
 from hapticgym.envs.device.device import HybridDevice
+from hapticgym.envs.device.sensors import DelayLine, Sensors
 from hapticgym.envs.presets import DevicePreset
 
 from .data import Recording, from_arrays
@@ -107,6 +108,24 @@ def quantize(x: np.ndarray, q: float) -> np.ndarray:
     return np.round(x / q) * q if q > 0 else x
 
 
+ENCODER_EFFECTS = ("encoder_delay", "encoder_backlash")
+
+
+def encoder_reading(preset: DevicePreset, theta: np.ndarray, dt: float) -> np.ndarray:
+    """The angle the preset's encoder reports for the true angle ``theta`` [rad]: quantised,
+    and through the simulator's :class:`Sensors` (its dead band and latency) when one of the
+    encoder effects is on."""
+    if not set(ENCODER_EFFECTS) & set(preset.sensors.effects):
+        return quantize(theta, preset.sensors.quantum)
+    sens = Sensors(preset.sensors, dt)
+    sens.reset(float(theta[0]), np.random.default_rng(0))
+    out = np.empty(len(theta))
+    for k, th in enumerate(theta.tolist()):
+        sens.measure(th, 0.0, 0.0)
+        out[k] = sens.theta
+    return out
+
+
 def simulate_brake_measurement(preset: DevicePreset, effects, values: dict, duration=20.0,
                                seed: int = 0, noise: float | None = None,
                                torque_lsb: float | None = None, substeps: int = 4,
@@ -132,7 +151,7 @@ def simulate_brake_measurement(preset: DevicePreset, effects, values: dict, dura
     omega = np.gradient(theta, dt)
     tau = simulate_brake_rig(p, theta.tolist(), omega.tolist(), i_cmd.tolist(), dt,
                              np.random.default_rng(seed), substeps=substeps)
-    theta_m = quantize(theta, preset.sensors.quantum)
+    theta_m = encoder_reading(p, theta, dt)
     return from_arrays("brake", "<simulated>", t=t, theta=theta_m, brake_current_cmd=i_cmd,
                        tau_brake=quantize(tau, torque_lsb))
 
@@ -239,8 +258,15 @@ def simulate_device_measurement(preset: DevicePreset, effects, values: dict, dur
         x = min(i_cmd[kk] / rc, 1.0)
         dev.tick(brake.static_torque(x) if x > 0 else 0.0, motor_cmd[kk], external=u)
         theta[kk] = rot.angle
-    theta_m = quantize(theta, preset.sensors.quantum)
+    theta_m = encoder_reading(p, theta, dt)
     tau_m = tau_ext + 0.005 * T * rng.standard_normal(n)
+    eff = set(p.sensors.effects)
+    if "torque_sensor_delay" in eff:  # the drive's force sensor: its latency and offset
+        lag = DelayLine(int(round(p.sensors.torque_sensor_delay / dt)))
+        lag.reset(float(tau_m[0]))
+        tau_m = np.array([lag.push(x) for x in tau_m.tolist()])
+    if "external_torque_offset" in eff:
+        tau_m = tau_m + p.sensors.user_torque_offset
     return from_arrays("device", "<simulated>", t=t, tau_ext=tau_m, motor_cmd=motor_cmd,
                        brake_current_cmd=i_cmd, theta=theta_m)
 

@@ -30,6 +30,10 @@ EFFECT_PARAMS: dict[str, tuple[str, ...]] = {
     "backlash": ("brake.backlash",),
     "transport_delay": ("brake.transport_delay",),
     "sensor_offset": ("sensors.torque_sensor_offset",),
+    "torque_sensor_delay": ("sensors.torque_sensor_delay",),
+    "encoder_delay": ("sensors.encoder_delay",),
+    "encoder_backlash": ("sensors.encoder_backlash",),
+    "external_torque_offset": ("sensors.user_torque_offset",),
     "sensor_lowpass": ("sensors.torque_sensor_bandwidth",  # bandwidth, then the filter's shape
                        "sensors.torque_sensor_second_order"),
     "torque_saturation": (),
@@ -140,17 +144,21 @@ def param_spec(key: str, s: Scales) -> ParamSpec:
     if key == "brake.magnetic_hysteresis_current_width":  # shape only, like dahl_alpha
         # current change (fraction of rated) over which a reversed branch is reached
         return ParamSpec(key, True, 0.01, 1.0, (0.04, 0.12, 0.35), 1.0, 0.0)
-    if key == "brake.backlash":
+    if key in ("brake.backlash", "sensors.encoder_backlash"):
         # dense grid: the SSE is a sum of steps in the dead band (each reversal switches late)
         hi = 0.06
         n = math.ceil(math.log(hi / (2 * q)) / math.log(1.2)) + 1
         return ParamSpec(key, False, 0.0, 0.3, geom(2 * q, hi, max(n, 2)), q, 2 * q,
                          smooth=False)
+    if key in ("sensors.torque_sensor_delay", "sensors.encoder_delay"):
+        # a measurement latency: a few samples (converter, bus, filter group delay) up to 50 ms
+        return ParamSpec(key, False, 0.0, min(0.05, s.duration / 10),
+                         (1, 2, 3, 5, 8, 12, 18, 27, 40), dt, 0.99 * dt, smooth=False, ticks=dt)
     if key == "brake.transport_delay":
         return ParamSpec(key, False, 0.0, min(0.3, s.duration / 10),
                          (1, 2, 3, 5, 8, 12, 18, 27, 40, 60, 90, 135, 200), dt, 0.99 * dt,
                          smooth=False, ticks=dt)
-    if key == "sensors.torque_sensor_offset":
+    if key in ("sensors.torque_sensor_offset", "sensors.user_torque_offset"):
         return ParamSpec(key, False, -T, T, (0.0,), 0.01 * T, 0.002 * T)
     if key == "sensors.torque_sensor_bandwidth":
         # time constant of at least two samples to be told from the sampling itself

@@ -18,7 +18,9 @@ UNITS = {
     "brake.magnetic_hysteresis_current_width": "of rated current",
     "brake.backlash": "rad", "brake.transport_delay": "s",
     "mechanics.viscous_damping": "N·m·s/rad", "sensors.torque_sensor_offset": "N·m",
-    "sensors.torque_sensor_bandwidth": "Hz",
+    "sensors.torque_sensor_bandwidth": "Hz", "sensors.torque_sensor_delay": "s",
+    "sensors.encoder_delay": "s", "sensors.encoder_backlash": "rad",
+    "sensors.user_torque_offset": "N·m",
 }
 
 
@@ -121,6 +123,13 @@ def markdown(rep: dict) -> str:
             out.append(f"| {t['effect']} | {t['gap']:.4f} | {100 * t['heldout_mse_drop']:.1f} % "
                        f"| {t['delta_bic']:.0f} | {ts} | {sz} | "
                        f"{'yes' if t['accepted'] else 'no'} |")
+        out.append("")
+    if rep.get("placements"):
+        out += ["## Placements tried", "", "| kind | effect | where | status |",
+                "|---|---|---|---|"]
+        for kind, rows in rep["placements"].items():
+            for r in rows:
+                out.append(f"| {kind} | {r['effect']} | {r['where']} | {r['status']} |")
         out.append("")
     out += ["## Pairs that are hard to tell apart", ""]
     for h in rep["hard_pairs"]:

@@ -243,7 +243,40 @@ def preset_values(preset: DevicePreset) -> dict[str, float]:
         "sensors.torque_sensor_offset": s.torque_sensor_offset,
         "sensors.torque_sensor_bandwidth": s.torque_sensor_bandwidth,
         "sensors.torque_sensor_second_order": s.torque_sensor_second_order,
+        "sensors.torque_sensor_delay": s.torque_sensor_delay,
+        "sensors.encoder_delay": s.encoder_delay,
+        "sensors.encoder_backlash": s.encoder_backlash,
+        "sensors.user_torque_offset": s.user_torque_offset,
     }
+
+
+def shift(x: np.ndarray, ticks: int) -> np.ndarray:
+    """``x`` delayed by ``ticks`` samples (negative: advanced), the end values held."""
+    if ticks == 0:
+        return x
+    if ticks > 0:
+        return np.concatenate([np.full(ticks, x[0]), x[:-ticks]])
+    return np.concatenate([x[-ticks:], np.full(-ticks, x[-1])])
+
+
+def shaft_from_encoder(theta_enc: np.ndarray, band: float) -> np.ndarray:
+    """Shaft angle [rad] behind an encoder coupled through a dead band ``band``: the inverse
+    of :func:`hapticgym.envs.device.sensors.play`. While the encoder moves, the shaft bears on
+    the edge behind it (``theta_enc + sign(motion) band/2``); while it stands still, the shaft
+    crosses the band, linearly in time from the edge it left to the edge it next drives (the
+    encoder stops the moment the shaft turns)."""
+    if band <= 0.0:
+        return theta_enc
+    d = np.diff(theta_enc)
+    s = np.zeros(len(theta_enc))
+    s[1:] = np.sign(d)
+    s[:-1] = np.where(s[:-1] == 0, np.sign(d), s[:-1])
+    moving = s != 0
+    if not moving.any():
+        return theta_enc
+    idx = np.arange(len(theta_enc))
+    th = theta_enc + 0.5 * band * s
+    return np.interp(idx, idx[moving], th[moving])
 
 
 class _RigModel:
@@ -287,7 +320,24 @@ class BrakeRigModel(_RigModel):
         if noise > 0:
             p = dataclasses.replace(p, sensors=dataclasses.replace(
                 p.sensors, torque_sensor_noise=noise))
-        return simulate_brake_rig(p, self._theta_l, self._omega_l, self._i_l, self.dt, rng)
+        theta, omega = self._theta_l, self._omega_l
+        th = encoder_to_shaft(self.theta, p.sensors, self.dt)
+        if th is not None:
+            theta, omega = th.tolist(), smooth_velocity(th, self.dt).tolist()
+        # the rig's torque sensor reads the brake-torque channel: its latency is in Sensors
+        return simulate_brake_rig(p, theta, omega, self._i_l, self.dt, rng)
+
+
+def encoder_to_shaft(theta: np.ndarray, sp, dt: float) -> np.ndarray | None:
+    """The shaft angle behind a measured (de-quantized) angle with the encoder effects of
+    ``sp`` (:class:`SensorParams`) undone: the latency advanced, the dead band crossed; None
+    when neither is on."""
+    eff = set(sp.effects)
+    ticks = int(round(sp.encoder_delay / dt)) if "encoder_delay" in eff else 0
+    band = sp.encoder_backlash if "encoder_backlash" in eff else 0.0
+    if not ticks and band <= 0.0:
+        return None
+    return shaft_from_encoder(shift(theta, -ticks), band)
 
 
 def simulate_brake_rig(p: DevicePreset, theta, omega, i_cmd, dt: float, rng=None,
@@ -437,7 +487,21 @@ class DeviceRigModel(_RigModel):
         p = self.model_preset(effects, values)
         brake = Brake(p.brake, self.dt)
         motor = DCMotor(p.motor)
-        theta, omega, _, i_cmd, m_cmd, tau_meas, stuck, arrived = self._l
+        theta, omega, alpha, i_cmd, m_cmd, tau_meas, stuck, arrived = self._l
+        alpha = self.alpha
+        sp = p.sensors
+        eff = set(sp.effects)
+        th_shaft = encoder_to_shaft(self.theta, sp, self.dt)
+        if th_shaft is not None:
+            omega_a = smooth_velocity(th_shaft, self.dt)
+            alpha = smooth_velocity(omega_a, self.dt, half=5)
+            theta, omega = th_shaft.tolist(), omega_a.tolist()
+        # the external-torque transducer: its offset and latency
+        off = sp.user_torque_offset if "external_torque_offset" in eff else 0.0
+        lag = int(round(sp.torque_sensor_delay / self.dt)) if "torque_sensor_delay" in eff \
+            else 0
+        if off or lag:
+            tau_meas = (shift(self.raw_measured, -lag) - off).tolist()
         brake.reset()
         brake.set_angle(theta[0])
         motor.reset()
@@ -466,7 +530,10 @@ class DeviceRigModel(_RigModel):
                 f = brake.hold(th, min(max(tau_meas[k] + tm - b * w, -cap), cap), tol,
                                arrived[k])
             out[k] = b * w + f - tm
-        return J * self.alpha + self.smooth(np.asarray(out))
+        y = J * alpha + self.smooth(np.asarray(out))
+        if lag:
+            y = shift(y, lag)
+        return y + self.smooth(np.full(n, off)) if off else y
 
     def smooth(self, x: np.ndarray) -> np.ndarray:
         return np.convolve(x, self.kernel, mode="same")

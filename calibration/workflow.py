@@ -50,10 +50,24 @@ from .regimes import analyse, regime_masks
 from .rigs import BrakeRigModel, DeviceRigModel, preset_values, torque_scale
 
 LIBRARY = ("coulomb_drag", "viscous_damping", "dahl_hysteresis", "electrical_lag",
-           "magnetic_hysteresis", "backlash", "transport_delay", "sensor_offset")
+           "magnetic_hysteresis", "backlash", "transport_delay", "sensor_offset",
+           "torque_sensor_delay", "encoder_delay", "encoder_backlash", "external_torque_offset")
 FITTABLE = LIBRARY + ("sensor_lowpass", "torque_saturation")
-# the device rig records no brake torque: the torque-sensor effects cannot show in theta
-UNOBSERVABLE = {"device": {"sensor_offset", "sensor_lowpass"}, "brake": set()}
+# the device rig records no brake torque: the brake-torque sensor's effects cannot show in its
+# data; the brake rig has no external-torque transducer
+UNOBSERVABLE = {"device": {"sensor_offset", "sensor_lowpass"},
+                "brake": {"external_torque_offset"}}
+# where a delay, a dead band or an offset can sit in a rig: each placement is a candidate of
+# its own, and the report says which were tried
+PLACEMENTS = {
+    "delay": (("transport_delay", "brake command -> coil"),
+              ("torque_sensor_delay", "torque measurement (sensor, DAQ)"),
+              ("encoder_delay", "angle measurement (encoder)")),
+    "dead band": (("backlash", "shaft -> brake rotor"),
+                  ("encoder_backlash", "shaft -> encoder")),
+    "offset": (("sensor_offset", "brake-torque sensor (brake rig)"),
+               ("external_torque_offset", "external-torque transducer (device rig)")),
+}
 
 HARD_PAIRS = [
     ("coulomb_drag", "sensor_offset",
@@ -79,6 +93,16 @@ HARD_PAIRS = [
      "triangle (rate independent: hysteresis stays, a lag vanishes)"),
     ("viscous_damping", "coulomb_drag",
      "at one speed the same; separated by the speed sweep (viscous grows with speed)"),
+    ("transport_delay", "torque_sensor_delay",
+     "both shift the torque after current steps; separated by reversals at constant current "
+     "(a measurement delay shifts the torque flip too, a command delay does not)"),
+    ("backlash", "encoder_backlash",
+     "both a dead band at reversals; separated by reversals at constant current (a brake-rotor "
+     "band carries no torque across it; behind an encoder band the torque flips before the "
+     "encoder turns)"),
+    ("encoder_delay", "torque_sensor_delay",
+     "both make the torque lead or lag the angle; separated by current steps during motion "
+     "(a torque-channel delay shifts the current's effect too, an encoder delay does not)"),
 ]
 
 
@@ -391,10 +415,36 @@ class Calibration:
                          "bic_threshold": self.crit.bic_threshold, "t_min": self.crit.t_min},
             "heldout": {"fraction": float(self.ho.mean()), "rule": "every 4th block of "
                         f"{max(0.5, self.rec.n * self.rec.dt / 40):g} s"},
-            "hard_pairs": [{"pair": [a, b], "why": w} for a, b, w in HARD_PAIRS],
+            "hard_pairs": [{"pair": [a, b], "why": w} for a, b, w in HARD_PAIRS
+                           if not {a, b} & UNOBSERVABLE[self.rig]],
+            "placements": self.placements(rounds),
             "simulations": self.fitter.nsim + self.child_sims,
             "seconds": time.perf_counter() - t0,
         }
+
+    def placements(self, rounds) -> dict:
+        """Per kind of effect (delay, dead band, offset) the placements tried, with their
+        first-round held-out gap and verdict (or why not tried)."""
+        first = {t["effect"]: t for t in rounds[0]} if rounds else {}
+        out = {}
+        for kind, places in PLACEMENTS.items():
+            rows = []
+            for name, where in places:
+                t = first.get(name)
+                if name in self.base:
+                    status = "in the base model"
+                elif name in UNOBSERVABLE[self.rig]:
+                    status = f"not observable on the {self.rig} rig"
+                elif name not in self.candidates:
+                    status = "not a candidate (--candidates)"
+                elif t is None:
+                    status = "not tried"
+                else:
+                    status = (f"tried: held-out NRMSE {t['gap']:.4f}, "
+                              f"{'accepted' if t['accepted'] else 'rejected'}")
+                rows.append({"effect": name, "where": where, "status": status})
+            out[kind] = rows
+        return out
 
     def _params(self, fit: Fit) -> dict[str, float]:
         return {k: float(fit.values[k]) for k in fit.free}

@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import math
+from collections import deque
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,6 +41,13 @@ class SensorParams:
     torque_sensor_offset: float = param(0.0, "N·m", -10.0, 10.0, "offset / pretension")
     user_torque_sensor: bool = param(False, src="series torque transducer at the handle")
     user_torque_noise: float = param(0.0, "N·m", 0.0, 10.0, "noise standard deviation")
+    user_torque_offset: float = param(0.0, "N·m", -10.0, 10.0,
+                                      "offset of the external/user torque transducer")
+    torque_sensor_delay: float = param(0.0, "s", 0.0, 1.0,
+                                       "latency of the torque channels (sensor, DAQ)")
+    encoder_delay: float = param(0.0, "s", 0.0, 1.0, "latency of the encoder reading")
+    encoder_backlash: float = param(0.0, "rad", 0.0, 1.0,
+                                    "dead band between the output shaft and the encoder")
     effects: tuple[str, ...] = param((), src="named effects switched on")
 
     @property
@@ -98,8 +106,45 @@ class Noise:
         return v
 
 
+class DelayLine:
+    """A delay of ``ticks`` control ticks (0: none); ``push(x)`` returns the value ``ticks``
+    ticks old (the first value until the line has filled)."""
+
+    __slots__ = ("ticks", "_q")
+
+    def __init__(self, ticks: int):
+        self.ticks = ticks
+        self._q = None
+
+    def reset(self, x: float) -> None:
+        self._q = deque([x] * self.ticks) if self.ticks else None
+
+    def push(self, x: float) -> float:
+        if self._q is None:
+            return x
+        self._q.append(x)
+        return self._q.popleft()
+
+
+def play(theta: float, follower: float, band: float) -> float:
+    """Play operator: a follower (an encoder coupled through a dead band ``band`` [rad]) stays
+    where it is until the shaft at ``theta`` bears on an edge, then moves with it."""
+    half = 0.5 * band
+    if theta - follower > half:
+        return theta - half
+    if follower - theta > half:
+        return theta + half
+    return follower
+
+
 class Sensors:
-    """Per-tick measurements; ``reset(theta, rng)`` then ``measure(...)`` once per control tick."""
+    """Per-tick measurements; ``reset(theta, rng)`` then ``measure(...)`` once per control tick.
+
+    Placement of the sensor effects: ``encoder_backlash`` (a play between the shaft and the
+    encoder) and ``encoder_delay`` act on the angle before it is quantised;
+    ``torque_sensor_delay`` delays the torque channels (after the sensor's low-pass, before the
+    offset and noise of the converter); ``external_torque_offset`` offsets the external/user
+    torque transducer."""
 
     def __init__(self, p: SensorParams, control_dt: float):
         self.p = p
@@ -112,6 +157,14 @@ class Sensors:
         self.torque_zoh = second_order_zoh(1.0 / (2 * math.pi * bw), r, control_dt) \
             if r > 0 else None
         self.offset = p.torque_sensor_offset if "sensor_offset" in eff else 0.0
+        self.user_offset = p.user_torque_offset if "external_torque_offset" in eff else 0.0
+        self.enc_band = p.encoder_backlash if "encoder_backlash" in eff else 0.0
+        self.enc_delay = DelayLine(int(round(p.encoder_delay / control_dt))
+                                   if "encoder_delay" in eff else 0)
+        tq = int(round(p.torque_sensor_delay / control_dt)) if "torque_sensor_delay" in eff \
+            else 0
+        self.torque_delay = DelayLine(tq)
+        self.user_delay = DelayLine(tq)
         fv = p.velocity_cutoff
         self.vel_alpha = 1.0 - math.exp(-2 * math.pi * fv * control_dt) if fv > 0 else 1.0
         self.noise = Noise(np.random.default_rng(0))
@@ -122,6 +175,10 @@ class Sensors:
 
     def reset(self, theta: float, rng: np.random.Generator) -> None:
         self.noise = Noise(rng)
+        self.encoder_shaft = theta  # the encoder's side of its dead band [rad]
+        self.enc_delay.reset(theta)
+        self.torque_delay.reset(0.0)
+        self.user_delay.reset(0.0)
         self.theta = self.quantize(theta)
         self.velocity = 0.0
         self.torque_state = 0.0
@@ -133,7 +190,9 @@ class Sensors:
         """Update the measured angle, velocity, brake torque and user torque from the true angle
         [rad], the tick's mean brake torque [N·m] (on the rotor in the device) and the tick's
         mean grip torque [N·m]."""
-        th = self.quantize(theta)
+        if self.enc_band > 0.0:
+            theta = self.encoder_shaft = play(theta, self.encoder_shaft, self.enc_band)
+        th = self.quantize(self.enc_delay.push(theta))
         v_raw = (th - self.theta) / self.dt
         self.velocity += self.vel_alpha * (v_raw - self.velocity)
         self.theta = th
@@ -147,7 +206,7 @@ class Sensors:
                 self.torque_state = brake_torque + a11 * e + a12 * v
                 self.torque_rate = a21 * e + a22 * v
             n = p.torque_sensor_noise * self.noise() if p.torque_sensor_noise > 0 else 0.0
-            self.brake_torque = self.torque_state + self.offset + n
+            self.brake_torque = self.torque_delay.push(self.torque_state) + self.offset + n
         if p.user_torque_sensor:
             n = p.user_torque_noise * self.noise() if p.user_torque_noise > 0 else 0.0
-            self.user_torque = grip_torque + n
+            self.user_torque = self.user_delay.push(grip_torque) + self.user_offset + n
