@@ -58,6 +58,9 @@ def summary(rep: dict) -> str:
             continue
         lines.append(f"  + {s['effect']}: {s['gap_before']:.4f} -> {s['gap_after']:.4f}, "
                      f"dBIC {s['delta_bic']:.0f} (N_eff {s['n_eff']:.0f}), {ps}")
+    for h in rep.get("hard_pairs", []):
+        if "verdict" in h:
+            lines.append(f"  {h['pair'][0]} vs {h['pair'][1]}: {h['verdict']}")
     return "\n".join(lines)
 
 
@@ -133,7 +136,8 @@ def markdown(rep: dict) -> str:
         out.append("")
     out += ["## Pairs that are hard to tell apart", ""]
     for h in rep["hard_pairs"]:
-        out.append(f"- **{h['pair'][0]} vs {h['pair'][1]}**: {h['why']}.")
+        v = f" — **{h['verdict']}**" if "verdict" in h else ""
+        out.append(f"- **{h['pair'][0]} vs {h['pair'][1]}**{v}: {h['why']}.")
     out += ["", "Record with `hapticgym excitation` (reversals at several amplitudes, current "
             "steps up and down, a current triangle, a speed sweep, rests) so that every pair is "
             "separated. Slow (sine-like) reversals are dated by an encoder only to within their "

@@ -47,6 +47,7 @@ from tqdm import tqdm
 from .data import Recording
 from .fit import EFFECT_PARAMS, QS_KEYS, Fit, Fitter, Scales, n_eff, param_spec
 from .regimes import analyse, regime_masks
+from .separability import segments, verdicts
 from .rigs import BrakeRigModel, DeviceRigModel, preset_values, torque_scale
 
 LIBRARY = ("coulomb_drag", "viscous_damping", "dahl_hysteresis", "electrical_lag",
@@ -400,6 +401,7 @@ class Calibration:
         pbar.close()
         after = self.analysis(cur)
         self.base_fit, self.final_fit = base, cur
+        seg = self.segments()
         return {
             "rig": self.rig, "preset": self.preset.name, "data": self.rec.source,
             "samples": self.rec.n, "dt": self.rec.dt, "seed": self.seed,
@@ -415,8 +417,10 @@ class Calibration:
                          "bic_threshold": self.crit.bic_threshold, "t_min": self.crit.t_min},
             "heldout": {"fraction": float(self.ho.mean()), "rule": "every 4th block of "
                         f"{max(0.5, self.rec.n * self.rec.dt / 40):g} s"},
-            "hard_pairs": [{"pair": [a, b], "why": w} for a, b, w in HARD_PAIRS
-                           if not {a, b} & UNOBSERVABLE[self.rig]],
+            "segments": seg,
+            "hard_pairs": verdicts(seg, [h for h in HARD_PAIRS
+                                         if not {h[0], h[1]} & UNOBSERVABLE[self.rig]],
+                                   self.rig),
             "placements": self.placements(rounds),
             "simulations": self.fitter.nsim + self.child_sims,
             "seconds": time.perf_counter() - t0,
@@ -445,6 +449,11 @@ class Calibration:
                 rows.append({"effect": name, "where": where, "status": status})
             out[kind] = rows
         return out
+
+    def segments(self) -> dict:
+        """The separating segments this recording contains (:mod:`.separability`)."""
+        return segments(self.model.theta, self.model.omega, self.rec["brake_current_cmd"],
+                        self.rec.dt, self.scales.q)
 
     def _params(self, fit: Fit) -> dict[str, float]:
         return {k: float(fit.values[k]) for k in fit.free}

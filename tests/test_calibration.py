@@ -468,6 +468,39 @@ def test_every_candidate_fit_is_nested_and_never_loses(rig):
             assert f.sse(eff, fit.values) == pytest.approx(fit.sse_train, rel=1e-9), c
 
 
+# ------------------------------------------------------------------ separability
+def _segments_of(theta, i_cmd, dt=1e-3, cpr=8192):
+    from hapticgym.calibration.separability import segments
+
+    q = 2 * np.pi / cpr
+    th = dequantize(np.round(theta / q) * q, dt)
+    from hapticgym.calibration.rigs import smooth_velocity
+
+    return segments(th, smooth_velocity(th, dt), i_cmd, dt, q)
+
+
+def test_separability_verdicts_follow_the_segments_the_recording_has():
+    """The shipped excitation has every separating segment; a one-sided constant-speed run at a
+    constant current has none, and each pair says what to record; a recording with only
+    current steps of one size, up, is told to record steps of several sizes up and down."""
+    from hapticgym.calibration.excitation import brake_excitation
+    from hapticgym.calibration.separability import verdicts
+    from hapticgym.calibration.workflow import HARD_PAIRS
+
+    t, th, i = brake_excitation(20.0)
+    good = verdicts(_segments_of(th, i), HARD_PAIRS, "brake")
+    assert all(v["separable"] for v in good), [v["verdict"] for v in good]
+    t = np.arange(8000) * 1e-3
+    poor = verdicts(_segments_of(0.5 * t, np.full(len(t), 0.2)), HARD_PAIRS, "brake")
+    assert not any(v["separable"] for v in poor)
+    assert all(v["verdict"].startswith("not separable: record ") for v in poor)
+    steps = np.where(t % 2.0 < 1.0, 0.1, 0.1)
+    steps[t > 4.0] = 0.2  # a single step up
+    v = {tuple(x["pair"]): x for x in verdicts(_segments_of(0.5 * t, steps), HARD_PAIRS, "brake")}
+    assert not v[("electrical_lag", "transport_delay")]["separable"]
+    assert "several sizes" in v[("electrical_lag", "transport_delay")]["verdict"]
+
+
 # ------------------------------------------------------------------ sensor placements
 def _sensors(**kw):
     import dataclasses

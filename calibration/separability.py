@@ -1,0 +1,160 @@
+"""Can *this* recording tell the hard pairs apart? Which separating segments it contains.
+
+Every pair of effects the workflow finds hard to tell apart (``workflow.HARD_PAIRS``) is
+separated by a kind of excitation segment (docs/calibration.md, "Effects that are hard to tell
+apart"). This module looks for those segments in the recording's inputs alone — the
+de-quantized angle's velocity, the encoder quantum and the current command — and says per pair
+"separable here" or "not separable: record X". A user with a poor excitation is then told what
+to add instead of getting a confident name.
+
+The thresholds are ASSUMPTIONS on what counts as a segment, in the data's own units:
+
+- a *rest* is a run of at least 50 ms with |omega| below two counts per 10 ms; *zero current*
+  is a command below 2 % of the recording's largest;
+- a *reversal* is a sign change of the velocity between moving samples; its *amplitude* is the
+  angle travelled between it and the previous reversal; *several amplitudes* means at least two
+  reversals in each of two amplitude groups a factor 3 apart; *small* means 2-20 encoder counts;
+- a *slow reversal at low current* (device rig) turns at a mean speed below 0.3 rad/s over
+  +-50 ms with a current below 40 % of the largest;
+- a *current step* is a change of the command of more than 5 % of its range in one sample;
+  *several sizes* means steps up and down whose sizes span a factor 1.5;
+- a reversal at *steady current* has no current change above 1 % of the range per 50 ms from
+  50 ms before to 100 ms after it, at a current above 5 % of the largest;
+- a *slow current triangle* is a monotone rising and a monotone falling ramp, each at least
+  0.5 s long and over at least 30 % of the current range;
+- a *speed sweep* has moving speeds whose 90th percentile is at least 4 times the 10th.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+MIN_REST = 0.05  # [s] shortest rest that counts
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(start, stop) index pairs of the True runs of a boolean mask."""
+    m = np.concatenate([[False], mask, [False]])
+    d = np.flatnonzero(np.diff(m.astype(int)))
+    return list(zip(d[::2], d[1::2]))
+
+
+def segments(theta: np.ndarray, omega: np.ndarray, i_cmd: np.ndarray, dt: float,
+             q: float) -> dict:
+    """What the recording contains: counts and sizes of the separating segments."""
+    n = len(omega)
+    imax = float(np.max(np.abs(i_cmd))) or 1e-12
+    span = float(np.ptp(i_cmd)) or 1e-12
+    rest = np.abs(omega) <= 2 * q / 0.01
+    rest_runs = [(a, b) for a, b in _runs(rest) if (b - a) * dt >= MIN_REST]
+    zero_i = np.abs(i_cmd) <= 0.02 * imax
+    zero_rest = sum(int(np.sum(zero_i[a:b])) for a, b in rest_runs) * dt
+    moving = ~rest
+    sgn = np.sign(np.where(moving, omega, 0.0))
+    nz = np.flatnonzero(sgn)
+    rev = nz[1:][sgn[nz[1:]] != sgn[nz[:-1]]] if nz.size > 1 else np.array([], int)
+    amps = np.abs(np.diff(theta[np.concatenate([[nz[0]] if nz.size else [], rev]).astype(int)]))
+    amps = amps[amps > 0]
+    small = int(np.sum((amps >= 2 * q) & (amps <= 20 * q)))
+    srt = np.sort(amps)
+    # two reversals in each of two groups a factor 3 apart: the second largest amplitude at
+    # least 3 times the second smallest
+    several_amps = bool(srt.size >= 4 and srt[-2] >= 3 * srt[1])
+    k50 = max(1, round(0.05 / dt))
+    slow_low = 0
+    for r in rev:
+        a, b = max(0, r - k50), min(n, r + k50)
+        if np.mean(np.abs(omega[a:b])) < 0.3 and np.mean(np.abs(i_cmd[a:b])) < 0.4 * imax:
+            slow_low += 1
+    # reversals at a steady, non-zero current (no ramp or step within +-50 ms)
+    slope50 = np.zeros(n)
+    slope50[k50:] = np.abs(i_cmd[k50:] - i_cmd[:-k50])
+    steady_rev = 0
+    for r in rev:
+        a, b = max(0, r - k50), min(n, r + 2 * k50)
+        if np.max(slope50[a:b]) <= 0.01 * span and np.mean(np.abs(i_cmd[a:b])) > 0.05 * imax:
+            steady_rev += 1
+    di = np.diff(i_cmd)
+    steps = np.flatnonzero(np.abs(di) > 0.05 * span)
+    up = di[steps][di[steps] > 0]
+    down = -di[steps][di[steps] < 0]
+    sizes = np.abs(di[steps])
+    several_sizes = bool(up.size and down.size and sizes.max() >= 1.5 * sizes.min())
+    at_rest = int(np.sum(rest[steps])) if steps.size else 0
+    in_motion = int(np.sum(~rest[steps])) if steps.size else 0
+    step_speeds = np.abs(omega[steps[~rest[steps]]]) if steps.size else np.array([])
+    speeds_vary = bool(step_speeds.size >= 2 and step_speeds.max() >= 2 * step_speeds.min())
+    # slow current ramps: monotone runs of the 50 ms slope, excluding the steps themselves
+    slope = np.zeros(n)
+    slope[k50:] = i_cmd[k50:] - i_cmd[:-k50]
+    ramp_ok = {}
+    for s, name in ((1, "rising"), (-1, "falling")):
+        m = s * slope > 0.002 * span
+        best = 0.0
+        for a, b in _runs(m):
+            if (b - a) * dt >= 0.5:
+                seg = i_cmd[max(a - k50, 0):b]
+                if np.sum(np.abs(np.diff(seg)) > 0.05 * span) == 0:
+                    best = max(best, float(np.ptp(seg)) / span)
+        ramp_ok[name] = best >= 0.3
+    w = np.abs(omega[moving])
+    sweep = float(np.percentile(w, 90) / max(np.percentile(w, 10), 1e-12)) if w.size > 10 \
+        else 0.0
+    both_dirs = bool(np.mean(omega[moving] > 0) > 0.1 and np.mean(omega[moving] < 0) > 0.1) \
+        if w.size else False
+    return {"zero_current_rest_s": zero_rest, "reversals": int(rev.size),
+            "both_directions": both_dirs, "several_amplitudes": several_amps,
+            "small_reversals": small, "slow_low_current_reversals": slow_low,
+            "current_steps": int(steps.size), "steps_up_and_down_several_sizes": several_sizes,
+            "steps_at_rest": at_rest, "steps_in_motion": in_motion,
+            "reversals_at_steady_current": steady_rev, "steps_at_several_speeds": speeds_vary,
+            "slow_current_triangle": bool(ramp_ok["rising"] and ramp_ok["falling"]),
+            "speed_ratio_p90_p10": sweep}
+
+
+def verdicts(seg: dict, pairs, rig: str) -> list[dict]:
+    """Per hard pair: ``separable`` (bool) and ``verdict`` ("separable here" or
+    "not separable: record ...")."""
+    out = []
+    for a, b, why in pairs:
+        key = frozenset((a, b))
+        need = None
+        if key == {"coulomb_drag", "sensor_offset"}:
+            ok = (seg["both_directions"] and seg["reversals"] >= 2) or \
+                seg["zero_current_rest_s"] >= 0.2
+            need = "motion in both directions with reversals, or rests at zero current"
+        elif key == {"coulomb_drag", "dahl_hysteresis"}:
+            ok = seg["several_amplitudes"]
+            need = "reversals at several amplitudes (a factor 3 apart)"
+        elif key == {"dahl_hysteresis", "backlash"}:
+            ok = seg["small_reversals"] >= 3
+            need = "small reversals of 2-20 encoder counts"
+            if rig == "device":
+                ok = ok and seg["slow_low_current_reversals"] >= 3
+                need += " and slow reversals (< 0.3 rad/s) at low brake current"
+        elif key == {"electrical_lag", "transport_delay"}:
+            ok = seg["steps_up_and_down_several_sizes"]
+            need = "current steps up and down of several sizes"
+        elif key == {"electrical_lag", "dahl_hysteresis"}:
+            ok = seg["current_steps"] >= 2 and (seg["steps_at_rest"] >= 1
+                                                or seg["steps_at_several_speeds"])
+            need = "current steps at several speeds and at rest"
+        elif key == {"magnetic_hysteresis", "electrical_lag"}:
+            ok = seg["slow_current_triangle"]
+            need = "a slow current triangle (rising and falling ramps of >= 0.5 s)"
+        elif key == {"viscous_damping", "coulomb_drag"}:
+            ok = seg["speed_ratio_p90_p10"] >= 4.0
+            need = "a speed sweep (sliding speeds over a factor 4 or more)"
+        elif key in ({"transport_delay", "torque_sensor_delay"},
+                     {"backlash", "encoder_backlash"}):
+            ok = seg["reversals_at_steady_current"] >= 3
+            need = "reversals at a steady, non-zero brake current"
+        elif key == {"encoder_delay", "torque_sensor_delay"}:
+            ok = seg["steps_in_motion"] >= 2
+            need = "current steps while the shaft moves"
+        else:
+            ok = False
+            need = "(no separating segment known)"
+        out.append({"pair": [a, b], "why": why, "separable": bool(ok),
+                    "verdict": "separable here" if ok else f"not separable: record {need}"})
+    return out
