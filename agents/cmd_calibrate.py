@@ -43,6 +43,9 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=2, help="processes for the candidate fits "
                    "(default %(default)s)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--write-preset", default=None, metavar="FILE.yaml",
+                   help="also write the calibrated device preset (the base preset with the "
+                   "fitted parameters and effects), loadable as --preset FILE.yaml")
     return p
 
 
@@ -54,6 +57,9 @@ def run(args) -> int:
 
     if args.workers < 1:
         raise UsageError(f"--workers: must be >= 1, got {args.workers}")
+    if args.write_preset is not None and not args.write_preset.endswith((".yaml", ".yml")):
+        raise UsageError(f"--write-preset {args.write_preset}: the file name must end in .yaml "
+                         "or .yml")
     preset = load_preset(args.preset)
     rec = load_csv(args.data, args.rig)
     cal = Calibration(rec, preset, base_effects=_names(args.base_effects),
@@ -62,6 +68,12 @@ def run(args) -> int:
     rep = cal.run()
     report.write(args.out, rep, cal)
     print(report.summary(rep))
+    if args.write_preset is not None:
+        from hapticgym.calibration.preset_out import write_preset
+
+        write_preset(args.write_preset, cal, rep, args.preset)
+        print(f"  wrote the calibrated preset {args.write_preset} (use --preset "
+              f"{args.write_preset})")
     print(f"  wrote {args.out}/report.json, report.md, fit_before_after.png, residual.png "
           f"({rep['seconds']:.1f} s, {rep['simulations']} simulations)")
     return 0

@@ -501,6 +501,45 @@ def test_separability_verdicts_follow_the_segments_the_recording_has():
     assert "several sizes" in v[("electrical_lag", "transport_delay")]["verdict"]
 
 
+# ------------------------------------------------------------------ calibrated preset
+@pytest.mark.slow  # a calibration run
+def test_written_preset_replays_the_recording_to_the_reported_gap(tmp_path):
+    """The calibrated preset (``--write-preset``) loads by path, in ``gym.make`` too, and the
+    recording's inputs replayed through the simulator's own parts on it reproduce the report's
+    held-out gap within 10 %."""
+    import gymnasium as gym
+    import hapticgym.envs  # noqa: F401  (registers the env ids)
+    from hapticgym.calibration.confusion import make_case
+    from hapticgym.calibration.preset_out import write_preset
+    from hapticgym.calibration.rigs import simulate_brake_rig
+    from hapticgym.calibration.workflow import Calibration
+
+    rec, preset, base, _, _ = make_case("brake", ("coulomb_drag",), 0, 6.0)
+    cal = Calibration(rec, preset, base_effects=base, workers=1, progress=False)
+    rep = cal.run()
+    assert rep["missing_effects"] == ["coulomb_drag"]
+    path = write_preset(tmp_path / "cal.yaml", cal, rep)
+    text = path.read_text()
+    assert "fitted (calibrated on" in text
+    p = load_preset(path)
+    assert "coulomb_drag" in p.effects
+    assert p.brake.drag_torque == pytest.approx(rep["parameters"]["brake.drag_torque"],
+                                                rel=1e-5)
+    import dataclasses
+
+    rig = dataclasses.replace(p, sensors=dataclasses.replace(
+        p.sensors, torque_sensor="brake_torque", torque_sensor_noise=0.0))
+    m = cal.model
+    y = simulate_brake_rig(rig, m.theta.tolist(), m.omega.tolist(), m.i_cmd.tolist(), m.dt)
+    r = (y - m.measured)[cal.ho]
+    gap = float(np.sqrt(np.mean(r * r)) / cal.norm_ho)
+    assert abs(gap - rep["gap_after"]) <= 0.1 * rep["gap_after"], (gap, rep["gap_after"])
+    env = gym.make("hapticgym/HybridWall-v0", preset=str(path))
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    env.close()
+
+
 # ------------------------------------------------------------------ sensor placements
 def _sensors(**kw):
     import dataclasses
