@@ -42,9 +42,29 @@ def _jsonable(x):
     return x
 
 
+def misfit_lines(rep: dict) -> list[str]:
+    """The structural-misfit statement (first in the summary and the report), or none."""
+    st = rep.get("structural")
+    if not st or not st["misfit"]:
+        return []
+    out = [f"STRUCTURAL MISFIT: the final model stays at {st['gap_over_floor']:.1f}x the noise "
+           f"floor (limit {st['ratio_limit']:g}x)"
+           + (", and parameters sit on their bounds" if st["bounds_hit"] else "")
+           + ": the model is being bent, not fitted; the named effects are uncertain."]
+    if st["regimes"]:
+        out.append("  residual concentrates near: " + ", ".join(
+            f"{r['regime']} (excess {r['excess']:.1f})" for r in st["regimes"]))
+    for tag, hits in (("final", st["bounds_hit"]), ("base", st["bounds_hit_base"])):
+        if hits:
+            out.append(f"  bounds hit ({tag} fit): " + ", ".join(
+                f"{h['parameter']} = {h['value']:.4g} at its {h['bound']} bound {h['limit']:.4g}"
+                for h in hits))
+    return out
+
+
 def summary(rep: dict) -> str:
     found = ", ".join(rep["missing_effects"]) or "no missing effect"
-    lines = [f"calibrate ({rep['rig']} rig, preset {rep['preset']}, {rep['samples']} samples): "
+    lines = misfit_lines(rep) + [f"calibrate ({rep['rig']} rig, preset {rep['preset']}, {rep['samples']} samples): "
              f"{found}",
              f"  held-out NRMSE {rep['gap_before']:.4f} -> {rep['gap_after']:.4f} "
              f"(noise floor ~{rep['noise_floor']:.4f}); largest residual excess near "
@@ -69,6 +89,7 @@ def markdown(rep: dict) -> str:
            f"Data: `{rep['data']}` ({rep['samples']} samples, dt = {rep['dt']:g} s). "
            f"Base effects: {', '.join(rep['base_effects']) or '(none: ideal Coulomb brake)'}. "
            f"Candidates: {', '.join(rep['candidates'])}.", "",
+           *([f"> {x.strip()}" for x in misfit_lines(rep)] + [""] if misfit_lines(rep) else []),
            "## Result", "",
            f"**Missing effects (in the order found): "
            f"{', '.join(rep['missing_effects']) or 'none'}**", "",

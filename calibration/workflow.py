@@ -422,9 +422,44 @@ class Calibration:
                                          if not {h[0], h[1]} & UNOBSERVABLE[self.rig]],
                                    self.rig),
             "placements": self.placements(rounds),
+            "structural": self.structural(base, cur, after),
             "simulations": self.fitter.nsim + self.child_sims,
             "seconds": time.perf_counter() - t0,
         }
+
+    MISFIT_RATIO = 2.0  # ASSUMPTION: a model within 2x the noise floor fits; above, it is bent
+
+    def bounds_hit(self, fit: Fit) -> list[dict]:
+        """Fitted parameters on (within 0.1 % of the range of) a bound of their search range,
+        except a size at zero (that effect is simply absent)."""
+        out = []
+        for k in fit.free:
+            sp = param_spec(k, self.scales)
+            v = float(fit.values[k])
+            if sp.log:
+                lo, hi, x = math.log(sp.lo), math.log(sp.hi), math.log(max(v, 1e-300))
+            else:
+                lo, hi, x = sp.lo, sp.hi, v
+            tol = 1e-3 * (hi - lo)
+            if x <= lo + tol and not (not sp.log and sp.lo == 0.0):
+                out.append({"parameter": k, "value": v, "bound": "lower", "limit": sp.lo})
+            elif x >= hi - tol:
+                out.append({"parameter": k, "value": v, "bound": "upper", "limit": sp.hi})
+        return out
+
+    def structural(self, base: Fit, cur: Fit, after: dict) -> dict:
+        """Is the model bent rather than fitted? Its held-out gap against the noise floor, the
+        regimes where the residual concentrates, and the parameters that sit on a bound."""
+        floor = self.noise_floor()
+        ratio = self.gap(cur) / floor if floor > 0 else math.inf
+        regs = after["regions"]
+        blamed = sorted((k for k, r in regs.items() if r["excess"] > 1.5
+                         and r["time_share"] > 0.005), key=lambda k: -regs[k]["excess"])
+        hit_base, hit = self.bounds_hit(base), self.bounds_hit(cur)
+        misfit = bool(ratio > self.MISFIT_RATIO or hit)
+        return {"misfit": misfit, "gap_over_floor": ratio, "ratio_limit": self.MISFIT_RATIO,
+                "regimes": [{"regime": k, "excess": regs[k]["excess"]} for k in blamed],
+                "bounds_hit": hit, "bounds_hit_base": hit_base}
 
     def placements(self, rounds) -> dict:
         """Per kind of effect (delay, dead band, offset) the placements tried, with their

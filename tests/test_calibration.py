@@ -604,3 +604,36 @@ def test_shaft_from_encoder_undoes_the_play():
     err = np.abs(rec - th)[200:]
     assert np.median(err) < 1e-6  # exact while the encoder moves
     assert np.max(err) < 0.006  # within the band while it stands still
+
+
+# ------------------------------------------------------------------ structural misfit
+def test_structural_misfit_names_bounds_hit_and_is_said_first():
+    """A fit with a shape parameter on its bound (here Dahl alpha at its lower bound) is
+    reported as a misfit with that bound; a size at zero is not a bound hit (the effect is
+    absent); the summary starts with the statement."""
+    from hapticgym.calibration import report
+    from hapticgym.calibration.confusion import make_case
+    from hapticgym.calibration.fit import Fit, param_spec
+    from hapticgym.calibration.workflow import Calibration
+
+    rec, preset, base, _, _ = make_case("brake", (), 0, 4.0)
+    cal = Calibration(rec, preset, base_effects=("dahl_hysteresis", "coulomb_drag"), workers=1,
+                      progress=False)
+    lo = param_spec("brake.dahl_alpha", cal.scales).lo
+    fit = Fit(("coulomb_drag", "dahl_hysteresis"),
+              {"brake.dahl_alpha": lo, "brake.drag_torque": 0.0, "brake.dahl_stiffness": 5.0},
+              ("brake.dahl_alpha", "brake.drag_torque", "brake.dahl_stiffness"),
+              np.zeros(rec.n), 0.0, 1)
+    hits = cal.bounds_hit(fit)
+    assert [h["parameter"] for h in hits] == ["brake.dahl_alpha"]
+    assert hits[0]["bound"] == "lower"
+    rep = {"structural": {"misfit": True, "gap_over_floor": 5.2, "ratio_limit": 2.0,
+                          "regimes": [{"regime": "reversal", "excess": 3.1}],
+                          "bounds_hit": hits, "bounds_hit_base": []},
+           "missing_effects": [], "rig": "brake", "preset": "p", "samples": 1, "gap_before": 0.1,
+           "gap_after": 0.1, "noise_floor": 0.02, "regions": {"blamed": "reversal"}, "steps": []}
+    text = report.summary(rep)
+    assert text.startswith("STRUCTURAL MISFIT: the final model stays at 5.2x the noise floor")
+    assert "reversal (excess 3.1)" in text and "brake.dahl_alpha" in text
+    rep["structural"]["misfit"] = False
+    assert not report.summary(rep).startswith("STRUCTURAL")
