@@ -20,7 +20,7 @@ import math
 from pathlib import Path
 
 import yaml
-from hapticgym.envs.presets import DevicePreset, _devices_dir, load_preset, load_yaml
+from hapticgym.envs.presets import DevicePreset, _devices_dir, load_yaml
 from hapticgym.envs.validation import ConfigError
 
 SECTIONS = ("mechanics", "brake", "motor", "sensors")

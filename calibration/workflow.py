@@ -47,8 +47,8 @@ from tqdm import tqdm
 from .data import Recording
 from .fit import EFFECT_PARAMS, QS_KEYS, Fit, Fitter, Scales, n_eff, param_spec
 from .regimes import analyse, regime_masks
-from .separability import segments, verdicts
 from .rigs import BrakeRigModel, DeviceRigModel, preset_values, torque_scale
+from .separability import segments, verdicts
 
 LIBRARY = ("coulomb_drag", "viscous_damping", "dahl_hysteresis", "electrical_lag",
            "magnetic_hysteresis", "backlash", "transport_delay", "sensor_offset",
