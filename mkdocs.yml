@@ -64,9 +64,11 @@ nav:
       - CamForearm-v0: environments/cam-forearm.md
       - CamForearmHybrid-v0: environments/cam-forearm-hybrid.md
   - Use it from your RL library: rl-libraries.md
+  - Batched engine: batched.md
   - Baselines: baselines.md
   - Metrics and Z-width: metrics.md
   - Training: training.md
+  - Export and model zoo: export.md
   - Calibration: calibration.md
   - Results: results.md
   - Design: design.md

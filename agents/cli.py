@@ -20,10 +20,13 @@ COMMANDS: dict[str, str] = {
     "calibrate": ".cmd_calibrate",
     "excitation": ".cmd_excitation",
     "train": ".cmd_train",
+    "sweep": ".cmd_sweep",
     "evaluate": ".cmd_evaluate",
     "zwidth": ".cmd_zwidth",
     "leaderboard": ".cmd_leaderboard",
     "cam-curve": ".cmd_cam_curve",
+    "export": ".cmd_export",
+    "zoo": ".cmd_zoo",
 }
 
 
