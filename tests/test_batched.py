@@ -128,6 +128,10 @@ EFFECT_CASES = {
     "dahl_backlash": ("hapticgym/HybridButton-v0",
                       lambda: _with("dills_particle", ["backlash"],
                                     brake={"backlash": 0.004})),
+    "dahl_backlash_alpha_below_1": ("hapticgym/HybridButton-v0", lambda: _with(
+        "dills_particle", ["backlash"], brake={"backlash": 0.004, "dahl_alpha": 0.6})),
+    "dahl_backlash_wide_band": ("hapticgym/HybridSpring-v0", lambda: _with(
+        "dills_particle", ["backlash"], brake={"backlash": 0.02})),
     "dahl_alpha_below_1": ("hapticgym/HybridButton-v0",
                            lambda: _variant("dills_particle", brake={"dahl_alpha": 0.6})),
     "dahl_alpha_above_1": ("hapticgym/HybridButton-v0",
@@ -158,6 +162,24 @@ EFFECT_CASES = {
         "rossa_mr", sensors={"torque_sensor": "brake_torque", "torque_sensor_noise": 0.003,
                              "effects": ("sensor_lowpass", "sensor_offset"),
                              "torque_sensor_offset": -0.002})),
+    # the sensor placements: torque-channel latency (brake-torque sensor of rossa_loadcell,
+    # the external/user torque transducer of rossa_mr), encoder latency and play, and the
+    # external-torque transducer's offset
+    "torque_sensor_delay_brake_torque": (WALL, lambda: _with(
+        "rossa_loadcell", ["torque_sensor_delay"], sensors={"torque_sensor_delay": 0.003})),
+    "torque_sensor_delay_user_torque": (WALL, lambda: _with(
+        "rossa_mr", ["torque_sensor_delay", "sensor_offset"],
+        sensors={"torque_sensor_delay": 0.002, "torque_sensor": "brake_torque",
+                 "torque_sensor_noise": 0.002, "torque_sensor_offset": 0.001})),
+    "encoder_delay": (WALL, lambda: _with(
+        "rossa_loadcell", ["encoder_delay"], sensors={"encoder_delay": 0.004})),
+    "encoder_backlash": ("hapticgym/HybridSpring-v0", lambda: _with(
+        "rossa_loadcell", ["encoder_backlash"], sensors={"encoder_backlash": 0.01})),
+    "encoder_backlash_and_delay_fine_encoder": ("hapticgym/HybridButton-v0", lambda: _with(
+        "dills_particle", ["encoder_backlash", "encoder_delay"],
+        sensors={"encoder_backlash": 0.002, "encoder_delay": 0.0006})),
+    "external_torque_offset": (WALL, lambda: _with(
+        "rossa_mr", ["external_torque_offset"], sensors={"user_torque_offset": -0.02})),
     "ideal_encoder_no_velocity_filter": (WALL, lambda: _variant(
         "rossa_loadcell", sensors={"counts_per_rev": 0, "velocity_cutoff": 0.0})),
     "cogging": (WALL, lambda: _with("rossa_loadcell", ["cogging"],

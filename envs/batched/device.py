@@ -85,6 +85,30 @@ class BatchedNoise:
         return v
 
 
+class DelayRing:
+    """:class:`~..device.sensors.DelayLine` over arrays: a delay of ``ticks`` pushes for each
+    of ``n`` devices, one ring shared by all (every device pushes once per tick; a reset fills a
+    device's column with its start value, so the ring's position does not matter)."""
+
+    def __init__(self, ticks: int, n: int):
+        self.ticks = ticks
+        self.q = np.zeros((ticks, n)) if ticks else None
+        self.pos = 0
+
+    def reset(self, idx: np.ndarray, x) -> None:
+        if self.q is not None:
+            self.q[:, idx] = x
+
+    def push(self, x: np.ndarray) -> np.ndarray:
+        q = self.q
+        if q is None:
+            return x
+        out = q[self.pos].copy()
+        q[self.pos] = x
+        self.pos = (self.pos + 1) % self.ticks
+        return out
+
+
 class BatchedDevice:
     """``n`` devices of one preset. Per-device hand parameters come with :meth:`reset`;
     :meth:`tick` takes arrays [n] (or scalars) of the commands and the hand intent."""
@@ -118,6 +142,13 @@ class BatchedDevice:
         self.motor_gain, self.has_cogging = mo.gain, mo.has_cogging
         self.quantum, self.torque_alpha = se.quantum, se.torque_alpha
         self.torque_zoh, self.offset, self.vel_alpha = se.torque_zoh, se.offset, se.vel_alpha
+        # the sensor placements (Sensors): encoder play and latency, torque-channel latency,
+        # the external-torque transducer's offset
+        self.user_offset, self.enc_band = se.user_offset, se.enc_band
+        self.enc_delay = DelayRing(se.enc_delay.ticks, n)
+        self.torque_delay = DelayRing(se.torque_delay.ticks, n)
+        self.user_delay = DelayRing(se.user_delay.ticks, n)
+        self.encoder_shaft = np.zeros(n)
         self.R_h = ref._R * h
         self.rc_h = ref._rc * h
         # the space: rotors 0..n-1, then hands 0..n-1 (pymunk iterates bodies in insertion order)
@@ -197,6 +228,10 @@ class BatchedDevice:
                   self.tau_grip, self.motor_copper, self.brake_copper, self.motor_electrical):
             a[idx] = 0.0
         self.reset_brake(idx, theta)
+        self.encoder_shaft[idx] = theta
+        self.enc_delay.reset(idx, theta)
+        self.torque_delay.reset(idx, 0.0)
+        self.user_delay.reset(idx, 0.0)
         self.s_theta[idx] = self.quantize(theta)
         self.brake_torque[idx] = self.offset
         for i, rng in zip(idx.tolist(), noise_rngs):
@@ -351,15 +386,44 @@ class BatchedDevice:
         self.theta_b = tb
         return tb - tb0
 
-    def _contact_clip(self, theta):
-        """:meth:`Brake._contact_clip` over arrays."""
-        half = 0.5 * self.bp.backlash
-        gap = theta - self.theta_b
-        tol = 1e-12 + 1e-9 * half
-        edge = np.where(gap >= half - tol, 1, np.where(gap <= -half + tol, -1, 0))
-        f = self.friction
-        clear = (edge == 0) | ((edge > 0) & (f < 0.0)) | ((edge < 0) & (f > 0.0))
-        self.friction = np.where(clear, 0.0, f)
+    def _dahl_play(self, theta):
+        """:meth:`Brake._dahl_play` over arrays: a Dahl brake behind the dead band, its strain
+        unloading elastically while the shaft is inside the band."""
+        bp = self.bp
+        half = 0.5 * bp.backlash
+        tb = self.theta_b
+        gap = theta - tb
+        hi, lo = gap > half, gap < -half
+        d = np.where(hi, gap - half, np.where(lo, gap + half, 0.0))
+        f0 = self.friction
+        inside = ~(hi | lo) & (f0 != 0.0)
+        if not inside.any():
+            self._dahl(d)
+            self.theta_b = tb + d
+            return
+        cap = self.capacity
+        s = np.where(f0 > 0.0, -1.0, 1.0)  # the rotor relaxes against its friction's sign
+        dr = gap + s * half  # the rotor's displacement to the shaft's edge
+        ds = dr * s
+        relax = inside & (cap > 0.0) & (ds > 0.0)
+        dead = inside & ~(cap > 0.0) & (ds > 0.0)  # no capacity: no strain
+        keep = inside & ~relax & ~dead  # at the edge: left as it is
+        free = np.zeros(self.n)
+        r = np.flatnonzero(relax)
+        if r.size:  # Brake._dahl_unload_length
+            c = cap[r]
+            w0 = 1.0 + np.minimum(np.abs(f0[r]), c) / c
+            a = bp.dahl_alpha
+            if a == 1.0:
+                D = exact(math.log, w0)
+            else:
+                D = (exact_pow(w0, 1.0 - a) - 1.0) / (1.0 - a)
+            free[r] = D * c / bp.dahl_stiffness
+        release = relax & (ds >= free)  # the strain is released before the rotor meets the edge
+        d = np.where(relax & ~release, dr, d)
+        self._dahl(d)
+        self.friction = np.where(release | dead, 0.0, np.where(keep, f0, self.friction))
+        self.theta_b = np.where(release, tb + s * free, tb + d)
 
     def _rotor_torque(self, theta, omega, tau_other, reach_time):
         """:meth:`Brake.rotor_torque` over arrays (kick of h/2, inertia J); sets ``stuck``."""
@@ -367,8 +431,7 @@ class BatchedDevice:
         if self.has_dahl:
             self.stuck = np.zeros(self.n, dtype=bool)
             if self.has_backlash:
-                self._dahl(self._play(theta))
-                self._contact_clip(theta)
+                self._dahl_play(theta)
             else:
                 self._dahl(theta - self.theta_b)
                 self.theta_b = theta
@@ -522,7 +585,12 @@ class BatchedDevice:
 
     def _measure(self, theta, brake_torque, grip_torque):
         """:meth:`Sensors.measure` over arrays."""
-        th = self.quantize(theta)
+        if self.enc_band > 0.0:  # sensors.play over arrays
+            half = 0.5 * self.enc_band
+            f = self.encoder_shaft
+            theta = self.encoder_shaft = np.where(theta - f > half, theta - half,
+                                                  np.where(f - theta > half, theta + half, f))
+        th = self.quantize(self.enc_delay.push(theta))
         v_raw = (th - self.s_theta) / self.dt
         self.s_velocity = self.s_velocity + self.vel_alpha * (v_raw - self.s_velocity)
         self.s_theta = th
@@ -537,7 +605,7 @@ class BatchedDevice:
                 self.torque_state = brake_torque + a11 * e + a12 * v
                 self.torque_rate = a21 * e + a22 * v
             nz = p.torque_sensor_noise * self.noise() if self._bt_noise else 0.0
-            self.brake_torque = self.torque_state + self.offset + nz
+            self.brake_torque = self.torque_delay.push(self.torque_state) + self.offset + nz
         if p.user_torque_sensor:
             nz = p.user_torque_noise * self.noise() if self._ut_noise else 0.0
-            self.user_torque = grip_torque + nz
+            self.user_torque = self.user_delay.push(grip_torque) + self.user_offset + nz
