@@ -375,7 +375,7 @@ class HybridEnv(gym.Env):
             "tau_d": self._tau_d_bound(),
             "brake_torque": 2.0 * cap + abs(s.torque_sensor_offset) + 6.0 * s.torque_sensor_noise,
             "user_torque": 10.0 * (b.rated_torque + mo.max_output_torque)
-            + abs(s.user_torque_offset) + 6.0 * s.user_torque_noise,
+            + abs(s.user_torque_offset),
             "brake_current": 2.0 * max(b.rated_current, b.amp_max_voltage / b.coil_resistance),
             "motor_current": mo.max_current,
             "last_brake": 1.0,
