@@ -209,6 +209,46 @@ def test_effect_cases_cover_every_named_effect():
     assert seen == set(EFFECT_NAMES)
 
 
+@pytest.mark.parametrize("alpha", [0.6, 1.0, 1.7])
+def test_dahl_play_over_arrays_equals_the_scalar_brake_in_every_branch(alpha):
+    """Brake._dahl_play's branches over arrays, state by state, bit for bit: the shaft beyond
+    either edge, inside the band with and without strain, relaxing partly or releasing its
+    strain, resting exactly on an edge (binary-fraction angles) after the capacity fell, and
+    with no capacity."""
+    from hapticgym.envs.batched.device import BatchedDevice
+    from hapticgym.envs.device.brake import Brake
+
+    p = _with("dills_particle", ["backlash"], brake={"backlash": 0.25, "dahl_alpha": alpha,
+                                                     "dahl_stiffness": 50.0})
+    rng = np.random.default_rng(3)
+    n = 400
+    theta = rng.uniform(-0.5, 0.5, n)
+    theta_b = theta - rng.uniform(-0.2, 0.2, n)
+    cap = rng.uniform(0.0, 1.0, n)
+    f = rng.uniform(-1.0, 1.0, n) * cap
+    theta_b[:40], theta[:40] = 0.375, 0.5         # on the + edge
+    theta_b[40:80], theta[40:80] = -0.375, -0.5   # on the - edge
+    f[:80] *= rng.uniform(0.5, 1.5, 80)           # on an edge, after the capacity fell
+    cap[30:40] = cap[70:80] = 0.0
+    f[80:120] = 0.0                               # no strain
+    cap[120:160] = 0.0                            # no capacity, a strain left
+    f[120:160] = rng.uniform(-0.1, 0.1, 40)
+    theta[160:200] = theta_b[160:200] + rng.uniform(-0.125, 0.125, 40)  # well inside
+    dev = BatchedDevice(p, n)
+    dev.theta_b, dev.friction, dev.capacity = theta_b.copy(), f.copy(), cap.copy()
+    dev._dahl_play(theta)
+    want_f, want_tb = np.empty(n), np.empty(n)
+    b = Brake(p.brake, p.dt)
+    for i in range(n):
+        b.theta_b, b.friction, b.capacity = theta_b[i], f[i], cap[i]
+        b._dahl_play(theta[i])
+        want_f[i], want_tb[i] = b.friction, b.theta_b
+    assert np.array_equal(dev.friction, want_f) and np.array_equal(dev.theta_b, want_tb)
+    assert np.all(np.abs(dev.friction) <= dev.capacity)
+    released = (f != 0.0) & (want_f == 0.0) & (cap > 0.0)
+    assert released.any() and ((want_f != 0.0) & (want_tb == theta_b)).any()
+
+
 @pytest.mark.parametrize("kwargs", [
     {"sensors": "light"},
     {"sensor_noise": False, "control_rate": 2000.0, "substeps": 3},

@@ -210,3 +210,27 @@ def test_energy_bookkeeping_closes(dahl):
     scale = dev.work_external if dev.work_external > 0 else abs(inputs)
     assert abs(inputs - stored) < 0.02 * max(abs(dev.work_brake), scale, 1e-9) + 1e-6
     assert dev.work_damping <= 0.0
+
+
+@pytest.mark.parametrize("alpha", [0.6, 1.0, 1.7])
+def test_dahl_behind_backlash_at_rest_on_the_edge_follows_a_falling_capacity(alpha):
+    """A Dahl brake loaded by a shaft that came to rest on the edge of the dead band: when the
+    coil current falls, the friction it transmits falls with the capacity (|friction| <=
+    capacity at every instant, as without backlash); with no capacity left it transmits
+    nothing. The band and angles are binary fractions, so the shaft sits exactly on the edge."""
+    b = _rig_brake(["dahl_hysteresis", "backlash"], backlash=0.25, dahl_alpha=alpha,
+                   dahl_stiffness=50.0)
+    b.reset()
+    b.set_angle(0.0)
+    b.command_current(0.5 * b.p.rated_current)
+    b.update_electrical(1e-3)
+    for x in (0.25, 0.5):  # pushed 0.375 rad beyond the edge: loaded near capacity
+        b.prescribed_torque(x, 1e-3)
+    assert b.theta_b == 0.375 and b.friction > 0.9 * b.capacity
+    for frac in (0.3, 0.1, 0.0):
+        b.command_current(frac * b.p.rated_current)
+        b.update_electrical(1e-3)
+        f = b.prescribed_torque(0.5, 1e-3)  # the shaft rests on the edge
+        assert 0.0 <= f <= b.capacity
+        assert f == pytest.approx(b.capacity)  # fully loaded, the friction is the capacity
+    assert b.capacity - b.drag == 0.0 and f == b.drag

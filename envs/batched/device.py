@@ -406,8 +406,8 @@ class BatchedDevice:
         dr = gap + s * half  # the rotor's displacement to the shaft's edge
         ds = dr * s
         relax = inside & (cap > 0.0) & (ds > 0.0)
-        dead = inside & ~(cap > 0.0) & (ds > 0.0)  # no capacity: no strain
-        keep = inside & ~relax & ~dead  # at the edge: left as it is
+        dead = inside & ~(cap > 0.0)  # no capacity: no strain
+        # (inside, cap > 0, ds == 0: the shaft rests on the edge, _dahl(0) clips to capacity)
         free = np.zeros(self.n)
         r = np.flatnonzero(relax)
         if r.size:  # Brake._dahl_unload_length
@@ -422,7 +422,7 @@ class BatchedDevice:
         release = relax & (ds >= free)  # the strain is released before the rotor meets the edge
         d = np.where(relax & ~release, dr, d)
         self._dahl(d)
-        self.friction = np.where(release | dead, 0.0, np.where(keep, f0, self.friction))
+        self.friction = np.where(release | dead, 0.0, self.friction)
         self.theta_b = np.where(release, tb + s * free, tb + d)
 
     def _rotor_torque(self, theta, omega, tau_other, reach_time):

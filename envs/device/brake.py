@@ -289,19 +289,19 @@ class Brake:
             if f == 0.0:
                 return
             cap = self.capacity
+            if not cap > 0.0:  # no capacity: no strain
+                self.friction = 0.0
+                return
             s = -1.0 if f > 0.0 else 1.0  # the rotor relaxes against its friction's sign
-            d = gap + s * half  # the rotor's displacement to the shaft's edge
-            if cap > 0.0 and d * s > 0.0:
+            d = gap + s * half  # the rotor's displacement to the shaft's edge (>= 0 along s)
+            if d * s > 0.0:
                 free = self._dahl_unload_length(abs(f), cap)
                 if d * s >= free:  # the strain is released before the rotor meets the edge
                     self.theta_b += s * free
                     self.friction = 0.0
                     return
-            elif d * s <= 0.0:
-                return
-            else:  # no capacity: no strain
-                self.friction = 0.0
-                return
+            # else d == 0: the shaft rests on the edge; the friction is kept within the
+            # capacity (which may have fallen), as without backlash
         self._dahl(d)
         self.theta_b += d
 
