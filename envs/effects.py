@@ -31,6 +31,9 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in (
            "mechanical hysteresis at velocity reversals: modified Dahl model (Dills et al. eq. 1)"),
     Effect("electrical_lag", "brake", ("coil_time_constant",),
            "coil current dynamics of the brake amplifier (Dills et al. eq. 2; Load-cell paper eq. 5 beta)"),
+    Effect("coil_saturation", "brake", ("coil_saturation",),
+           "saturating magnetic circuit: the flux follows tanh(k x)/tanh(k) of the coil current "
+           "(a generalised quasi-static curve)"),
     Effect("magnetic_hysteresis", "brake", ("magnetic_hysteresis_width",),
            "rising/falling quasi-static current-torque branches (Dills et al. Fig. 12)"),
     Effect("backlash", "brake", ("backlash",),

@@ -144,6 +144,11 @@ EFFECT_CASES = {
     "magnetic_hysteresis_first_order_coil": (WALL, lambda: _with(
         "rossa_loadcell", ["magnetic_hysteresis"],
         brake={"magnetic_hysteresis_width": 0.05, "qs_poly": (0.3, 1.2, -0.5)})),
+    "coil_saturation_cubic_curve": (WALL, lambda: _with(
+        "rossa_loadcell", ["coil_saturation"],
+        brake={"coil_saturation": 2.5, "qs_poly": (0.3, 1.2, -0.5)})),
+    "coil_saturation_with_magnetic_hysteresis": ("hapticgym/HybridSpring-v0", lambda: _with(
+        "rossa_mr", ["coil_saturation"], brake={"coil_saturation": 1.2})),
     "eddy_first_order_coil": (WALL, lambda: _variant(
         "rossa_loadcell", brake={"eddy_time_constant": 0.02})),
     "eddy_equal_lags": (WALL, lambda: _variant(

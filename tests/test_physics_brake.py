@@ -234,3 +234,30 @@ def test_dahl_behind_backlash_at_rest_on_the_edge_follows_a_falling_capacity(alp
         assert 0.0 <= f <= b.capacity
         assert f == pytest.approx(b.capacity)  # fully loaded, the friction is the capacity
     assert b.capacity - b.drag == 0.0 and f == b.drag
+
+
+@pytest.mark.parametrize("k", [0.5, 2.0, 6.0])
+def test_coil_saturation_bends_the_quasi_static_curve_and_the_driver_inverts_it(k):
+    """A saturating magnetic circuit: the steady torque at coil current i is the preset's curve
+    at the flux fraction tanh(k x)/tanh(k), x = i/rated current (rated torque still at rated
+    current, more torque below it: the curve is concave), the identity as k -> 0; the driver
+    inverts the whole curve, so a steady command gets its torque."""
+    b0 = _rig_brake(["coil_saturation"], coil_saturation=0.0)
+    b = _rig_brake(["coil_saturation"], coil_saturation=k)
+    tiny = _rig_brake(["coil_saturation"], coil_saturation=1e-6)
+    rt, ic = b.p.rated_torque, b.p.rated_current
+    for x in (0.1, 0.3, 0.6, 0.9):
+        for br in (b0, b, tiny):
+            br.command_current(x * ic)
+            br.update_electrical(1e-3)
+        assert b0.tau_c == pytest.approx(b0.static_torque(x))
+        assert b.tau_c == pytest.approx(b0.static_torque(math.tanh(k * x) / math.tanh(k)))
+        assert b.tau_c > b0.tau_c  # saturation: more torque at part current
+        assert tiny.tau_c == pytest.approx(b0.tau_c, rel=1e-9)
+    b.command_current(ic)
+    b.update_electrical(1e-3)
+    assert b.tau_c == pytest.approx(rt)
+    for tau in (0.05 * rt, 0.4 * rt, 0.95 * rt):
+        b.command(tau)
+        b.update_electrical(1e-3)  # no lag in this brake: the current follows at once
+        assert b.tau_c == pytest.approx(tau, rel=1e-9)

@@ -134,6 +134,7 @@ class BatchedDevice:
         self.has_sat, self.has_backlash, self.has_eddy = br.has_sat, br.has_backlash, br.has_eddy
         self.drag = br.drag
         self.a1, self.a2, self.a3 = br.a1, br.a2, br.a3
+        self.has_coilsat, self.sat_k, self.sat_tanh_k = br.has_coilsat, br.sat_k, br.sat_tanh_k
         tc = bp.coil_time_constant
         self.lag_k = 1.0 - math.exp(-h / tc) if tc > 0 else 1.0
         if self.has_eddy:
@@ -324,6 +325,8 @@ class BatchedDevice:
         else:
             x = self.current / p.rated_current
         x = np.where(x < 0.0, 0.0, x)
+        if self.has_coilsat:  # Brake.saturate
+            x = exact(math.tanh, self.sat_k * x) / self.sat_tanh_k
         if self.linear_brake:  # (0 x + 0) x + 1 = 1 exactly for the finite coil current
             tau = p.rated_torque * x
         else:
@@ -469,6 +472,9 @@ class BatchedDevice:
                 f = ((a3 * x + a2) * x + a1) * x - y
                 x = x - f / ((3 * a3 * x + 2 * a2) * x + a1)
                 x = np.minimum(np.maximum(x, 0.0), 1.0)
+            if self.has_coilsat:  # Brake.unsaturate, the flux fraction back to the current
+                u = exact(math.atanh, x * self.sat_tanh_k) / self.sat_k
+                x = np.minimum(np.where(x > 0.0, u, 0.0), 1.0)
             i_cmd = np.where(y == 0.0, 0.0, x * p.rated_current)
         if self.queue is not None:  # transport delay: a ring of delay_ticks commands
             q = self.queue

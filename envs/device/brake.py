@@ -44,6 +44,12 @@ class BrakeParams:
     # tau_ss(i)/rated_torque = a1 x + a2 x^2 + a3 x^3, x = i/rated_current; a1+a2+a3 = 1
     qs_poly: tuple[float, ...] = param((0.3, 1.2, -0.5), "", None, None,
                                        "mean quasi-static curve (Dills et al. Fig. 12 shape)")
+    # ASSUMPTION (no seed gives it): the magnetic circuit saturates, the flux (as a fraction x
+    # of its rated value) following tanh(k x)/tanh(k) of the coil current; 0 = none (the seeds'
+    # curves). A generalisation of the quasi-static curve's form for calibration.
+    coil_saturation: float = param(0.0, "", 0.0, 10.0,
+                                   "saturation sharpness k of the flux-current curve "
+                                   "tanh(k x)/tanh(k) (coil_saturation; 0: none)")
     magnetic_hysteresis_width: float = param(0.05, "", 0.0, 0.5,
                                              "half-gap between falling and rising branch at mid "
                                              "current, fraction of rated torque")
@@ -113,10 +119,13 @@ class Brake:
         self.has_drag = "coulomb_drag" in eff
         self.has_sat = "torque_saturation" in eff
         self.has_backlash = "backlash" in eff and p.backlash > 0
+        self.has_coilsat = "coil_saturation" in eff and p.coil_saturation > 0
+        self.sat_k = p.coil_saturation if self.has_coilsat else 0.0
+        self.sat_tanh_k = math.tanh(self.sat_k) if self.has_coilsat else 1.0
         self.delay_ticks = (int(round(p.transport_delay / control_dt))
                             if "transport_delay" in eff else 0)
         self.a1, self.a2, self.a3 = p.qs_poly
-        self._linear = tuple(p.qs_poly) == (1.0, 0.0, 0.0)
+        self._linear = tuple(p.qs_poly) == (1.0, 0.0, 0.0) and not self.has_coilsat
         self.drag = p.drag_torque if self.has_drag else 0.0
         self._lag_dt = None
         self.has_eddy = self.has_lag and p.eddy_time_constant > 0
@@ -157,6 +166,8 @@ class Brake:
                 break
             x -= f / ((3 * a3 * x + 2 * a2) * x + a1)
             x = min(max(x, 0.0), 1.0)
+        if self.has_coilsat:  # the flux fraction x back to the coil current
+            x = min(self.unsaturate(x), 1.0)
         return x * self.p.rated_current
 
     def command(self, torque: float) -> None:
@@ -180,7 +191,19 @@ class Brake:
     # ---------------------------------------------------------------- physics
     def static_torque(self, x: float) -> float:
         """Mean quasi-static torque [N·m] at normalised current x = i/rated_current."""
+        if self.has_coilsat:
+            x = self.saturate(x)
         return self.p.rated_torque * ((self.a3 * x + self.a2) * x + self.a1) * x
+
+    def saturate(self, x: float) -> float:
+        """Flux fraction of a saturating magnetic circuit at normalised current ``x`` >= 0:
+        ``tanh(k x) / tanh(k)`` (1 at rated current; the identity as k -> 0)."""
+        return math.tanh(self.sat_k * x) / self.sat_tanh_k
+
+    def unsaturate(self, y: float) -> float:
+        """The normalised current whose flux fraction is ``y`` in [0, 1] (:meth:`saturate`
+        inverted)."""
+        return math.atanh(y * self.sat_tanh_k) / self.sat_k if y > 0.0 else 0.0
 
     def update_electrical(self, dt: float) -> None:
         """Advance coil current and the current-dependent capacity tau_c over dt."""
@@ -216,7 +239,9 @@ class Brake:
             x = self.current / p.rated_current
         if x < 0.0:
             x = 0.0
-        tau = self.static_torque(x)
+        if self.has_coilsat:  # the flux saturates (hysteresis acts on the flux fraction)
+            x = math.tanh(self.sat_k * x) / self.sat_tanh_k
+        tau = self.p.rated_torque * ((self.a3 * x + self.a2) * x + self.a1) * x
         if self.has_mag:
             dx = x - self.x_prev
             if dx != 0.0:

@@ -48,8 +48,7 @@ class HybridDevice:
         self._rc = self.brake.p.coil_resistance
         self._substep_range = range(self.substeps)
         bp = preset.brake
-        self._linear_brake = (tuple(bp.qs_poly) == (1.0, 0.0, 0.0)
-                              and self.brake._queue is None)
+        self._linear_brake = self.brake._linear and self.brake._queue is None
         self._rated_torque = bp.rated_torque
         self._rated_current = bp.rated_current
         # 0: Karnopp, 1: Dahl (both inlined in tick), 2: with backlash (Brake.rotor_torque)
