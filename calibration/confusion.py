@@ -35,7 +35,7 @@ from tqdm import tqdm
 
 from .draws import log_uniform
 from .excitation import simulate_brake_measurement, simulate_device_measurement
-from .workflow import LIBRARY, UNOBSERVABLE, Calibration
+from .workflow import GENERALIZED, LIBRARY, UNOBSERVABLE, Calibration
 
 BRAKE_BASE = ("torque_saturation", "sensor_lowpass")
 DEVICE_BASE = ("torque_saturation",)
@@ -87,6 +87,10 @@ def case_values(preset: DevicePreset, hidden, rng: np.random.Generator, rig: str
             v["sensors.encoder_delay"] = int(rng.integers(3, 16)) * preset.dt
         elif h == "encoder_backlash":
             v["sensors.encoder_backlash"] = max(6 * q, 2e-3) * rng.uniform(1.0, 3.0)
+        elif h == "coil_saturation":  # a base form the fitting cubic cannot follow
+            # (ASSUMPTION: a flux flat from a third of the rated current on; below k ~ 4 the
+            # cubic's free coefficients absorb it to within the noise)
+            v["brake.coil_saturation"] = float(rng.uniform(6.0, 9.0))
         elif h == "external_torque_offset":
             v["sensors.user_torque_offset"] = T * rng.uniform(0.02, 0.06) * rng.choice([-1, 1])
     if rig == "device":  # a heavier drag on the device rig: the angle integrates the torques
@@ -155,7 +159,7 @@ def correct(row: dict) -> bool:
 def matrix_md(rows: list[dict], rig: str) -> str:
     rows = [r for r in rows if r["rig"] == rig]
     hid = list(dict.fromkeys(r["hidden"] for r in rows))
-    named_cols = ["none"] + [e for e in LIBRARY + ("sensor_lowpass",)
+    named_cols = ["none"] + [e for e in LIBRARY + ("sensor_lowpass",) + GENERALIZED
                              if any(e in r["named"].split("+") for r in rows)]
     head = "| hidden \\ named | " + " | ".join(named_cols) + " | correct |"
     out = [f"{rig} rig ({len(rows)} cases):", "", head,

@@ -38,6 +38,8 @@ EFFECT_PARAMS: dict[str, tuple[str, ...]] = {
                        "sensors.torque_sensor_second_order"),
     "torque_saturation": (),
     "cogging": (),
+    # generalised forms of the base effects (tried when the model is bent, workflow.GENERALIZED)
+    "coil_saturation": ("brake.coil_saturation",),
 }
 QS_KEYS = ("brake.rated_torque", "brake.qs_a1", "brake.qs_a2")
 
@@ -163,6 +165,11 @@ def param_spec(key: str, s: Scales) -> ParamSpec:
     if key == "sensors.torque_sensor_bandwidth":
         # time constant of at least two samples to be told from the sampling itself
         return ParamSpec(key, True, 0.2, 0.5 / dt, geom(1.0, 0.2 / dt, 5), 1.0, 2 * dt)
+    if key == "brake.coil_saturation":
+        # sharpness k of the flux curve tanh(k x)/tanh(k): 0 is the preset's curve; below
+        # k = 0.3 the curve moves by < 1.2 % of the rated torque, within what the cubic's free
+        # coefficients absorb (ASSUMPTION: the floor); k = 10 is a flux flat above x = 0.3
+        return ParamSpec(key, False, 0.0, 10.0, (0.0, 1.0, 3.0), 0.1, 0.3)
     if key == "sensors.torque_sensor_second_order":  # shape only, like dahl_alpha
         # from first order (0) over critically damped (0.25) to a resonance of zeta = 0.25 (4)
         return ParamSpec(key, False, 0.0, 4.0, (0.0, 0.5), 0.1, 0.0)

@@ -62,6 +62,22 @@ def misfit_lines(rep: dict) -> list[str]:
     return out
 
 
+def generalized_line(rep: dict) -> str:
+    """Whether the generalised base forms were tried (and why), or nothing."""
+    g = rep.get("generalized")
+    if not g or not g["candidates"]:
+        return ""
+    names = ", ".join(g["candidates"])
+    if not g["tried"]:
+        return f"generalised base forms ({names}) not tried: the library fit is not bent"
+    rnd = rep["rounds"][g["round"] - 1] if g["round"] and g["round"] <= len(rep["rounds"]) \
+        else []
+    res = "; ".join(f"{t['effect']} {'accepted' if t['accepted'] else 'rejected'} (held-out "
+                    f"NRMSE {t['gap']:.4f})" for t in rnd)
+    return (f"generalised base forms tried (round {g['round']}: the library fit stayed at "
+            f"{g['gap_over_floor']:.1f}x the noise floor or on a bound): {res or names}")
+
+
 def summary(rep: dict) -> str:
     found = ", ".join(rep["missing_effects"]) or "no missing effect"
     lines = misfit_lines(rep) + [f"calibrate ({rep['rig']} rig, preset {rep['preset']}, {rep['samples']} samples): "
@@ -78,6 +94,9 @@ def summary(rep: dict) -> str:
             continue
         lines.append(f"  + {s['effect']}: {s['gap_before']:.4f} -> {s['gap_after']:.4f}, "
                      f"dBIC {s['delta_bic']:.0f} (N_eff {s['n_eff']:.0f}), {ps}")
+    gl = generalized_line(rep)
+    if gl:
+        lines.append("  " + gl)
     for h in rep.get("hard_pairs", []):
         if "verdict" in h:
             lines.append(f"  {h['pair'][0]} vs {h['pair'][1]}: {h['verdict']}")
@@ -155,6 +174,9 @@ def markdown(rep: dict) -> str:
             for r in rows:
                 out.append(f"| {kind} | {r['effect']} | {r['where']} | {r['status']} |")
         out.append("")
+    gl = generalized_line(rep)
+    if gl:
+        out += ["## Generalised base forms", "", gl[0].upper() + gl[1:] + ".", ""]
     out += ["## Pairs that are hard to tell apart", ""]
     for h in rep["hard_pairs"]:
         v = f" — **{h['verdict']}**" if "verdict" in h else ""

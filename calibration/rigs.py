@@ -239,6 +239,7 @@ def preset_values(preset: DevicePreset) -> dict[str, float]:
         "brake.eddy_ratio": b.eddy_time_constant / b.coil_time_constant
         if b.coil_time_constant > 0 else 0.0,
         "brake.backlash": b.backlash, "brake.transport_delay": b.transport_delay,
+        "brake.coil_saturation": b.coil_saturation,
         "mechanics.viscous_damping": m.viscous_damping, "mechanics.inertia": m.inertia,
         "sensors.torque_sensor_offset": s.torque_sensor_offset,
         "sensors.torque_sensor_bandwidth": s.torque_sensor_bandwidth,

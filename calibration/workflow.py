@@ -53,7 +53,10 @@ from .separability import segments, verdicts
 LIBRARY = ("coulomb_drag", "viscous_damping", "dahl_hysteresis", "electrical_lag",
            "magnetic_hysteresis", "backlash", "transport_delay", "sensor_offset",
            "torque_sensor_delay", "encoder_delay", "encoder_backlash", "external_torque_offset")
-FITTABLE = LIBRARY + ("sensor_lowpass", "torque_saturation")
+# generalised forms of the base effects: tried, and judged like the others, when the model
+# the library search ends with is still bent (a structural misfit, :meth:`Calibration.structural`)
+GENERALIZED = ("coil_saturation",)
+FITTABLE = LIBRARY + ("sensor_lowpass", "torque_saturation") + GENERALIZED
 # the device rig records no brake torque: the brake-torque sensor's effects cannot show in its
 # data; the brake rig has no external-torque transducer
 UNOBSERVABLE = {"device": {"sensor_offset", "sensor_lowpass"},
@@ -194,8 +197,11 @@ class Calibration:
                 raise ConfigError(f"--candidates: effect {c!r} does not show in {self.rig}-rig "
                                   "data (no brake-torque column)")
         self.base = base
-        self.candidates = [c for c in LIBRARY + ("sensor_lowpass", "torque_saturation")
-                           if c in cands]
+        self.candidates = [c for c in FITTABLE if c in cands]
+        # the generalised forms join the candidates once the library search ends bent (named
+        # in --candidates they are ordinary candidates from the start)
+        self.generalized = [] if candidates is not None else \
+            [g for g in GENERALIZED if g not in base]
         self.seed = seed
         self.workers = workers if workers is not None else min(2, os.cpu_count() or 1)
         self.progress = progress
@@ -307,8 +313,9 @@ class Calibration:
             cur = without
         return cur, removed
 
-    def try_candidates(self, cur: Fit, pbar=None) -> list[dict]:
-        cands = [c for c in self.candidates if c not in cur.effects and c not in self.removed]
+    def try_candidates(self, cur: Fit, pbar=None, only=None) -> list[dict]:
+        cands = [c for c in (only or self.candidates)
+                 if c not in cur.effects and c not in self.removed]
         jobs = []
         for c in cands:
             new = list(EFFECT_PARAMS.get(c, ()))
@@ -373,13 +380,30 @@ class Calibration:
         steps, rounds = [], []
         found: list[str] = []  # in the order found, without those removed again
         self.removed = set()
-        for _ in range(2 * self.max_rounds + 1):
+        generalized = {"tried": False, "candidates": list(self.generalized), "round": None}
+        only = None
+        limit = self.max_rounds
+        for _ in range(2 * self.max_rounds + 3):
             pbar.set_postfix_str("+".join(found) or "base")
-            trials = self.try_candidates(cur, pbar)
+            trials = self.try_candidates(cur, pbar, only)
+            only = None
             rounds.append([{k: v for k, v in t.items() if k != "fit"} for t in trials])
             ok = [t for t in trials if t["accepted"]]
-            if not ok or len(found) >= self.max_rounds:
-                break
+            if not ok or len(found) >= limit:
+                if generalized["tried"] or not self.generalized or \
+                        not self.structural(base, cur, self.analysis(cur))["misfit"]:
+                    break
+                # the library could not fit it: try the generalised base forms, then (if one
+                # is added) the library again around it
+                generalized.update(tried=True, round=len(rounds) + 1,
+                                   gap_over_floor=self.gap(cur) / max(self.noise_floor(),
+                                                                      1e-300))
+                self.candidates = self.candidates + [g for g in self.generalized
+                                                     if g not in self.candidates]
+                only = self.generalized
+                limit = len(found) + 2  # the generalised form and one library effect more
+                pbar.total += len(self.generalized)
+                continue
             if len(ok) > 1:  # compare the contenders at their converged fits: a trial fit
                 # stops early, and a non-smooth parameter (a delay in ticks) may still be a
                 # tick short, which a smooth stand-in (a second lag) need not be
@@ -422,6 +446,7 @@ class Calibration:
                                          if not {h[0], h[1]} & UNOBSERVABLE[self.rig]],
                                    self.rig),
             "placements": self.placements(rounds),
+            "generalized": generalized,
             "structural": self.structural(base, cur, after),
             "simulations": self.fitter.nsim + self.child_sims,
             "seconds": time.perf_counter() - t0,

@@ -637,3 +637,63 @@ def test_structural_misfit_names_bounds_hit_and_is_said_first():
     assert "reversal (excess 3.1)" in text and "brake.dahl_alpha" in text
     rep["structural"]["misfit"] = False
     assert not report.summary(rep).startswith("STRUCTURAL")
+
+
+# ------------------------------------------------------------------ generalised base forms
+def test_coil_saturation_candidate_is_nested_in_the_base_model():
+    """The generalised quasi-static form (a saturating flux, tanh(k x)/tanh(k)) contains the
+    model it extends: at k = 0 the rig model's prediction is the base model's bit for bit, and
+    at a tiny k it moves by a negligible amount."""
+    from hapticgym.calibration.confusion import make_case
+    from hapticgym.calibration.rigs import preset_values
+
+    rec, preset, base, _, _ = make_case("brake", (), 0, 2.0)
+    m = BrakeRigModel(preset, rec)
+    v = preset_values(preset)
+    y0 = m.simulate(base, v)
+    eff = tuple(base) + ("coil_saturation",)
+    assert np.array_equal(m.simulate(eff, {**v, "brake.coil_saturation": 0.0}), y0)
+    y1 = m.simulate(eff, {**v, "brake.coil_saturation": 1e-6})
+    assert np.max(np.abs(y1 - y0)) < 1e-9 * np.max(np.abs(y0))
+
+
+@pytest.mark.slow  # a calibration run (~1-3 min)
+def test_a_saturating_brake_is_fitted_by_the_generalised_form_not_bent():
+    """A brake whose flux saturates from a third of its rated current on (k ~ 7) has a base
+    form the fitting cubic cannot follow: the library search ends bent (the cubic's
+    coefficients on their bounds), the workflow then tries the generalised base forms, names
+    coil_saturation and reaches the noise floor, and the fitted quasi-static curve is the true
+    one at the currents the recording holds (the cubic and k trade off, so k alone is not
+    identifiable: the curve is the physics; below the excitation's lowest held current, ~6 %
+    of the largest, only a ramp passes and the curve is loosely pinned)."""
+    from hapticgym.calibration.confusion import make_case
+    from hapticgym.calibration.rigs import build_preset
+    from hapticgym.calibration.workflow import Calibration
+
+    rec, preset, base, vals, gen = make_case("brake", ("coil_saturation",), 0, SHORT)
+    cal = Calibration(rec, preset, base_effects=base, workers=2, progress=False)
+    rep = cal.run()
+    assert rep["missing_effects"] == ["coil_saturation"], rep["missing_effects"]
+    g = rep["generalized"]
+    assert g["tried"] and g["gap_over_floor"] > 2.0
+    assert rep["structural"]["bounds_hit_base"]  # the base fit was bent
+    assert not rep["structural"]["misfit"]  # the final one is not
+    assert rep["gap_after"] < 1.5 * rep["noise_floor"] < 0.25 * rep["gap_before"]
+    fitted = build_preset(cal.model.model_preset((), {}), rep["missing_effects"] + list(base),
+                          rep["parameters"])
+    true = build_preset(gen, ("coil_saturation",) + tuple(base), vals)
+    bent = build_preset(cal.model.model_preset((), {}), list(base), rep["parameters_base"])
+    i = rec["brake_current_cmd"]
+    i = i[i > 0.0]
+
+    def curve(p):
+        b = Brake(p.brake, 1e-3)
+        return np.array([b.static_torque(v / p.brake.rated_current) for v in i])
+
+    tt, tf, tb = curve(true), curve(fitted), curve(bent)
+    held = i >= np.percentile(i, 5)
+    err = {k: (float(np.max(np.abs(c - tt)[held]) / tt.max()),
+               float(np.sqrt(np.mean((c - tt) ** 2)) / tt.max()))
+           for k, c in (("fitted", tf), ("bent", tb))}
+    assert err["fitted"][0] < 0.03, err  # measured: 2.3 % of the rated torque
+    assert err["fitted"][1] < 0.015 and err["fitted"][1] < 0.5 * err["bent"][1], err
