@@ -30,12 +30,35 @@ EFFECT_PARAMS: dict[str, tuple[str, ...]] = {
     "backlash": ("brake.backlash",),
     "transport_delay": ("brake.transport_delay",),
     "sensor_offset": ("sensors.torque_sensor_offset",),
+    "torque_sensor_delay": ("sensors.torque_sensor_delay",),
+    "encoder_delay": ("sensors.encoder_delay",),
+    "encoder_backlash": ("sensors.encoder_backlash",),
+    "external_torque_offset": ("sensors.user_torque_offset",),
     "sensor_lowpass": ("sensors.torque_sensor_bandwidth",  # bandwidth, then the filter's shape
                        "sensors.torque_sensor_second_order"),
     "torque_saturation": (),
     "cogging": (),
+    # generalised forms of the base effects (tried when the model is bent, workflow.GENERALIZED)
+    "coil_saturation": ("brake.coil_saturation",),
 }
 QS_KEYS = ("brake.rated_torque", "brake.qs_a1", "brake.qs_a2")
+
+
+def null_value(key: str, sp: ParamSpec) -> float:
+    """The value at which a newly switched-on parameter reproduces the model without it: zero
+    for a size that enters additively (drag, damping, offset, backlash, delay, hysteresis
+    width), the limit bound for a size fitted in log space (a Dahl length of a tenth of a count,
+    the fastest coil lag, the widest sensor bandwidth: within the resolution of the data, not
+    exactly), and for a shape parameter its reference shape."""
+    if key in ("brake.dahl_stiffness", "sensors.torque_sensor_bandwidth"):
+        return sp.hi
+    if key == "brake.coil_time_constant":
+        return sp.lo
+    if key == "brake.dahl_alpha":
+        return 1.0
+    if key == "brake.magnetic_hysteresis_current_width":
+        return sp.grid[len(sp.grid) // 2]
+    return 0.0
 SMOOTH_FAIL = 1e3  # residual value returned when a parameter set makes the simulation blow up
 
 
@@ -123,21 +146,30 @@ def param_spec(key: str, s: Scales) -> ParamSpec:
     if key == "brake.magnetic_hysteresis_current_width":  # shape only, like dahl_alpha
         # current change (fraction of rated) over which a reversed branch is reached
         return ParamSpec(key, True, 0.01, 1.0, (0.04, 0.12, 0.35), 1.0, 0.0)
-    if key == "brake.backlash":
+    if key in ("brake.backlash", "sensors.encoder_backlash"):
         # dense grid: the SSE is a sum of steps in the dead band (each reversal switches late)
         hi = 0.06
         n = math.ceil(math.log(hi / (2 * q)) / math.log(1.2)) + 1
         return ParamSpec(key, False, 0.0, 0.3, geom(2 * q, hi, max(n, 2)), q, 2 * q,
                          smooth=False)
+    if key in ("sensors.torque_sensor_delay", "sensors.encoder_delay"):
+        # a measurement latency: a few samples (converter, bus, filter group delay) up to 50 ms
+        return ParamSpec(key, False, 0.0, min(0.05, s.duration / 10),
+                         (1, 2, 3, 5, 8, 12, 18, 27, 40), dt, 0.99 * dt, smooth=False, ticks=dt)
     if key == "brake.transport_delay":
         return ParamSpec(key, False, 0.0, min(0.3, s.duration / 10),
                          (1, 2, 3, 5, 8, 12, 18, 27, 40, 60, 90, 135, 200), dt, 0.99 * dt,
                          smooth=False, ticks=dt)
-    if key == "sensors.torque_sensor_offset":
+    if key in ("sensors.torque_sensor_offset", "sensors.user_torque_offset"):
         return ParamSpec(key, False, -T, T, (0.0,), 0.01 * T, 0.002 * T)
     if key == "sensors.torque_sensor_bandwidth":
         # time constant of at least two samples to be told from the sampling itself
         return ParamSpec(key, True, 0.2, 0.5 / dt, geom(1.0, 0.2 / dt, 5), 1.0, 2 * dt)
+    if key == "brake.coil_saturation":
+        # sharpness k of the flux curve tanh(k x)/tanh(k): 0 is the preset's curve; below
+        # k = 0.3 the curve moves by < 1.2 % of the rated torque, within what the cubic's free
+        # coefficients absorb (ASSUMPTION: the floor); k = 10 is a flux flat above x = 0.3
+        return ParamSpec(key, False, 0.0, 10.0, (0.0, 1.0, 3.0), 0.1, 0.3)
     if key == "sensors.torque_sensor_second_order":  # shape only, like dahl_alpha
         # from first order (0) over critically damped (0.25) to a resonance of zeta = 0.25 (4)
         return ParamSpec(key, False, 0.0, 4.0, (0.0, 0.5), 0.1, 0.0)
@@ -179,6 +211,7 @@ class Fit:
     n_train: int
     t_stats: dict[str, float] = field(default_factory=dict)
     nfev: int = 0
+    null: bool = False  # the reference model kept: no start of the new effect fitted better
 
     @property
     def k(self) -> int:
@@ -248,11 +281,13 @@ class Fitter:
             out[k] = self._to_v(sp, x)
         return out, res
 
-    def _search_1d(self, effects, values: dict, key: str) -> dict:
+    def _search_1d(self, effects, values: dict, key: str, null: float | None = None) -> dict:
         """Grid then local refinement of one (possibly non-smooth) parameter, others fixed."""
         sp = self.spec(key)
         grid = list(sp.grid) if not sp.ticks else [g * sp.ticks for g in sp.grid]
         grid = [g for g in grid if sp.lo <= g <= sp.hi] or [sp.lo]
+        if null is not None and null not in grid:  # the model without the effect is a start
+            grid = sorted(grid + [null])
         best_v, best = None, math.inf
         for g in grid:
             e = self.sse(effects, {**values, key: g})
@@ -297,14 +332,19 @@ class Fitter:
         return {**values, key: best_v}
 
     def fit(self, effects, values: dict, free: list[str], new: list[str] = (),
-            alt_start: dict | None = None) -> Fit:
+            alt_start: dict | None = None, ref: Fit | None = None) -> Fit:
         """Fit ``free`` parameters; the ``new`` ones (just switched on) get a grid start.
 
         ``alt_start`` (values overriding ``values``) is a second start: the base model's effect
         parameters may have absorbed the missing effect (a sensor lowpass smoothing late
         switches at reversals, say) and hide it from a fit started there. Both starts are
         fitted to the end and the lower training SSE is kept (a grid search from the
-        alternative start alone does not tell: its other parameters are not refitted yet)."""
+        alternative start alone does not tell: its other parameters are not refitted yet).
+
+        A nested fit never loses: the searches of the ``new`` parameters include their
+        :func:`null_value` (the model they extend), and with ``ref`` (the fitted model without
+        them) a fit that ends with a higher training SSE than ``ref`` returns ``ref``'s point
+        instead, the new parameters at their null values (``Fit.null``)."""
         starts = [dict(values)]
         if alt_start:
             alt = {**values, **alt_start}
@@ -317,13 +357,18 @@ class Fitter:
             f = self._fit_from(effects, start, free, new)
             if best is None or f.sse_train < best.sse_train:
                 best = f
+        if ref is not None and best.sse_train > ref.sse_train:
+            vals = {**ref.values, **{k: null_value(k, self.spec(k)) for k in new}}
+            vals = {**values, **vals}
+            best = Fit(tuple(sorted(effects)), vals, tuple(free), ref.residual, ref.sse_train,
+                       ref.n_train, {k: 0.0 for k in free if k in new}, null=True)
         best.nfev = self.nsim - nf0
         return best
 
     def _fit_from(self, effects, values: dict, free: list[str], new) -> Fit:
         values = dict(values)
         for k in new:
-            values = self._search_1d(effects, values, k)
+            values = self._search_1d(effects, values, k, null_value(k, self.spec(k)))
         smooth = [k for k in free if self.spec(k).smooth]
         rough = [k for k in free if not self.spec(k).smooth]
         res = None

@@ -18,7 +18,9 @@ UNITS = {
     "brake.magnetic_hysteresis_current_width": "of rated current",
     "brake.backlash": "rad", "brake.transport_delay": "s",
     "mechanics.viscous_damping": "N·m·s/rad", "sensors.torque_sensor_offset": "N·m",
-    "sensors.torque_sensor_bandwidth": "Hz",
+    "sensors.torque_sensor_bandwidth": "Hz", "sensors.torque_sensor_delay": "s",
+    "sensors.encoder_delay": "s", "sensors.encoder_backlash": "rad",
+    "sensors.user_torque_offset": "N·m",
 }
 
 
@@ -40,9 +42,45 @@ def _jsonable(x):
     return x
 
 
+def misfit_lines(rep: dict) -> list[str]:
+    """The structural-misfit statement (first in the summary and the report), or none."""
+    st = rep.get("structural")
+    if not st or not st["misfit"]:
+        return []
+    out = [f"STRUCTURAL MISFIT: the final model stays at {st['gap_over_floor']:.1f}x the noise "
+           f"floor (limit {st['ratio_limit']:g}x)"
+           + (", and parameters sit on their bounds" if st["bounds_hit"] else "")
+           + ": the model is being bent, not fitted; the named effects are uncertain."]
+    if st["regimes"]:
+        out.append("  residual concentrates near: " + ", ".join(
+            f"{r['regime']} (excess {r['excess']:.1f})" for r in st["regimes"]))
+    for tag, hits in (("final", st["bounds_hit"]), ("base", st["bounds_hit_base"])):
+        if hits:
+            out.append(f"  bounds hit ({tag} fit): " + ", ".join(
+                f"{h['parameter']} = {h['value']:.4g} at its {h['bound']} bound {h['limit']:.4g}"
+                for h in hits))
+    return out
+
+
+def generalized_line(rep: dict) -> str:
+    """Whether the generalised base forms were tried (and why), or nothing."""
+    g = rep.get("generalized")
+    if not g or not g["candidates"]:
+        return ""
+    names = ", ".join(g["candidates"])
+    if not g["tried"]:
+        return f"generalised base forms ({names}) not tried: the library fit is not bent"
+    rnd = rep["rounds"][g["round"] - 1] if g["round"] and g["round"] <= len(rep["rounds"]) \
+        else []
+    res = "; ".join(f"{t['effect']} {'accepted' if t['accepted'] else 'rejected'} (held-out "
+                    f"NRMSE {t['gap']:.4f})" for t in rnd)
+    return (f"generalised base forms tried (round {g['round']}: the library fit stayed at "
+            f"{g['gap_over_floor']:.1f}x the noise floor or on a bound): {res or names}")
+
+
 def summary(rep: dict) -> str:
     found = ", ".join(rep["missing_effects"]) or "no missing effect"
-    lines = [f"calibrate ({rep['rig']} rig, preset {rep['preset']}, {rep['samples']} samples): "
+    lines = misfit_lines(rep) + [f"calibrate ({rep['rig']} rig, preset {rep['preset']}, {rep['samples']} samples): "
              f"{found}",
              f"  held-out NRMSE {rep['gap_before']:.4f} -> {rep['gap_after']:.4f} "
              f"(noise floor ~{rep['noise_floor']:.4f}); largest residual excess near "
@@ -56,6 +94,12 @@ def summary(rep: dict) -> str:
             continue
         lines.append(f"  + {s['effect']}: {s['gap_before']:.4f} -> {s['gap_after']:.4f}, "
                      f"dBIC {s['delta_bic']:.0f} (N_eff {s['n_eff']:.0f}), {ps}")
+    gl = generalized_line(rep)
+    if gl:
+        lines.append("  " + gl)
+    for h in rep.get("hard_pairs", []):
+        if "verdict" in h:
+            lines.append(f"  {h['pair'][0]} vs {h['pair'][1]}: {h['verdict']}")
     return "\n".join(lines)
 
 
@@ -64,6 +108,7 @@ def markdown(rep: dict) -> str:
            f"Data: `{rep['data']}` ({rep['samples']} samples, dt = {rep['dt']:g} s). "
            f"Base effects: {', '.join(rep['base_effects']) or '(none: ideal Coulomb brake)'}. "
            f"Candidates: {', '.join(rep['candidates'])}.", "",
+           *([f"> {x.strip()}" for x in misfit_lines(rep)] + [""] if misfit_lines(rep) else []),
            "## Result", "",
            f"**Missing effects (in the order found): "
            f"{', '.join(rep['missing_effects']) or 'none'}**", "",
@@ -122,9 +167,20 @@ def markdown(rep: dict) -> str:
                        f"| {t['delta_bic']:.0f} | {ts} | {sz} | "
                        f"{'yes' if t['accepted'] else 'no'} |")
         out.append("")
+    if rep.get("placements"):
+        out += ["## Placements tried", "", "| kind | effect | where | status |",
+                "|---|---|---|---|"]
+        for kind, rows in rep["placements"].items():
+            for r in rows:
+                out.append(f"| {kind} | {r['effect']} | {r['where']} | {r['status']} |")
+        out.append("")
+    gl = generalized_line(rep)
+    if gl:
+        out += ["## Generalised base forms", "", gl[0].upper() + gl[1:] + ".", ""]
     out += ["## Pairs that are hard to tell apart", ""]
     for h in rep["hard_pairs"]:
-        out.append(f"- **{h['pair'][0]} vs {h['pair'][1]}**: {h['why']}.")
+        v = f" — **{h['verdict']}**" if "verdict" in h else ""
+        out.append(f"- **{h['pair'][0]} vs {h['pair'][1]}**{v}: {h['why']}.")
     out += ["", "Record with `hapticgym excitation` (reversals at several amplitudes, current "
             "steps up and down, a current triangle, a speed sweep, rests) so that every pair is "
             "separated. Slow (sine-like) reversals are dated by an encoder only to within their "

@@ -48,12 +48,30 @@ from .data import Recording
 from .fit import EFFECT_PARAMS, QS_KEYS, Fit, Fitter, Scales, n_eff, param_spec
 from .regimes import analyse, regime_masks
 from .rigs import BrakeRigModel, DeviceRigModel, preset_values, torque_scale
+from .separability import segments, verdicts
 
 LIBRARY = ("coulomb_drag", "viscous_damping", "dahl_hysteresis", "electrical_lag",
-           "magnetic_hysteresis", "backlash", "transport_delay", "sensor_offset")
-FITTABLE = LIBRARY + ("sensor_lowpass", "torque_saturation")
-# the device rig records no brake torque: the torque-sensor effects cannot show in theta
-UNOBSERVABLE = {"device": {"sensor_offset", "sensor_lowpass"}, "brake": set()}
+           "magnetic_hysteresis", "backlash", "transport_delay", "sensor_offset",
+           "torque_sensor_delay", "encoder_delay", "encoder_backlash", "external_torque_offset")
+# generalised forms of the base effects: tried, and judged like the others, when the model
+# the library search ends with is still bent (a structural misfit, :meth:`Calibration.structural`)
+GENERALIZED = ("coil_saturation",)
+FITTABLE = LIBRARY + ("sensor_lowpass", "torque_saturation") + GENERALIZED
+# the device rig records no brake torque: the brake-torque sensor's effects cannot show in its
+# data; the brake rig has no external-torque transducer
+UNOBSERVABLE = {"device": {"sensor_offset", "sensor_lowpass"},
+                "brake": {"external_torque_offset"}}
+# where a delay, a dead band or an offset can sit in a rig: each placement is a candidate of
+# its own, and the report says which were tried
+PLACEMENTS = {
+    "delay": (("transport_delay", "brake command -> coil"),
+              ("torque_sensor_delay", "torque measurement (sensor, DAQ)"),
+              ("encoder_delay", "angle measurement (encoder)")),
+    "dead band": (("backlash", "shaft -> brake rotor"),
+                  ("encoder_backlash", "shaft -> encoder")),
+    "offset": (("sensor_offset", "brake-torque sensor (brake rig)"),
+               ("external_torque_offset", "external-torque transducer (device rig)")),
+}
 
 HARD_PAIRS = [
     ("coulomb_drag", "sensor_offset",
@@ -79,6 +97,16 @@ HARD_PAIRS = [
      "triangle (rate independent: hysteresis stays, a lag vanishes)"),
     ("viscous_damping", "coulomb_drag",
      "at one speed the same; separated by the speed sweep (viscous grows with speed)"),
+    ("transport_delay", "torque_sensor_delay",
+     "both shift the torque after current steps; separated by reversals at constant current "
+     "(a measurement delay shifts the torque flip too, a command delay does not)"),
+    ("backlash", "encoder_backlash",
+     "both a dead band at reversals; separated by reversals at constant current (a brake-rotor "
+     "band carries no torque across it; behind an encoder band the torque flips before the "
+     "encoder turns)"),
+    ("encoder_delay", "torque_sensor_delay",
+     "both make the torque lead or lag the angle; separated by current steps during motion "
+     "(a torque-channel delay shifts the current's effect too, an encoder delay does not)"),
 ]
 
 
@@ -144,8 +172,8 @@ def initial_quasistatic(model, base: set, T: float) -> dict[str, float]:
 
 
 def _job(args):
-    fitter, effects, values, free, new, alt = args
-    return fitter.fit(effects, values, free, new, alt)
+    fitter, effects, values, free, new, alt, ref = args
+    return fitter.fit(effects, values, free, new, alt, ref)
 
 
 class Calibration:
@@ -169,8 +197,11 @@ class Calibration:
                 raise ConfigError(f"--candidates: effect {c!r} does not show in {self.rig}-rig "
                                   "data (no brake-torque column)")
         self.base = base
-        self.candidates = [c for c in LIBRARY + ("sensor_lowpass", "torque_saturation")
-                           if c in cands]
+        self.candidates = [c for c in FITTABLE if c in cands]
+        # the generalised forms join the candidates once the library search ends bent (named
+        # in --candidates they are ordinary candidates from the start)
+        self.generalized = [] if candidates is not None else \
+            [g for g in GENERALIZED if g not in base]
         self.seed = seed
         self.workers = workers if workers is not None else min(2, os.cpu_count() or 1)
         self.progress = progress
@@ -282,15 +313,16 @@ class Calibration:
             cur = without
         return cur, removed
 
-    def try_candidates(self, cur: Fit, pbar=None) -> list[dict]:
-        cands = [c for c in self.candidates if c not in cur.effects and c not in self.removed]
+    def try_candidates(self, cur: Fit, pbar=None, only=None) -> list[dict]:
+        cands = [c for c in (only or self.candidates)
+                 if c not in cur.effects and c not in self.removed]
         jobs = []
         for c in cands:
             new = list(EFFECT_PARAMS.get(c, ()))
             eff = set(cur.effects) | {c}
             alt = {k: v for k, v in self.init_values.items()
                    if k in cur.free and k not in QS_KEYS and k != "mechanics.inertia"}
-            jobs.append((self.fitter, eff, cur.values, list(cur.free) + new, new, alt))
+            jobs.append((self.fitter, eff, cur.values, list(cur.free) + new, new, alt, cur))
         fits: list[Fit] = []
         nsim0 = self.fitter.nsim
         if self.workers > 1 and len(jobs) > 1:
@@ -348,13 +380,30 @@ class Calibration:
         steps, rounds = [], []
         found: list[str] = []  # in the order found, without those removed again
         self.removed = set()
-        for _ in range(2 * self.max_rounds + 1):
+        generalized = {"tried": False, "candidates": list(self.generalized), "round": None}
+        only = None
+        limit = self.max_rounds
+        for _ in range(2 * self.max_rounds + 3):
             pbar.set_postfix_str("+".join(found) or "base")
-            trials = self.try_candidates(cur, pbar)
+            trials = self.try_candidates(cur, pbar, only)
+            only = None
             rounds.append([{k: v for k, v in t.items() if k != "fit"} for t in trials])
             ok = [t for t in trials if t["accepted"]]
-            if not ok or len(found) >= self.max_rounds:
-                break
+            if not ok or len(found) >= limit:
+                if generalized["tried"] or not self.generalized or \
+                        not self.structural(base, cur, self.analysis(cur))["misfit"]:
+                    break
+                # the library could not fit it: try the generalised base forms, then (if one
+                # is added) the library again around it
+                generalized.update(tried=True, round=len(rounds) + 1,
+                                   gap_over_floor=self.gap(cur) / max(self.noise_floor(),
+                                                                      1e-300))
+                self.candidates = self.candidates + [g for g in self.generalized
+                                                     if g not in self.candidates]
+                only = self.generalized
+                limit = len(found) + 2  # the generalised form and one library effect more
+                pbar.total += len(self.generalized)
+                continue
             if len(ok) > 1:  # compare the contenders at their converged fits: a trial fit
                 # stops early, and a non-smooth parameter (a delay in ticks) may still be a
                 # tick short, which a smooth stand-in (a second lag) need not be
@@ -376,6 +425,7 @@ class Calibration:
         pbar.close()
         after = self.analysis(cur)
         self.base_fit, self.final_fit = base, cur
+        seg = self.segments()
         return {
             "rig": self.rig, "preset": self.preset.name, "data": self.rec.source,
             "samples": self.rec.n, "dt": self.rec.dt, "seed": self.seed,
@@ -391,10 +441,79 @@ class Calibration:
                          "bic_threshold": self.crit.bic_threshold, "t_min": self.crit.t_min},
             "heldout": {"fraction": float(self.ho.mean()), "rule": "every 4th block of "
                         f"{max(0.5, self.rec.n * self.rec.dt / 40):g} s"},
-            "hard_pairs": [{"pair": [a, b], "why": w} for a, b, w in HARD_PAIRS],
+            "segments": seg,
+            "hard_pairs": verdicts(seg, [h for h in HARD_PAIRS
+                                         if not {h[0], h[1]} & UNOBSERVABLE[self.rig]],
+                                   self.rig),
+            "placements": self.placements(rounds),
+            "generalized": generalized,
+            "structural": self.structural(base, cur, after),
             "simulations": self.fitter.nsim + self.child_sims,
             "seconds": time.perf_counter() - t0,
         }
+
+    MISFIT_RATIO = 2.0  # ASSUMPTION: a model within 2x the noise floor fits; above, it is bent
+
+    def bounds_hit(self, fit: Fit) -> list[dict]:
+        """Fitted parameters on (within 0.1 % of the range of) a bound of their search range,
+        except a size at zero (that effect is simply absent)."""
+        out = []
+        for k in fit.free:
+            sp = param_spec(k, self.scales)
+            v = float(fit.values[k])
+            if sp.log:
+                lo, hi, x = math.log(sp.lo), math.log(sp.hi), math.log(max(v, 1e-300))
+            else:
+                lo, hi, x = sp.lo, sp.hi, v
+            tol = 1e-3 * (hi - lo)
+            if x <= lo + tol and not (not sp.log and sp.lo == 0.0):
+                out.append({"parameter": k, "value": v, "bound": "lower", "limit": sp.lo})
+            elif x >= hi - tol:
+                out.append({"parameter": k, "value": v, "bound": "upper", "limit": sp.hi})
+        return out
+
+    def structural(self, base: Fit, cur: Fit, after: dict) -> dict:
+        """Is the model bent rather than fitted? Its held-out gap against the noise floor, the
+        regimes where the residual concentrates, and the parameters that sit on a bound."""
+        floor = self.noise_floor()
+        ratio = self.gap(cur) / floor if floor > 0 else math.inf
+        regs = after["regions"]
+        blamed = sorted((k for k, r in regs.items() if r["excess"] > 1.5
+                         and r["time_share"] > 0.005), key=lambda k: -regs[k]["excess"])
+        hit_base, hit = self.bounds_hit(base), self.bounds_hit(cur)
+        misfit = bool(ratio > self.MISFIT_RATIO or hit)
+        return {"misfit": misfit, "gap_over_floor": ratio, "ratio_limit": self.MISFIT_RATIO,
+                "regimes": [{"regime": k, "excess": regs[k]["excess"]} for k in blamed],
+                "bounds_hit": hit, "bounds_hit_base": hit_base}
+
+    def placements(self, rounds) -> dict:
+        """Per kind of effect (delay, dead band, offset) the placements tried, with their
+        first-round held-out gap and verdict (or why not tried)."""
+        first = {t["effect"]: t for t in rounds[0]} if rounds else {}
+        out = {}
+        for kind, places in PLACEMENTS.items():
+            rows = []
+            for name, where in places:
+                t = first.get(name)
+                if name in self.base:
+                    status = "in the base model"
+                elif name in UNOBSERVABLE[self.rig]:
+                    status = f"not observable on the {self.rig} rig"
+                elif name not in self.candidates:
+                    status = "not a candidate (--candidates)"
+                elif t is None:
+                    status = "not tried"
+                else:
+                    status = (f"tried: held-out NRMSE {t['gap']:.4f}, "
+                              f"{'accepted' if t['accepted'] else 'rejected'}")
+                rows.append({"effect": name, "where": where, "status": status})
+            out[kind] = rows
+        return out
+
+    def segments(self) -> dict:
+        """The separating segments this recording contains (:mod:`.separability`)."""
+        return segments(self.model.theta, self.model.omega, self.rec["brake_current_cmd"],
+                        self.rec.dt, self.scales.q)
 
     def _params(self, fit: Fit) -> dict[str, float]:
         return {k: float(fit.values[k]) for k in fit.free}

@@ -141,6 +141,10 @@ EFFECT_CASES = {
     "dahl_backlash": ("hapticgym/HybridButton-v0",
                       lambda: _with("dills_particle", ["backlash"],
                                     brake={"backlash": 0.004})),
+    "dahl_backlash_alpha_below_1": ("hapticgym/HybridButton-v0", lambda: _with(
+        "dills_particle", ["backlash"], brake={"backlash": 0.004, "dahl_alpha": 0.6})),
+    "dahl_backlash_wide_band": ("hapticgym/HybridSpring-v0", lambda: _with(
+        "dills_particle", ["backlash"], brake={"backlash": 0.02})),
     "dahl_alpha_below_1": ("hapticgym/HybridButton-v0",
                            lambda: _variant("dills_particle", brake={"dahl_alpha": 0.6})),
     "dahl_alpha_above_1": ("hapticgym/HybridButton-v0",
@@ -153,6 +157,11 @@ EFFECT_CASES = {
     "magnetic_hysteresis_first_order_coil": (WALL, lambda: _with(
         "rossa_loadcell", ["magnetic_hysteresis"],
         brake={"magnetic_hysteresis_width": 0.05, "qs_poly": (0.3, 1.2, -0.5)})),
+    "coil_saturation_cubic_curve": (WALL, lambda: _with(
+        "rossa_loadcell", ["coil_saturation"],
+        brake={"coil_saturation": 2.5, "qs_poly": (0.3, 1.2, -0.5)})),
+    "coil_saturation_with_magnetic_hysteresis": ("hapticgym/HybridSpring-v0", lambda: _with(
+        "rossa_mr", ["coil_saturation"], brake={"coil_saturation": 1.2})),
     "eddy_first_order_coil": (WALL, lambda: _variant(
         "rossa_loadcell", brake={"eddy_time_constant": 0.02})),
     "eddy_equal_lags": (WALL, lambda: _variant(
@@ -171,6 +180,24 @@ EFFECT_CASES = {
         "rossa_mr", sensors={"torque_sensor": "brake_torque", "torque_sensor_noise": 0.003,
                              "effects": ("sensor_lowpass", "sensor_offset"),
                              "torque_sensor_offset": -0.002})),
+    # the sensor placements: torque-channel latency (brake-torque sensor of rossa_loadcell,
+    # the external/user torque transducer of rossa_mr), encoder latency and play, and the
+    # external-torque transducer's offset
+    "torque_sensor_delay_brake_torque": (WALL, lambda: _with(
+        "rossa_loadcell", ["torque_sensor_delay"], sensors={"torque_sensor_delay": 0.003})),
+    "torque_sensor_delay_user_torque": (WALL, lambda: _with(
+        "rossa_mr", ["torque_sensor_delay", "sensor_offset"],
+        sensors={"torque_sensor_delay": 0.002, "torque_sensor": "brake_torque",
+                 "torque_sensor_noise": 0.002, "torque_sensor_offset": 0.001})),
+    "encoder_delay": (WALL, lambda: _with(
+        "rossa_loadcell", ["encoder_delay"], sensors={"encoder_delay": 0.004})),
+    "encoder_backlash": ("hapticgym/HybridSpring-v0", lambda: _with(
+        "rossa_loadcell", ["encoder_backlash"], sensors={"encoder_backlash": 0.01})),
+    "encoder_backlash_and_delay_fine_encoder": ("hapticgym/HybridButton-v0", lambda: _with(
+        "dills_particle", ["encoder_backlash", "encoder_delay"],
+        sensors={"encoder_backlash": 0.002, "encoder_delay": 0.0006})),
+    "external_torque_offset": (WALL, lambda: _with(
+        "rossa_mr", ["external_torque_offset"], sensors={"user_torque_offset": -0.02})),
     "ideal_encoder_no_velocity_filter": (WALL, lambda: _variant(
         "rossa_loadcell", sensors={"counts_per_rev": 0, "velocity_cutoff": 0.0})),
     "cogging": (WALL, lambda: _with("rossa_loadcell", ["cogging"],
@@ -198,6 +225,46 @@ def test_effect_cases_cover_every_named_effect():
     for name in PRESET_NAMES:
         seen |= load_preset(name).effects
     assert seen == set(EFFECT_NAMES)
+
+
+@pytest.mark.parametrize("alpha", [0.6, 1.0, 1.7])
+def test_dahl_play_over_arrays_equals_the_scalar_brake_in_every_branch(alpha):
+    """Brake._dahl_play's branches over arrays, state by state, bit for bit: the shaft beyond
+    either edge, inside the band with and without strain, relaxing partly or releasing its
+    strain, resting exactly on an edge (binary-fraction angles) after the capacity fell, and
+    with no capacity."""
+    from hapticgym.envs.batched.device import BatchedDevice
+    from hapticgym.envs.device.brake import Brake
+
+    p = _with("dills_particle", ["backlash"], brake={"backlash": 0.25, "dahl_alpha": alpha,
+                                                     "dahl_stiffness": 50.0})
+    rng = np.random.default_rng(3)
+    n = 400
+    theta = rng.uniform(-0.5, 0.5, n)
+    theta_b = theta - rng.uniform(-0.2, 0.2, n)
+    cap = rng.uniform(0.0, 1.0, n)
+    f = rng.uniform(-1.0, 1.0, n) * cap
+    theta_b[:40], theta[:40] = 0.375, 0.5         # on the + edge
+    theta_b[40:80], theta[40:80] = -0.375, -0.5   # on the - edge
+    f[:80] *= rng.uniform(0.5, 1.5, 80)           # on an edge, after the capacity fell
+    cap[30:40] = cap[70:80] = 0.0
+    f[80:120] = 0.0                               # no strain
+    cap[120:160] = 0.0                            # no capacity, a strain left
+    f[120:160] = rng.uniform(-0.1, 0.1, 40)
+    theta[160:200] = theta_b[160:200] + rng.uniform(-0.125, 0.125, 40)  # well inside
+    dev = BatchedDevice(p, n)
+    dev.theta_b, dev.friction, dev.capacity = theta_b.copy(), f.copy(), cap.copy()
+    dev._dahl_play(theta)
+    want_f, want_tb = np.empty(n), np.empty(n)
+    b = Brake(p.brake, p.dt)
+    for i in range(n):
+        b.theta_b, b.friction, b.capacity = theta_b[i], f[i], cap[i]
+        b._dahl_play(theta[i])
+        want_f[i], want_tb[i] = b.friction, b.theta_b
+    assert np.array_equal(dev.friction, want_f) and np.array_equal(dev.theta_b, want_tb)
+    assert np.all(np.abs(dev.friction) <= dev.capacity)
+    released = (f != 0.0) & (want_f == 0.0) & (cap > 0.0)
+    assert released.any() and ((want_f != 0.0) & (want_tb == theta_b)).any()
 
 
 @pytest.mark.parametrize("kwargs", [

@@ -293,7 +293,14 @@ def _proof(rig: str, hidden: tuple, seeds=SEEDS, duration: float = DURATION) -> 
 # default: a current hysteresis and a dead band (electrical_lag and sensor_offset are the pair
 # below, coulomb_drag the device-rig case, transport_delay the independent generator's case);
 # every effect under HAPTICGYM_FULL
-BRAKE_EFFECTS = LIBRARY if FULL else ("magnetic_hysteresis", "backlash")
+BRAKE_EFFECTS = [
+    e if e != "encoder_backlash" else pytest.param(e, marks=pytest.mark.xfail(
+        strict=True, reason="named, but the gap stays above the floor: shaft motion inside an "
+        "encoder dead band (the excitation's small reversals) does not show in the angle, and "
+        "the fitted band comes out far too small (seed 0: 1.5 mrad for 12.3 mrad; gap after "
+        "0.28 against the true model's 0.19)"))
+    for e in LIBRARY if e not in UNOBSERVABLE["brake"]] if FULL else [
+    "magnetic_hysteresis", "backlash"]
 
 
 @pytest.mark.slow
@@ -404,3 +411,300 @@ def test_cli_excitation_then_calibrate_writes_the_report(tmp_path):
     assert (out / "report.md").read_text().startswith("# Calibration report")
     for png in ("fit_before_after.png", "residual.png"):
         assert (out / png).stat().st_size > 1000
+
+
+# ------------------------------------------------------------------ nested refits
+def test_dahl_behind_backlash_is_nested_at_zero_band_and_unloads_elastically():
+    """A Dahl brake behind a dead band: a reversal first unloads the presliding strain along
+    the Dahl curve (the massless rotor follows the shaft back), then crosses the band
+    torque-free. At a vanishing band this is the Dahl brake without backlash (no jump of the
+    torque to zero at every reversal, which made the backlash candidate lose to the model it
+    extends)."""
+    import dataclasses
+
+    p0 = load_preset("rossa_loadcell").brake
+
+    def run(bl, alpha):
+        p = dataclasses.replace(p0, effects=("dahl_hysteresis", "backlash"), backlash=bl,
+                                dahl_stiffness=5.0, dahl_alpha=alpha)
+        b = Brake(p, 1e-3)
+        b.reset()
+        b.set_angle(0.0)
+        b.command_current(0.5 * p.rated_current)
+        b.update_electrical(1e-3)
+        th = 0.05 * np.sin(np.linspace(0.0, 4 * np.pi, 2000))
+        return np.array([b.prescribed_torque(x, 1e-3) for x in th]), b
+
+    for alpha in (0.5, 1.0, 2.0):
+        r0, _ = run(0.0, alpha)
+        r1, _ = run(1e-7, alpha)
+        assert np.max(np.abs(r1 - r0)) < 1e-4 * np.max(np.abs(r0))
+    # a reversal from full load unloads gradually: no sample jumps to zero at the turn
+    r, b = run(0.01, 1.0)
+    assert np.max(np.abs(np.diff(r))) < 0.05 * np.max(np.abs(r))
+    # and somewhere in the middle of the band the brake carries nothing
+    assert np.any(r == 0.0)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("rig", ["brake", "device"])
+def test_every_candidate_fit_is_nested_and_never_loses(rig):
+    """Every library candidate is fitted from the current model (its new parameter at the value
+    that reproduces it) and ends with a training SSE no higher than that model's; switching an
+    additive effect on at a tiny size changes the SSE by almost nothing (the candidate really
+    contains the current model), so the guard is not what keeps the fit from losing."""
+    from hapticgym.calibration.confusion import make_case
+    from hapticgym.calibration.fit import EFFECT_PARAMS, null_value
+    from hapticgym.calibration.workflow import Calibration
+
+    rec, preset, base, _, _ = make_case(rig, ("dahl_hysteresis", "backlash"), 0, 4.0)
+    base = tuple(base) + ("dahl_hysteresis",)  # backlash behind a Dahl brake: the hard case
+    cal = Calibration(rec, preset, base_effects=base, workers=1, progress=False)
+    cur = cal.fit_base()
+    f = cal.fitter
+    for c in cal.candidates:
+        if c in cur.effects:
+            continue
+        new = list(EFFECT_PARAMS[c])
+        eff = set(cur.effects) | {c}
+        at_null = {**cur.values, **{k: null_value(k, f.spec(k)) for k in new}}
+        if new and all(null_value(k, f.spec(k)) == 0.0 for k in new[:1]):
+            tiny = {**at_null, new[0]: 1e-9 * max(f.spec(new[0]).scale, 1e-3)}
+            if f.spec(new[0]).ticks:
+                tiny = at_null
+            assert f.sse(eff, tiny) <= cur.sse_train * (1 + 1e-3), c
+        fit = f.fit(eff, cur.values, list(cur.free) + new, new, ref=cur)
+        assert fit.sse_train <= cur.sse_train * (1 + 1e-12), c
+        if not fit.null:  # a fitted point: its SSE is what the simulation gives there
+            assert f.sse(eff, fit.values) == pytest.approx(fit.sse_train, rel=1e-9), c
+
+
+# ------------------------------------------------------------------ separability
+def _segments_of(theta, i_cmd, dt=1e-3, cpr=8192):
+    from hapticgym.calibration.separability import segments
+
+    q = 2 * np.pi / cpr
+    th = dequantize(np.round(theta / q) * q, dt)
+    from hapticgym.calibration.rigs import smooth_velocity
+
+    return segments(th, smooth_velocity(th, dt), i_cmd, dt, q)
+
+
+def test_separability_verdicts_follow_the_segments_the_recording_has():
+    """The shipped excitation has every separating segment; a one-sided constant-speed run at a
+    constant current has none, and each pair says what to record; a recording with only
+    current steps of one size, up, is told to record steps of several sizes up and down."""
+    from hapticgym.calibration.excitation import brake_excitation
+    from hapticgym.calibration.separability import verdicts
+    from hapticgym.calibration.workflow import HARD_PAIRS
+
+    t, th, i = brake_excitation(20.0)
+    good = verdicts(_segments_of(th, i), HARD_PAIRS, "brake")
+    assert all(v["separable"] for v in good), [v["verdict"] for v in good]
+    t = np.arange(8000) * 1e-3
+    poor = verdicts(_segments_of(0.5 * t, np.full(len(t), 0.2)), HARD_PAIRS, "brake")
+    assert not any(v["separable"] for v in poor)
+    assert all(v["verdict"].startswith("not separable: record ") for v in poor)
+    steps = np.where(t % 2.0 < 1.0, 0.1, 0.1)
+    steps[t > 4.0] = 0.2  # a single step up
+    v = {tuple(x["pair"]): x for x in verdicts(_segments_of(0.5 * t, steps), HARD_PAIRS, "brake")}
+    assert not v[("electrical_lag", "transport_delay")]["separable"]
+    assert "several sizes" in v[("electrical_lag", "transport_delay")]["verdict"]
+
+
+# ------------------------------------------------------------------ calibrated preset
+@pytest.mark.slow  # a calibration run
+def test_written_preset_replays_the_recording_to_the_reported_gap(tmp_path):
+    """The calibrated preset (``--write-preset``) loads by path, in ``gym.make`` too, and the
+    recording's inputs replayed through the simulator's own parts on it reproduce the report's
+    held-out gap within 10 %."""
+    import gymnasium as gym
+    import hapticgym.envs  # noqa: F401  (registers the env ids)
+    from hapticgym.calibration.confusion import make_case
+    from hapticgym.calibration.preset_out import write_preset
+    from hapticgym.calibration.rigs import simulate_brake_rig
+    from hapticgym.calibration.workflow import Calibration
+
+    rec, preset, base, _, _ = make_case("brake", ("coulomb_drag",), 0, 6.0)
+    cal = Calibration(rec, preset, base_effects=base, workers=1, progress=False)
+    rep = cal.run()
+    assert rep["missing_effects"] == ["coulomb_drag"]
+    path = write_preset(tmp_path / "cal.yaml", cal, rep)
+    text = path.read_text()
+    assert "fitted (calibrated on" in text
+    p = load_preset(path)
+    assert "coulomb_drag" in p.effects
+    assert p.brake.drag_torque == pytest.approx(rep["parameters"]["brake.drag_torque"],
+                                                rel=1e-5)
+    import dataclasses
+
+    rig = dataclasses.replace(p, sensors=dataclasses.replace(
+        p.sensors, torque_sensor="brake_torque", torque_sensor_noise=0.0))
+    m = cal.model
+    y = simulate_brake_rig(rig, m.theta.tolist(), m.omega.tolist(), m.i_cmd.tolist(), m.dt)
+    r = (y - m.measured)[cal.ho]
+    gap = float(np.sqrt(np.mean(r * r)) / cal.norm_ho)
+    assert abs(gap - rep["gap_after"]) <= 0.1 * rep["gap_after"], (gap, rep["gap_after"])
+    env = gym.make("hapticgym/HybridWall-v0", preset=str(path))
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    env.close()
+
+
+# ------------------------------------------------------------------ sensor placements
+def _sensors(**kw):
+    import dataclasses
+
+    from hapticgym.envs.device.sensors import Sensors
+
+    p = load_preset("rossa_loadcell")
+    eff = [e for e, k in (("encoder_delay", "encoder_delay"),
+                          ("encoder_backlash", "encoder_backlash"),
+                          ("torque_sensor_delay", "torque_sensor_delay"),
+                          ("external_torque_offset", "user_torque_offset")) if k in kw]
+    sp = dataclasses.replace(p.sensors, counts_per_rev=0, torque_sensor="brake_torque",
+                             torque_sensor_noise=0.0, user_torque_sensor=True,
+                             effects=tuple(eff), **kw)
+    s = Sensors(sp, 1e-3)
+    s.reset(0.0, np.random.default_rng(0))
+    return s
+
+
+def test_sensor_placements_delay_play_and_offset_the_readings():
+    """``encoder_delay`` delays the angle, ``encoder_backlash`` is a play between the shaft and
+    the encoder, ``torque_sensor_delay`` delays the torque channels (not the angle) and
+    ``external_torque_offset`` offsets the external-torque transducer."""
+    th = 0.01 * np.sin(np.linspace(0, 6 * np.pi, 600))
+    s = _sensors(encoder_delay=0.005)
+    out = []
+    for x in th:
+        s.measure(x, 0.0, 0.0)
+        out.append(s.theta)
+    np.testing.assert_allclose(out[5:], th[:-5])
+    s = _sensors(encoder_backlash=0.004)
+    out = []
+    for x in th:
+        s.measure(x, 0.0, 0.0)
+        out.append(s.theta)
+    out = np.array(out)
+    assert np.max(np.abs(out - th)) <= 0.002 + 1e-12
+    assert np.ptp(out) == pytest.approx(np.ptp(th) - 0.004, abs=1e-9)
+    k = int(np.argmax(th[:150]))  # at the first turn the encoder stands still a while
+    assert np.all(out[k:k + 5] == out[k])
+    s = _sensors(torque_sensor_delay=0.003, user_torque_offset=0.01)
+    bt, ut, ang = [], [], []
+    for i in range(20):
+        s.measure(0.001 * i, 1.0 if i >= 10 else 0.0, 2.0 if i >= 10 else 0.0)
+        bt.append(s.brake_torque), ut.append(s.user_torque), ang.append(s.theta)
+    assert bt[12] == 0.0 and bt[13] > 0.5
+    assert ut[12] == pytest.approx(0.01) and ut[13] == pytest.approx(2.01)
+    np.testing.assert_allclose(ang, 0.001 * np.arange(20))
+
+
+def test_shaft_from_encoder_undoes_the_play():
+    from hapticgym.calibration.rigs import shaft_from_encoder
+    from hapticgym.envs.device.sensors import play
+
+    t = np.arange(4000) * 1e-3
+    th = 0.03 * np.sin(2 * np.pi * 0.5 * t) + 0.01 * np.sin(2 * np.pi * 1.7 * t)
+    enc, f = [], 0.0
+    for x in th:
+        f = play(x, f, 0.006)
+        enc.append(f)
+    rec = shaft_from_encoder(np.array(enc), 0.006)
+    err = np.abs(rec - th)[200:]
+    assert np.median(err) < 1e-6  # exact while the encoder moves
+    assert np.max(err) < 0.006  # within the band while it stands still
+
+
+# ------------------------------------------------------------------ structural misfit
+def test_structural_misfit_names_bounds_hit_and_is_said_first():
+    """A fit with a shape parameter on its bound (here Dahl alpha at its lower bound) is
+    reported as a misfit with that bound; a size at zero is not a bound hit (the effect is
+    absent); the summary starts with the statement."""
+    from hapticgym.calibration import report
+    from hapticgym.calibration.confusion import make_case
+    from hapticgym.calibration.fit import Fit, param_spec
+    from hapticgym.calibration.workflow import Calibration
+
+    rec, preset, base, _, _ = make_case("brake", (), 0, 4.0)
+    cal = Calibration(rec, preset, base_effects=("dahl_hysteresis", "coulomb_drag"), workers=1,
+                      progress=False)
+    lo = param_spec("brake.dahl_alpha", cal.scales).lo
+    fit = Fit(("coulomb_drag", "dahl_hysteresis"),
+              {"brake.dahl_alpha": lo, "brake.drag_torque": 0.0, "brake.dahl_stiffness": 5.0},
+              ("brake.dahl_alpha", "brake.drag_torque", "brake.dahl_stiffness"),
+              np.zeros(rec.n), 0.0, 1)
+    hits = cal.bounds_hit(fit)
+    assert [h["parameter"] for h in hits] == ["brake.dahl_alpha"]
+    assert hits[0]["bound"] == "lower"
+    rep = {"structural": {"misfit": True, "gap_over_floor": 5.2, "ratio_limit": 2.0,
+                          "regimes": [{"regime": "reversal", "excess": 3.1}],
+                          "bounds_hit": hits, "bounds_hit_base": []},
+           "missing_effects": [], "rig": "brake", "preset": "p", "samples": 1, "gap_before": 0.1,
+           "gap_after": 0.1, "noise_floor": 0.02, "regions": {"blamed": "reversal"}, "steps": []}
+    text = report.summary(rep)
+    assert text.startswith("STRUCTURAL MISFIT: the final model stays at 5.2x the noise floor")
+    assert "reversal (excess 3.1)" in text and "brake.dahl_alpha" in text
+    rep["structural"]["misfit"] = False
+    assert not report.summary(rep).startswith("STRUCTURAL")
+
+
+# ------------------------------------------------------------------ generalised base forms
+def test_coil_saturation_candidate_is_nested_in_the_base_model():
+    """The generalised quasi-static form (a saturating flux, tanh(k x)/tanh(k)) contains the
+    model it extends: at k = 0 the rig model's prediction is the base model's bit for bit, and
+    at a tiny k it moves by a negligible amount."""
+    from hapticgym.calibration.confusion import make_case
+    from hapticgym.calibration.rigs import preset_values
+
+    rec, preset, base, _, _ = make_case("brake", (), 0, 2.0)
+    m = BrakeRigModel(preset, rec)
+    v = preset_values(preset)
+    y0 = m.simulate(base, v)
+    eff = tuple(base) + ("coil_saturation",)
+    assert np.array_equal(m.simulate(eff, {**v, "brake.coil_saturation": 0.0}), y0)
+    y1 = m.simulate(eff, {**v, "brake.coil_saturation": 1e-6})
+    assert np.max(np.abs(y1 - y0)) < 1e-9 * np.max(np.abs(y0))
+
+
+@pytest.mark.slow  # a calibration run (~1-3 min)
+def test_a_saturating_brake_is_fitted_by_the_generalised_form_not_bent():
+    """A brake whose flux saturates from a third of its rated current on (k ~ 7) has a base
+    form the fitting cubic cannot follow: the library search ends bent (the cubic's
+    coefficients on their bounds), the workflow then tries the generalised base forms, names
+    coil_saturation and reaches the noise floor, and the fitted quasi-static curve is the true
+    one at the currents the recording holds (the cubic and k trade off, so k alone is not
+    identifiable: the curve is the physics; below the excitation's lowest held current, ~6 %
+    of the largest, only a ramp passes and the curve is loosely pinned)."""
+    from hapticgym.calibration.confusion import make_case
+    from hapticgym.calibration.rigs import build_preset
+    from hapticgym.calibration.workflow import Calibration
+
+    rec, preset, base, vals, gen = make_case("brake", ("coil_saturation",), 0, SHORT)
+    cal = Calibration(rec, preset, base_effects=base, workers=2, progress=False)
+    rep = cal.run()
+    assert rep["missing_effects"] == ["coil_saturation"], rep["missing_effects"]
+    g = rep["generalized"]
+    assert g["tried"] and g["gap_over_floor"] > 2.0
+    assert rep["structural"]["bounds_hit_base"]  # the base fit was bent
+    assert not rep["structural"]["misfit"]  # the final one is not
+    assert rep["gap_after"] < 1.5 * rep["noise_floor"] < 0.25 * rep["gap_before"]
+    fitted = build_preset(cal.model.model_preset((), {}), rep["missing_effects"] + list(base),
+                          rep["parameters"])
+    true = build_preset(gen, ("coil_saturation",) + tuple(base), vals)
+    bent = build_preset(cal.model.model_preset((), {}), list(base), rep["parameters_base"])
+    i = rec["brake_current_cmd"]
+    i = i[i > 0.0]
+
+    def curve(p):
+        b = Brake(p.brake, 1e-3)
+        return np.array([b.static_torque(v / p.brake.rated_current) for v in i])
+
+    tt, tf, tb = curve(true), curve(fitted), curve(bent)
+    held = i >= np.percentile(i, 5)
+    err = {k: (float(np.max(np.abs(c - tt)[held]) / tt.max()),
+               float(np.sqrt(np.mean((c - tt) ** 2)) / tt.max()))
+           for k, c in (("fitted", tf), ("bent", tb))}
+    assert err["fitted"][0] < 0.03, err  # measured: 2.3 % of the rated torque
+    assert err["fitted"][1] < 0.015 and err["fitted"][1] < 0.5 * err["bent"][1], err

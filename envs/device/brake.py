@@ -44,6 +44,12 @@ class BrakeParams:
     # tau_ss(i)/rated_torque = a1 x + a2 x^2 + a3 x^3, x = i/rated_current; a1+a2+a3 = 1
     qs_poly: tuple[float, ...] = param((0.3, 1.2, -0.5), "", None, None,
                                        "mean quasi-static curve (Dills et al. Fig. 12 shape)")
+    # ASSUMPTION (no seed gives it): the magnetic circuit saturates, the flux (as a fraction x
+    # of its rated value) following tanh(k x)/tanh(k) of the coil current; 0 = none (the seeds'
+    # curves). A generalisation of the quasi-static curve's form for calibration.
+    coil_saturation: float = param(0.0, "", 0.0, 10.0,
+                                   "saturation sharpness k of the flux-current curve "
+                                   "tanh(k x)/tanh(k) (coil_saturation; 0: none)")
     magnetic_hysteresis_width: float = param(0.05, "", 0.0, 0.5,
                                              "half-gap between falling and rising branch at mid "
                                              "current, fraction of rated torque")
@@ -113,10 +119,13 @@ class Brake:
         self.has_drag = "coulomb_drag" in eff
         self.has_sat = "torque_saturation" in eff
         self.has_backlash = "backlash" in eff and p.backlash > 0
+        self.has_coilsat = "coil_saturation" in eff and p.coil_saturation > 0
+        self.sat_k = p.coil_saturation if self.has_coilsat else 0.0
+        self.sat_tanh_k = math.tanh(self.sat_k) if self.has_coilsat else 1.0
         self.delay_ticks = (int(round(p.transport_delay / control_dt))
                             if "transport_delay" in eff else 0)
         self.a1, self.a2, self.a3 = p.qs_poly
-        self._linear = tuple(p.qs_poly) == (1.0, 0.0, 0.0)
+        self._linear = tuple(p.qs_poly) == (1.0, 0.0, 0.0) and not self.has_coilsat
         self.drag = p.drag_torque if self.has_drag else 0.0
         self._lag_dt = None
         self.has_eddy = self.has_lag and p.eddy_time_constant > 0
@@ -157,6 +166,8 @@ class Brake:
                 break
             x -= f / ((3 * a3 * x + 2 * a2) * x + a1)
             x = min(max(x, 0.0), 1.0)
+        if self.has_coilsat:  # the flux fraction x back to the coil current
+            x = min(self.unsaturate(x), 1.0)
         return x * self.p.rated_current
 
     def command(self, torque: float) -> None:
@@ -180,8 +191,11 @@ class Brake:
     # ---------------------------------------------------------------- physics
     def static_torque(self, x: float) -> float:
         """Mean quasi-static torque [N·m] at normalised current x = i/rated_current."""
+        if self.has_coilsat:
+            x = self.saturate(x)
         return self.p.rated_torque * ((self.a3 * x + self.a2) * x + self.a1) * x
 
+<<<<<<< HEAD
     def lag_constants(self, dt: float) -> tuple | None:
         """The constants of :meth:`update_electrical` over ``dt`` [s] for a caller that inlines
         it (HybridDevice.tick): ``(lag gain, rated current, rated torque, a1, a2, a3,
@@ -198,6 +212,17 @@ class Brake:
             k = 1.0
         return (k, p.rated_current, p.rated_torque, self.a1, self.a2, self.a3, self.has_sat,
                 self.drag)
+=======
+    def saturate(self, x: float) -> float:
+        """Flux fraction of a saturating magnetic circuit at normalised current ``x`` >= 0:
+        ``tanh(k x) / tanh(k)`` (1 at rated current; the identity as k -> 0)."""
+        return math.tanh(self.sat_k * x) / self.sat_tanh_k
+
+    def unsaturate(self, y: float) -> float:
+        """The normalised current whose flux fraction is ``y`` in [0, 1] (:meth:`saturate`
+        inverted)."""
+        return math.atanh(y * self.sat_tanh_k) / self.sat_k if y > 0.0 else 0.0
+>>>>>>> calib
 
     def update_electrical(self, dt: float) -> None:
         """Advance coil current and the current-dependent capacity tau_c over dt."""
@@ -233,7 +258,9 @@ class Brake:
             x = self.current / p.rated_current
         if x < 0.0:
             x = 0.0
-        tau = self.static_torque(x)
+        if self.has_coilsat:  # the flux saturates (hysteresis acts on the flux fraction)
+            x = math.tanh(self.sat_k * x) / self.sat_tanh_k
+        tau = self.p.rated_torque * ((self.a3 * x + self.a2) * x + self.a1) * x
         if self.has_mag:
             dx = x - self.x_prev
             if dx != 0.0:
@@ -285,6 +312,54 @@ class Brake:
         self.theta_b = tb
         return d
 
+    def _dahl_play(self, theta: float) -> None:
+        """Dahl brake behind a backlash dead band (massless brake rotor at ``theta_b``).
+
+        Beyond an edge the shaft pushes the rotor and the Dahl state follows the rotor's
+        displacement. Inside the band the rotor is free of the shaft, so its Dahl strain
+        relaxes: the strain pushes the rotor back along the Dahl unloading curve until the
+        friction reaches zero or the rotor meets the shaft's edge again (then the strain is
+        partly kept). A reversal therefore first unloads the presliding elastically, with the
+        rotor following the shaft, and only then crosses the band torque-free; at a zero band
+        this is the Dahl brake without backlash (the effect is nested at backlash = 0)."""
+        half = 0.5 * self.p.backlash
+        gap = theta - self.theta_b
+        if gap > half:
+            d = gap - half
+        elif gap < -half:
+            d = gap + half
+        else:
+            f = self.friction
+            if f == 0.0:
+                return
+            cap = self.capacity
+            if not cap > 0.0:  # no capacity: no strain
+                self.friction = 0.0
+                return
+            s = -1.0 if f > 0.0 else 1.0  # the rotor relaxes against its friction's sign
+            d = gap + s * half  # the rotor's displacement to the shaft's edge (>= 0 along s)
+            if d * s > 0.0:
+                free = self._dahl_unload_length(abs(f), cap)
+                if d * s >= free:  # the strain is released before the rotor meets the edge
+                    self.theta_b += s * free
+                    self.friction = 0.0
+                    return
+            # else d == 0: the shaft rests on the edge; the friction is kept within the
+            # capacity (which may have fallen), as without backlash
+        self._dahl(d)
+        self.theta_b += d
+
+    def _dahl_unload_length(self, f: float, cap: float) -> float:
+        """Displacement [rad] over which a Dahl friction of magnitude ``f`` (<= ``cap``) falls
+        to zero when the motion reverses (the inverse of :meth:`_dahl`)."""
+        w0 = 1.0 + min(f, cap) / cap  # in [1, 2]
+        a = self.p.dahl_alpha
+        if a == 1.0:
+            D = math.log(w0)
+        else:
+            D = (w0 ** (1.0 - a) - 1.0) / (1.0 - a)
+        return D * cap / self.p.dahl_stiffness
+
     def _at_edge(self, theta: float) -> int:
         """+1 / -1 when the shaft touches the + / - edge of the backlash dead band, else 0."""
         half = 0.5 * self.p.backlash
@@ -325,15 +400,6 @@ class Brake:
         self.friction = friction
         return friction
 
-    def _contact_clip(self, theta: float) -> None:
-        """Backlash: the massless brake rotor transmits torque only at an edge of the dead band
-        and only resisting the shaft there (friction >= 0 at the + edge, <= 0 at the - edge);
-        inside the band it carries none (its Dahl strain is released)."""
-        edge = self._at_edge(theta)
-        f = self.friction
-        if (edge == 0) or (edge > 0 and f < 0.0) or (edge < 0 and f > 0.0):
-            self.friction = 0.0
-
     def rotor_torque(self, theta: float, omega: float, tau_other: float, inertia: float,
                      dt: float, reach_time: float | None = None) -> float:
         """Brake torque on a free rotor over the next kick of length ``dt`` [s] (N·m).
@@ -349,8 +415,7 @@ class Brake:
         self.stuck = False
         if self.has_dahl:
             if self.has_backlash:
-                self._dahl(self._play(theta))
-                self._contact_clip(theta)
+                self._dahl_play(theta)
             else:
                 self._dahl(theta - self.theta_b)
                 self.theta_b = theta
@@ -388,13 +453,14 @@ class Brake:
         backlash the brake transmits nothing while the shaft is inside the dead band (the same
         rule as :meth:`rotor_torque`).
         """
+        if self.has_dahl and self.has_backlash:
+            self._dahl_play(theta)
+            return self.friction
         d = self._play(theta) if self.has_backlash else theta - self.theta_b
         if not self.has_backlash:
             self.theta_b = theta
         if self.has_dahl:
             self._dahl(d)
-            if self.has_backlash:
-                self._contact_clip(theta)
             return self.friction
         cap = self.capacity
         if self.has_backlash and d == 0.0 and not self._at_edge(theta):
