@@ -195,15 +195,15 @@ class Brake:
             x = self.saturate(x)
         return self.p.rated_torque * ((self.a3 * x + self.a2) * x + self.a1) * x
 
-<<<<<<< HEAD
     def lag_constants(self, dt: float) -> tuple | None:
         """The constants of :meth:`update_electrical` over ``dt`` [s] for a caller that inlines
         it (HybridDevice.tick): ``(lag gain, rated current, rated torque, a1, a2, a3,
         saturates, drag)``, the lag gain being ``1 - exp(-dt/tau)`` of the first-order coil
         (1 without ``electrical_lag``), computed as here. ``None`` where the step has no inlined
-        form (the PI coil, eddy currents, magnetic hysteresis)."""
+        form (the PI coil, eddy currents, magnetic hysteresis, a saturating coil)."""
         p = self.p
-        if self.has_eddy or self.has_mag or (self.has_lag and p.coil_model != "first_order"):
+        if (self.has_eddy or self.has_mag or self.has_coilsat
+                or (self.has_lag and p.coil_model != "first_order")):
             return None
         if self.has_lag:
             tc = p.coil_time_constant
@@ -212,7 +212,7 @@ class Brake:
             k = 1.0
         return (k, p.rated_current, p.rated_torque, self.a1, self.a2, self.a3, self.has_sat,
                 self.drag)
-=======
+
     def saturate(self, x: float) -> float:
         """Flux fraction of a saturating magnetic circuit at normalised current ``x`` >= 0:
         ``tanh(k x) / tanh(k)`` (1 at rated current; the identity as k -> 0)."""
@@ -222,7 +222,6 @@ class Brake:
         """The normalised current whose flux fraction is ``y`` in [0, 1] (:meth:`saturate`
         inverted)."""
         return math.atanh(y * self.sat_tanh_k) / self.sat_k if y > 0.0 else 0.0
->>>>>>> calib
 
     def update_electrical(self, dt: float) -> None:
         """Advance coil current and the current-dependent capacity tau_c over dt."""
