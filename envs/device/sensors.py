@@ -21,6 +21,8 @@ import numpy as np
 
 from ..validation import param
 
+_floor = math.floor
+
 
 def encoder_quantum(counts_per_rev: int) -> float:
     """One count [rad] of an encoder with ``counts_per_rev``; 0.0 for an ideal one (0 counts)."""
@@ -168,6 +170,10 @@ class Sensors:
         fv = p.velocity_cutoff
         self.vel_alpha = 1.0 - math.exp(-2 * math.pi * fv * control_dt) if fv > 0 else 1.0
         self.noise = Noise(np.random.default_rng(0))
+        # what measure reads per tick, looked up once
+        self.has_torque_sensor = p.torque_sensor != "none"
+        self.has_user_sensor = bool(p.user_torque_sensor)
+        self.torque_noise, self.user_noise = p.torque_sensor_noise, p.user_torque_noise
 
     def quantize(self, theta: float) -> float:
         q = self.quantum
@@ -192,12 +198,15 @@ class Sensors:
         mean grip torque [N·m]."""
         if self.enc_band > 0.0:
             theta = self.encoder_shaft = play(theta, self.encoder_shaft, self.enc_band)
-        th = self.quantize(self.enc_delay.push(theta))
+        if self.enc_delay.ticks:
+            theta = self.enc_delay.push(theta)
+        q = self.quantum
+        th = _floor(theta / q + 0.5) * q if q > 0 else theta  # :meth:`quantize`
         v_raw = (th - self.theta) / self.dt
         self.velocity += self.vel_alpha * (v_raw - self.velocity)
         self.theta = th
-        p = self.p
-        if p.torque_sensor != "none":
+        delayed = self.torque_delay.ticks
+        if self.has_torque_sensor:
             if self.torque_zoh is None:
                 self.torque_state += self.torque_alpha * (brake_torque - self.torque_state)
             else:
@@ -205,8 +214,12 @@ class Sensors:
                 e, v = self.torque_state - brake_torque, self.torque_rate
                 self.torque_state = brake_torque + a11 * e + a12 * v
                 self.torque_rate = a21 * e + a22 * v
-            n = p.torque_sensor_noise * self.noise() if p.torque_sensor_noise > 0 else 0.0
-            self.brake_torque = self.torque_delay.push(self.torque_state) + self.offset + n
-        if p.user_torque_sensor:
-            n = p.user_torque_noise * self.noise() if p.user_torque_noise > 0 else 0.0
-            self.user_torque = self.user_delay.push(grip_torque) + self.user_offset + n
+            sd = self.torque_noise
+            n = sd * self.noise() if sd > 0 else 0.0
+            x = self.torque_delay.push(self.torque_state) if delayed else self.torque_state
+            self.brake_torque = x + self.offset + n
+        if self.has_user_sensor:
+            sd = self.user_noise
+            n = sd * self.noise() if sd > 0 else 0.0
+            x = self.user_delay.push(grip_torque) if delayed else grip_torque
+            self.user_torque = x + self.user_offset + n
