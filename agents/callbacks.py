@@ -7,7 +7,9 @@
   of the trained policy on a separate, unwrapped evaluation env (through
   :class:`~hapticgym.agents.wrappers.AgentPolicy`, the same path as ``hapticgym evaluate``),
   logs the domain metrics as TensorBoard scalars ``domain/<metric>`` and saves
-  ``best_model.zip`` when the domain score improves.
+  ``best_model.zip`` when the domain score improves (with ``eval.zwidth_gate`` > 0, only
+  among evaluations whose policy holds the walls up to that K stably, see
+  :func:`zwidth_gate_passed`).
 * :class:`ZWidthCallback` — every ``eval.zwidth_freq`` steps probes stability on a small
   K x B grid with :mod:`hapticgym.envs.zwidth` and logs ``zwidth/max_stable_k``.
 * :class:`TrainInfoCallback` — per-episode sums of the env's reward terms on the training env
@@ -115,18 +117,47 @@ class DomainEvalCallback(_Periodic):
         for k, v in m.items():
             logger.record(f"domain/{k}", v)
         logger.record("domain/score", score)
-        logger.dump(n)
-        self._append_csv({"timesteps": n, "score": score, **m})
+        gate = self.cfg.eval.zwidth_gate
+        row = {"timesteps": n, "score": score}
         best = self.state.get("best_score")
-        if best is None or score > best:
+        passed = True
+        if gate > 0:
+            # probed only when the score would be a new best (the probe costs ~10 s)
+            if best is None or score > best:
+                passed = zwidth_gate_passed(model, self.cfg, self.run_dir)
+                logger.record("zwidth/gate_passed", float(passed))
+                row["zwidth_gate_passed"] = int(passed)
+            else:
+                row["zwidth_gate_passed"] = ""
+        logger.dump(n)
+        self._append_csv({**row, **m})
+        if gate > 0:  # the best evaluation regardless of the gate: the fallback of final()
+            ub = self.state.get("best_ungated_score")
+            if ub is None or score > ub:
+                atomic_save_model(model, self.run_dir / "best_ungated_model.zip")
+                self.state.update({"best_ungated_score": score, "best_ungated_timesteps": n})
+                atomic_write_json(self.run_dir / "state.json", self.state)
+        if passed and (best is None or score > best):
             atomic_save_model(model, self.run_dir / "best_model.zip")
             self.state.update({"best_score": score, "best_timesteps": n})
             atomic_write_json(self.run_dir / "state.json", self.state)
 
     def final(self, model) -> None:
-        """Evaluate the final model too unless it was just evaluated at this step."""
+        """Evaluate the final model too unless it was just evaluated at this step. With a
+        Z-width gate that no evaluation passed, ``best_model.zip`` is the best evaluation
+        regardless of the gate (``state["best_gate_passed"]`` False says so)."""
         if self.state.get("last_eval_timesteps") != int(model.num_timesteps):
             self.fire(model)
+        if self.cfg.eval.zwidth_gate > 0:
+            ungated = self.run_dir / "best_ungated_model.zip"
+            passed = self.state.get("best_score") is not None
+            if not passed and ungated.exists():
+                import shutil
+                shutil.copyfile(ungated, self.run_dir / "best_model.zip")
+                self.state.update({"best_score": self.state["best_ungated_score"],
+                                   "best_timesteps": self.state["best_ungated_timesteps"]})
+            self.state["best_gate_passed"] = passed
+            atomic_write_json(self.run_dir / "state.json", self.state)
 
     def _append_csv(self, row: dict) -> None:
         self.state["last_eval_timesteps"] = row["timesteps"]
@@ -174,6 +205,21 @@ def zwidth_probe(model, cfg: AgentConfig, run_dir: Path) -> dict[str, float]:
     smap = Z.stability_map(res)
     return {"max_stable_k": float(Z.max_stable_k(smap, 0.0)),
             "stable_share": float(np.mean(list(smap.values()))) if smap else float("nan")}
+
+
+def zwidth_gate_passed(model, cfg: AgentConfig, run_dir: Path) -> bool:
+    """Whether the current model holds every wall ``K <= eval.zwidth_gate`` of
+    ``eval.zwidth_stiffness`` stably at B = 0 (both Z-width tests, :mod:`hapticgym.envs.zwidth`,
+    in this process), i.e. max stable K >= the gate on that grid. Stops at the first
+    unstable K (the softest first)."""
+    preset = cfg.env.kwargs.get("preset", "rossa_loadcell")
+    tmp = Path(run_dir) / "zwidth_probe_model.zip"
+    atomic_save_model(model, tmp)
+    for k in sorted(k for k in cfg.eval.zwidth_stiffness if k <= cfg.eval.zwidth_gate):
+        jobs = Z.grid_jobs(str(tmp), preset, (k,), (0.0,), factory=agent_factory)
+        if not all(r["stable"] for r in Z.run_jobs(jobs, max_workers=1)):
+            return False
+    return True
 
 
 class TrainInfoCallback(BaseCallback):

@@ -206,6 +206,10 @@ class EvalParams:
     zwidth_freq: int = param(0, "steps", 0, 10**10, "Z-width probe every N steps (0 = off)")
     zwidth_stiffness: tuple[float, ...] = param((0.5, 2.0, 8.0), "N·m/rad", 0.0, 1e7)
     zwidth_damping: tuple[float, ...] = param((0.0,), "N·m·s/rad", -10.0, 10.0)
+    zwidth_gate: float = param(0.0, "N·m/rad", 0.0, 1e7,
+                               "model selection: an evaluation may become best_model.zip only "
+                               "if the policy holds every wall K <= zwidth_gate of "
+                               "zwidth_stiffness stably at B = 0 (Z-width tests; 0 = off)")
 
 
 @dataclass(frozen=True)
@@ -251,6 +255,10 @@ class AgentConfig:
             if self.env.id not in ENVS:
                 raise ConfigError(f"{where}: env: batched: only for the hybrid env ids "
                                   f"({', '.join(ENVS)}), got {self.env.id!r}")
+        g = self.eval.zwidth_gate
+        if g > 0 and not any(k <= g for k in self.eval.zwidth_stiffness):
+            raise ConfigError(f"{where}: eval: zwidth_gate: no zwidth_stiffness at or below "
+                              f"{g} to test")
         hp = self.algo_kwargs
         rollout = hp.n_steps * self.env.n_envs if a in ON_POLICY and hp is not None else 0
         if rollout and rollout % hp.batch_size:

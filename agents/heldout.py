@@ -31,11 +31,14 @@ def score_heldout(run_dirs: list[Path], episodes: int | None = None,
     run_dirs = [Path(r) for r in run_dirs]
     cfg = load_run_config(run_dirs[0])
     kwargs = {**cfg.env.kwargs, **cfg.heldout.env_kwargs}
+    # every policy runs on the device with its own sensors: a sensor-light agent reads only its
+    # own fields (AgentPolicy), each baseline the sensors its paper's device has (the load cell
+    # for loadcell_deltaF), so a light run is scored beside every baseline of the device
+    kwargs.pop("sensors", None)
     n = episodes or cfg.heldout.episodes
     env = make_bare_env(cfg.env.id, kwargs)
     _, preset = env_contract(env)
-    sensors = kwargs.get("sensors", "device")
-    names = [b for b in BASELINES if supports(b, preset, sensors)] if baselines else []
+    names = [b for b in BASELINES if supports(b, preset, "device")] if baselines else []
     rows = []
     entries = [(b, None) for b in names] + [(None, r) for r in run_dirs]
     for b, r in entries:

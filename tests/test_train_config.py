@@ -60,6 +60,7 @@ def test_wrong_types_and_ranges_are_named():
     assert "batch_size" in _err({"algo_kwargs": {"n_steps": 100, "batch_size": 64}})
     assert "algo" in _err({"algo": "dqn"})
     assert "kwargs" in _err({"env": {"id": "Pendulum-v1", "kwargs": [1, 2]}})
+    assert "zwidth_gate" in _err({"eval": {"zwidth_gate": 4.0, "zwidth_stiffness": [5.0]}})
 
 
 def test_no_python_source_is_evaluated():
