@@ -9,14 +9,31 @@
 #    so a decision matters for ~40 decisions; gamma 0.99 gives a ~0.5 s horizon at this rate.
 #  - history 4 (20 ms): the force drop that announces a release (Load-cell paper δF) is a change
 #    over time, not visible in one sample.
-#  - n_steps 2048, batch 256, 10 epochs, lr 3e-4: SB3/rl-zoo defaults for continuous control;
+#  - n_steps 2048 (64 envs x 32), batch 256, 10 epochs, lr 3e-4: SB3/rl-zoo defaults for continuous control;
 #    2048 decisions = ~7 episodes per rollout, enough to average over users.
 #  - log_std_init -1: exploration noise on the torque command is itself penalized.
 #  - net_arch [128, 128] tanh: 4 x 8 inputs; twice SB3's default width for the history.
+# Changes for robustness across seeds (issue 16; diagnosis on the Verlet physics, seeds 0 and 1,
+# 600 k steps, docs/results.md#agents-beside-the-baselines-on-held-out-users):
+#  - eval.zwidth_gate 40 on zwidth_stiffness [5, 10, 20, 40]: model selection only among
+#    evaluations whose policy holds every wall up to K = 40 N·m/rad (inside the training range)
+#    stably in the Z-width tests. Why: on the training walls (K 15-50) the grip's damping keeps
+#    a motor-dominated split stable enough to score best (seed 0 drifted to it after 450 k
+#    steps: score -0.15 vs -0.35 for its hybrid split at 200-400 k), so best_model.zip was a
+#    split that buzzes (hf_share 99.9 %) and diverges on 77 % of the stiffer held-out walls
+#    (max stable K 20). The return cannot see that; the Z-width hold test can, without looking
+#    at the held-out set. The probe runs only for a would-be best (~10 s each).
+#  - eval.episodes 20 (was 10): the selection compares scores that differ by ~0.05; 10 users
+#    were too few to rank them.
+#  - env.batched, n_envs 64, n_steps 32 (rollout still 2048 decisions): the batched engine
+#    (docs/batched.md), 6.2x the single env's agent steps/s on one core (benchmarks/
+#    bench_train.py: 607 vs 3758 steps/s), so a 600 k-step run takes ~3 min, not ~16.
 algo: ppo
 description: sensor-light PPO, brake fraction + residual motor, stiff walls, held-out users
 env:
   id: hapticgym/HybridWall-v0
+  batched: true
+  n_envs: 64
   kwargs:
     preset: rossa_loadcell
     sensors: light
@@ -24,7 +41,7 @@ env:
     user: {press_torque: [0.05, 0.08], release_time: [0.15, 0.4], hand_scale: [0.85, 1.15]}
 algo_kwargs:
   learning_rate: 3.0e-4
-  n_steps: 2048
+  n_steps: 32
   batch_size: 256
   n_epochs: 10
   gamma: 0.99
@@ -37,7 +54,8 @@ wrappers:
   scale_obs: true
   history: 4
 train: {total_timesteps: 600000, seed: 0, checkpoint_freq: 50000, progress_bar: true}
-eval: {freq: 50000, episodes: 10, seed: 100000}
+eval: {freq: 50000, episodes: 20, seed: 100000, zwidth_gate: 40.0,
+       zwidth_stiffness: [5.0, 10.0, 20.0, 40.0]}
 heldout:
   episodes: 30
   seed: 900000
