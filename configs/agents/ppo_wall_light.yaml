@@ -1,9 +1,9 @@
 # Sensor-light stretch variant of ppo_wall_full.yaml: the same task, hyperparameters and
 # held-out set, but the agent sees only the encoder (theta, omega), tau_d, the coil and motor
-# currents and its last action (sensors: light): no drum load cell. Score it beside every
-# baseline on the device env (`hapticgym train --score-heldout runs/ppo_wall_full_s0
-# runs/ppo_wall_light_s0`): the agent reads only its light fields, each baseline keeps the
-# sensors its paper's device has (loadcell_deltaF the load cell).
+# currents and its last action (sensors: light): no drum load cell. The held-out scoring
+# (`hapticgym train --score-heldout runs/ppo_wall_light_s0`, `hapticgym sweep`) runs it beside
+# every baseline on the device env: the agent reads only its light fields, each baseline keeps
+# the sensors its paper's device has (loadcell_deltaF the load cell).
 # Hyperparameters, and why:
 #  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (Load-cell paper beta = 5),
 #    so a decision matters for ~40 decisions; gamma 0.99 gives a ~0.5 s horizon at this rate.
