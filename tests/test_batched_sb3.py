@@ -31,6 +31,10 @@ def _curriculum(cfg):
 @pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.stem)
 def test_batched_training_env_equals_the_dummy_vec_env(path):
     cfg = load_config(path)
+    if cfg.env.kwargs.get("device_randomization"):  # one device model per batch: refused
+        with pytest.raises(ConfigError, match="device_randomization is not available"):
+            make_train_env(_with_env(cfg, n_envs=3, batched=True), seed=5)
+        return
     if path.stem == "ppo_wall_fast":
         cfg = _curriculum(cfg)  # also cover the curriculum and a history
     n = 3

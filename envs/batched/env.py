@@ -63,6 +63,10 @@ class HybridVectorEnv(VectorEnv):
         if kwargs.get("record_trace") or kwargs.get("render_mode") is not None:
             raise ConfigError(f"{type(self).__name__}: record_trace and render_mode are not "
                               f"available on the batched engine (use the single env)")
+        if kwargs.get("device_randomization") not in (None, False):
+            raise ConfigError(f"{type(self).__name__}: device_randomization is not available "
+                              f"on the batched engine (one device model per batch; use the "
+                              f"single env)")
         try:
             mode = AutoresetMode(autoreset_mode) if isinstance(autoreset_mode, str) \
                 else autoreset_mode
