@@ -24,7 +24,7 @@ from hapticgym.envs.zwidth import grid_jobs, run_job, run_jobs_batched
     ("loadcell_deltaF", "hapticgym/HybridWall-v0", "rossa_loadcell", {"offset": 0.004,
                                                                       "beta": float("inf")}),
     ("energy_stiffness_bounding", "hapticgym/HybridWall-v0", "rossa_loadcell", {}),
-    ("energy_stiffness_bounding", "hapticgym/HybridSpring-v0", "dills_particle",
+    ("energy_stiffness_bounding", "hapticgym/HybridSpring-v0", "rossa_mr",
      {"brake_damping": 0.0}),
     ("power_flow", "hapticgym/HybridWall-v0", "rossa_mr", {}),
     ("power_flow", "hapticgym/HybridSpring-v0", "rossa_loadcell", {"zero_velocity": 0.05}),
