@@ -8,6 +8,9 @@ import argparse
 import csv
 import io
 import json
+import multiprocessing
+import os
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -53,10 +56,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
                    "%(default)s)")
     p.add_argument("--hold", type=float, default=0.4, help="hold time per test [s] (default 0.4)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--workers", type=int, default=None, help="processes (default: CPU count; "
-                   "--engine single only)")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: CPU count): "
+                   "one test each (single) or a share of the grid in one vector env each "
+                   "(batched)")
     p.add_argument("--engine", choices=("batched", "single"), default="batched",
-                   help="batched: all grid points of a test in one vector env "
+                   help="batched: the grid's tests in --workers vector envs "
                         "(docs/batched.md); single: one env per test in --workers processes "
                         "(the same results; default %(default)s)")
     p.add_argument("--no-active", action="store_true",
@@ -88,6 +92,13 @@ def sweep(policy: str, params: dict, preset_name: str, ks, bs, tests, seed: int,
                        workers, desc, cache, engine)[0]
 
 
+_SHARED_JOBS: list = []  # the jobs a forked batched worker runs a share of
+
+
+def _run_share(share: list[int]) -> list[dict]:
+    return run_jobs_batched([_SHARED_JOBS[i] for i in share])
+
+
 def sweep_grids(grids, preset_name: str, ks, tests, seed: int, hold: float,
                 workers: int | None, desc: str, cache: Path | None = None,
                 engine: str = "batched") -> list[list[dict]]:
@@ -114,7 +125,22 @@ def sweep_grids(grids, preset_name: str, ks, tests, seed: int, hold: float,
 
     with tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc=desc, unit="test") as bar:
         if todo and engine == "batched":
-            run_jobs_batched(todo, progress=bar.update, on_result=save)
+            n_proc = min(workers or os.cpu_count() or 1, len(todo))
+            if n_proc <= 1:
+                run_jobs_batched(todo, progress=bar.update, on_result=save)
+            else:  # interleaved shares (each mixes stiff and soft walls), one vector env each
+                # forked workers read the jobs from the module (a policy factory may be a
+                # closure, which cannot be pickled)
+                global _SHARED_JOBS
+                _SHARED_JOBS = todo
+                shares = [list(range(k, len(todo), n_proc)) for k in range(n_proc)]
+                ctx = multiprocessing.get_context("fork")
+                with ProcessPoolExecutor(max_workers=n_proc, mp_context=ctx) as ex:
+                    for share, rs in zip(shares, ex.map(_run_share, shares)):
+                        for i, r in zip(share, rs):
+                            save(i, r)
+                        bar.update(len(share))
+                _SHARED_JOBS = []
         elif todo:
             run_jobs(todo, max_workers=workers, progress=bar.update, on_result=save)
     return [[done[_key(j)] for j in js] for js in per]

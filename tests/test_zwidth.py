@@ -96,3 +96,14 @@ def test_zwidth_cli(tmp_path, capsys):
     assert main(["zwidth", "--policy", "motor_only", "--tests", "wiggle",
                  "--out", str(tmp_path / "bad")]) == 2
     assert not (tmp_path / "bad").exists()
+
+
+def test_batched_zwidth_in_two_processes_gives_the_one_process_map(tmp_path):
+    """--engine batched --workers 2 splits the grid into two vector envs: the same map, byte
+    for byte, as one vector env."""
+    args = ["zwidth", "--policy", "dills_model_based", "--preset", "dills_particle", "--nk", "3",
+            "--nb", "3", "--hold", "0.25"]
+    assert main([*args, "--workers", "1", "--out", str(tmp_path / "one")]) == 0
+    assert main([*args, "--workers", "2", "--out", str(tmp_path / "two")]) == 0
+    for f in ("map.csv", "summary.json"):
+        assert (tmp_path / "one" / f).read_bytes() == (tmp_path / "two" / f).read_bytes(), f
