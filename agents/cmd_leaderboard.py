@@ -10,6 +10,7 @@ import csv
 import io
 import json
 import math
+import os
 from concurrent.futures import ProcessPoolExecutor
 from contextlib import nullcontext
 from dataclasses import dataclass, field
@@ -56,12 +57,13 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         "zoo (every zoo model) to rank too")
     p.add_argument("--baselines", default=None, help="comma list (default: all)")
     p.add_argument("--presets", default=None, help="comma list (default: the set's presets)")
-    p.add_argument("--workers", type=int, default=1, help="processes (default 1): one job "
-                   "(single) or one preset and scenario (batched) at a time each")
+    p.add_argument("--workers", type=int, default=None, help="processes (default: CPU "
+                   "count): one job (single) or one preset and scenario (batched) at a time "
+                   "each")
     p.add_argument("--engine", choices=("batched", "single"), default="single",
                    help="batched: the baselines' episodes of a preset and scenario in one "
-                        "vector env (docs/batched.md; pays off with many users, not with the "
-                        "standard set's 6); single: one env per job (the same results; "
+                        "vector env (docs/batched.md; faster for the full standard set, not "
+                        "for --quick); single: one env per job (the same results; "
                         "default %(default)s)")
     p.add_argument("--out", default="results", help="output folder (default %(default)s)")
     return p
@@ -420,6 +422,8 @@ def agent_on_preset(zip_path: Path, preset: str, kw: dict) -> tuple[bool, str | 
 
 
 def run(args) -> int:
+    if args.workers is None:
+        args.workers = os.cpu_count() or 1
     if args.workers < 1:
         raise UsageError(f"--workers: must be >= 1, got {args.workers}")
     sset = load_scenarios(args.scenarios, args.quick)
