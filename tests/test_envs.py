@@ -421,7 +421,7 @@ def _drive(dev: HybridDevice, tick, user: User, cmds) -> tuple:
 
 
 @pytest.mark.parametrize("name", PRESET_NAMES)
-@pytest.mark.parametrize("variant", ["plain", "delay", "all_effects"])
+@pytest.mark.parametrize("variant", ["plain", "delay", "all_effects", "no_coil_lag"])
 def test_fast_tick_is_bit_identical_to_reference(name, variant):
     import dataclasses
 
@@ -431,6 +431,10 @@ def test_fast_tick_is_bit_identical_to_reference(name, variant):
         preset = dataclasses.replace(preset, computational_delay=True)
     elif variant == "all_effects":
         preset = preset.with_effects(EFFECT_NAMES)
+    elif variant == "no_coil_lag":  # the inlined coil's other branch: current = command
+        bp = preset.brake
+        preset = dataclasses.replace(preset, brake=dataclasses.replace(
+            bp, effects=tuple(e for e in bp.effects if e != "electrical_lag")))
     rng = np.random.default_rng(42)
     cmds = np.column_stack([rng.uniform(-0.02, 1.1, 1500) * preset.brake.rated_torque,
                             rng.uniform(-1.1, 1.1, 1500) * preset.motor.max_output_torque])
