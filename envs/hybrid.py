@@ -553,10 +553,9 @@ class HybridEnv(gym.Env):
         sums[3] += en
         th, om = dev.tick_theta, dev.tick_omega
         reason = None
-        max_angle, max_speed = self._max_angle, self._max_speed
-        if not (self._min_angle <= th <= max_angle):
+        if not (self._min_angle <= th <= self._max_angle):
             reason = "angle out of range" if th == th else "non-finite state"
-        elif not (self._min_speed <= om <= max_speed):
+        elif not (self._min_speed <= om <= self._max_speed):
             reason = "speed out of range" if om == om else "non-finite state"
         terminated = reason is not None
         truncated = user.done and not terminated

@@ -199,17 +199,16 @@ class Brake:
         """The constants of :meth:`update_electrical` over ``dt`` [s] for a caller that inlines
         it (HybridDevice.tick): ``(lag gain, rated current, rated torque, a1, a2, a3,
         saturates, drag)``, the lag gain being ``1 - exp(-dt/tau)`` of the first-order coil
-        (1 without ``electrical_lag``), computed as here. ``None`` where the step has no inlined
+        (None without ``electrical_lag``), computed as here. ``None`` where the step has no inlined
         form (the PI coil, eddy currents, magnetic hysteresis, a saturating coil)."""
         p = self.p
         if (self.has_eddy or self.has_mag or self.has_coilsat
                 or (self.has_lag and p.coil_model != "first_order")):
             return None
+        k = None  # no electrical_lag: the current is the command
         if self.has_lag:
             tc = p.coil_time_constant
             k = 1.0 - math.exp(-dt / tc) if tc > 0 else 1.0
-        else:
-            k = 1.0
         return (k, p.rated_current, p.rated_torque, self.a1, self.a2, self.a3, self.has_sat,
                 self.drag)
 

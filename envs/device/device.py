@@ -68,10 +68,9 @@ class HybridDevice:
         h = self.h
         # what tick reads, in one tuple: bodies, space, J, h, h/2, h/4, the rotor's half-kick
         # gain (h/2)/J and stopping gain J/(h/2), the hand's half-kick gain, brake mode, damping,
-        # grip k and b, the per-substep part methods
-        # the motor's current loop and the brake coil, inlined in tick where they have a form
-        # to inline (None: tick calls DCMotor.torque / Brake.update_electrical)
-        self._coil_lags = self.brake.has_lag
+        # grip k and b, the per-substep part methods, and the constants of the motor's current
+        # loop and the brake coil where tick inlines them (None: it calls DCMotor.torque /
+        # Brake.update_electrical)
         self._tick_constants = (
             self._rb, self._hb, self._sp, self._J, h, 0.5 * h, 0.5 * (0.5 * h),
             (0.5 * h) / self._J, self._J / (0.5 * h), (0.5 * h) / self._Jh, self._brake_mode,
@@ -167,7 +166,6 @@ class HybridDevice:
             im, integ, vm = motor.current, motor.integrator, motor.voltage
         if c_inline is not None:  # Brake.update_electrical, inlined
             lag_k, i_rated, t_rated, a1, a2, a3, sat, drag = c_inline
-            lags = self._coil_lags
             i_cmd, ic, x = brake.current_cmd, brake.current, brake.x_prev
         get_a, get_w, set_w, step = _GET_ANGLE, _GET_W, _SET_W, _STEP
         wb = wm = wg = wd = wgd = dist = 0.0  # works [J], distance [rad]
@@ -194,7 +192,7 @@ class HybridDevice:
                 tau_m = m_torque(h, w, th)
                 im, vm = motor.current, motor.voltage
             if c_inline is not None:
-                ic = ic + (i_cmd - ic) * lag_k if lags else i_cmd
+                ic = i_cmd if lag_k is None else ic + (i_cmd - ic) * lag_k
                 x = ic / i_rated
                 if x < 0.0:
                     x = 0.0
