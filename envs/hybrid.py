@@ -20,6 +20,7 @@ from .interaction import Interaction, make_interaction
 from .metrics import (
     REWARD_TERMS,
     brake_engaged,
+    rendering_limit,
     reward_scales,
     termination_term,
     tick_terms,
@@ -285,6 +286,7 @@ class HybridEnv(gym.Env):
         self._scales = tuple(self.reward_scales[k] for k in REWARD_TERMS)
         self._weights = tuple(self.reward_weights[k] for k in REWARD_TERMS)
         self._rated_brake = self.preset.brake.rated_torque
+        self._error_limit = rendering_limit(self.preset)
         self._command_scales = command_scales(self.preset)
         self._max_angle = self.preset.mechanics.max_angle
         self._max_speed = self.preset.mechanics.max_speed
@@ -538,7 +540,7 @@ class HybridEnv(gym.Env):
         mc, bc = dev.motor_copper, dev.brake_copper
         rend, stic, engaged, chat, en = tick_terms(
             tau_b, tau_m, tau_d, brake.capacity, brake.drag, self._rated_brake,
-            self._was_engaged, mc - self._mc, bc - self._bc)
+            self._was_engaged, mc - self._mc, bc - self._bc, self._error_limit)
         rend *= s_r
         stic *= s_s
         chat *= s_c

@@ -41,14 +41,32 @@ def chatter_term(engaged: bool, was_engaged: bool) -> float:
     return 1.0 if engaged != was_engaged else 0.0
 
 
+def reward_rendering_term(tau_r: float, tau_d: float, limit: float) -> float:
+    """The reward's rendering term [N²·m²]: :func:`rendering_term` with the error counted up to
+    ``limit`` (:func:`rendering_limit`). Past the torque the actuators can produce, a larger
+    error says nothing more about the split (the object has been broken through); unbounded,
+    tau_d = K x grows with the depth and one runaway episode outweighs any number of good ones."""
+    e = tau_r - tau_d
+    if e > limit:
+        e = limit
+    elif e < -limit:
+        e = -limit
+    return e * e
+
+
 def tick_terms(tau_b: float, tau_m: float, tau_d: float, capacity: float, drag: float,
                rated_torque: float, was_engaged: bool, motor_copper: float,
-               brake_copper: float) -> tuple[float, float, bool, float, float]:
-    """The per-tick terms in one call (the env's hot path): ``(rendering_term(tau_b + tau_m,
-    tau_d), stiction_term(tau_b, tau_d), brake_engaged(capacity, rated_torque, drag),
-    chatter_term(engaged, was_engaged), energy_term(motor_copper, brake_copper))``, the same
-    arithmetic as those functions (tests/test_metrics.py checks them equal)."""
+               brake_copper: float, error_limit: float) -> tuple[float, float, bool, float, float]:
+    """The per-tick terms in one call (the env's hot path): ``(reward_rendering_term(tau_b +
+    tau_m, tau_d, error_limit), stiction_term(tau_b, tau_d), brake_engaged(capacity,
+    rated_torque, drag), chatter_term(engaged, was_engaged), energy_term(motor_copper,
+    brake_copper))``, the same arithmetic as those functions (tests/test_metrics.py checks them
+    equal)."""
     e = tau_b + tau_m - tau_d
+    if e > error_limit:
+        e = error_limit
+    elif e < -error_limit:
+        e = -error_limit
     if tau_d > 0.0:
         stic = -tau_b if tau_b < 0.0 else 0.0
     elif tau_d < 0.0:
@@ -78,14 +96,24 @@ def termination_rate(preset) -> float:
     valid range did not run: the worst the actuators can do while it runs, i.e. a rendering
     error of their full torque (brake capacity + motor peak), a fully engaged brake against
     tau_d and both actuators at full current, ((tau_c + tau_m) / tau_n)^2 + tau_c / tau_n + 1.
-    Ending an episode early then never costs less than finishing it with the worst torque error,
+    The reward's rendering error is bounded by the same torque (:func:`rendering_limit`), so
+    ending an episode early never costs less than finishing it with the worst torque error,
     stiction and power the actuators can produce (chatter excepted: a split that chatters at
     every tick still scores worse). Without it the per-tick costs, all >= 0, make leaving the
     valid range, e.g. by pushing the handle away before contact, the best strategy."""
     b = preset.brake
     cap = b.rated_torque * (1.0 + b.magnetic_hysteresis_width) + b.drag_torque
     tn = b.rated_torque
-    return ((cap + preset.motor.max_output_torque) / tn) ** 2 + cap / tn + 1.0
+    return (rendering_limit(preset) / tn) ** 2 + cap / tn + 1.0
+
+
+def rendering_limit(preset) -> float:
+    """The largest torque the actuators produce together [N·m]: the brake's capacity (rated
+    torque with its magnetic-hysteresis margin, plus drag) and the motor's peak torque; the
+    reward's rendering error is counted up to it (:func:`reward_rendering_term`)."""
+    b = preset.brake
+    cap = b.rated_torque * (1.0 + b.magnetic_hysteresis_width) + b.drag_torque
+    return cap + preset.motor.max_output_torque
 
 
 def termination_term(preset, remaining: float) -> float:

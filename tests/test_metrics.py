@@ -8,6 +8,7 @@ from hapticgym.agents.cli import main
 from hapticgym.baselines import make_baseline
 from hapticgym.envs import metrics as M
 from hapticgym.envs.evaluation import evaluate, make_env, summarize
+from hapticgym.envs.presets import load_preset
 
 DT = 1e-3
 
@@ -206,7 +207,8 @@ def test_breakthrough_and_divergence_are_told_apart():
 
 def test_fused_tick_terms_equal_the_individual_definitions():
     """metrics.tick_terms (the env's hot path) is bit-identical to the per-term functions,
-    including tau_d = 0, a brake torque of either sign and an engage transition."""
+    including tau_d = 0, a brake torque of either sign, an engage transition and a rendering
+    error beyond the reward's bound."""
     rng = np.random.default_rng(3)
     for _ in range(2000):
         tau_b, tau_m = rng.normal(0.0, 0.05, 2)
@@ -215,6 +217,22 @@ def test_fused_tick_terms_equal_the_individual_definitions():
         was = bool(rng.integers(2))
         mc, bc = abs(rng.normal(0.0, 1e-4, 2))
         engaged = M.brake_engaged(cap, 0.11, drag)
-        assert M.tick_terms(tau_b, tau_m, tau_d, cap, drag, 0.11, was, mc, bc) == (
-            M.rendering_term(tau_b + tau_m, tau_d), M.stiction_term(tau_b, tau_d), engaged,
+        lim = rng.choice([0.03, 0.21])  # the error crosses the bound in a share of the draws
+        assert M.tick_terms(tau_b, tau_m, tau_d, cap, drag, 0.11, was, mc, bc, lim) == (
+            M.reward_rendering_term(tau_b + tau_m, tau_d, lim), M.stiction_term(tau_b, tau_d),
+            engaged,
             M.chatter_term(engaged, was), M.energy_term(mc, bc))
+
+
+def test_the_rewards_rendering_error_is_bounded_by_what_the_actuators_produce():
+    """Inside the bound the reward's rendering term is the squared error; beyond it, the bound
+    squared: a handle driven deep into a stiff wall (tau_d = K x growing without limit) costs
+    per second no more than the termination charge's rendering part, ((cap + motor) / tn)^2."""
+    p = load_preset("rossa_loadcell")
+    lim = M.rendering_limit(p)
+    assert lim == pytest.approx(p.brake.rated_torque * (1 + p.brake.magnetic_hysteresis_width)
+                                + p.brake.drag_torque + p.motor.max_output_torque)
+    assert M.reward_rendering_term(0.05, 0.02, lim) == M.rendering_term(0.05, 0.02)
+    assert M.reward_rendering_term(0.1, -36.0, lim) == lim * lim
+    s = M.reward_scales(p)["rendering"] / p.dt  # per second
+    assert s * lim * lim < M.termination_rate(p)

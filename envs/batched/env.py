@@ -25,7 +25,7 @@ from gymnasium.vector.utils import batch_space
 
 from .. import hybrid as _hybrid
 from ..hybrid import _CONTACT_PHASES, _KWARGS, _OPTIONS, _STIFFNESS_KINDS, HybridEnv
-from ..metrics import ENGAGE_FRACTION, REWARD_TERMS, termination_rate
+from ..metrics import ENGAGE_FRACTION, REWARD_TERMS, rendering_limit, termination_rate
 from ..spaces import action_to_commands
 from ..streams import spawn_stream
 from ..users import PHASES, User
@@ -132,6 +132,7 @@ class HybridVectorEnv(VectorEnv):
         self._weights = np.array([t._weights for t in tps]).T  # [terms, n]
         self._scales = base._scales
         self._termination_rate = termination_rate(base.preset)
+        self._error_limit = rendering_limit(base.preset)
         vps = [t.virtual_params for t in tps]
         self._vkind = base.virtual_params.kind
         self._vp = base.virtual_params
@@ -432,7 +433,7 @@ class HybridVectorEnv(VectorEnv):
             tau_b, tau_m = dev.tau_brake, dev.tau_motor
             s_r, s_s, s_c, s_e, _ = self._scales
             w_r, w_s, w_c, w_e, w_t = self._weights
-            e = tau_b + tau_m - tau_d
+            e = np.clip(tau_b + tau_m - tau_d, -self._error_limit, self._error_limit)
             rend = e * e * s_r
             stic = np.where(tau_d > 0.0, np.where(tau_b < 0.0, -tau_b, 0.0), np.where(
                 tau_d < 0.0, np.where(tau_b > 0.0, tau_b, 0.0),
