@@ -12,13 +12,13 @@ line how the device differs, for the commands to print beside the scores.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from pathlib import Path
 
 from hapticgym.envs.errors import ConfigError
+from hapticgym.envs.validation import as_mapping, build
 
-from .config import config_to_mapping
+from .config import WrapperParams
 from .factories import algo_class, env_contract, eval_env_kwargs, make_bare_env
 from .rundir import load_run_config, read_run_info
 from .wrappers import AgentPolicy
@@ -116,8 +116,10 @@ def load_agent(path: str | Path, env=None, name: str | None = None) -> AgentPoli
     trained = tuple(trained) if trained is not None else fields
     check_compatible(train_preset, preset, str(zip_path))
     info_wrappers = read_run_info(run_dir).get("wrappers")
-    if info_wrappers is not None and info_wrappers != json.loads(
-            json.dumps(config_to_mapping(cfg)["wrappers"])):
+    # a key added to the wrappers since the run was made reads as its default in both
+    if info_wrappers is not None and as_mapping(build(
+            WrapperParams, info_wrappers, f"{run_dir}/run.json: wrappers")) != as_mapping(
+            cfg.wrappers):
         raise ConfigError(f"{run_dir}: run.json and config.yaml disagree on the wrappers")
     # unpickles the model: runs code from the file (only zoo files or one's own runs)
     model = algo_class(cfg.algo).load(str(zip_path), device="cpu")
