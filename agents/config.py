@@ -147,6 +147,14 @@ class ActionParams:
     motor: str = param("complement", choices=("complement", "residual"),
                        src="brake_fraction: motor = (1-f) tau_d (+ a1 * residual_scale)")
     residual_scale: float = param(0.2, "", 0.0, 2.0, "residual share of the action range")
+    residual_motor_scale: float | None = param(None, "", 0.0, 2.0, "baseline_residual: the "
+                                               "motor residual's scale (None: residual_scale)")
+    residual_form: str = param("absolute", choices=("absolute", "relative"),
+                               src="baseline_residual: absolute: baseline's action + "
+                               "residual_scale * a; relative: the baseline's brake request x (1 +"
+                               " residual_scale * a0), its motor command x (1 + "
+                               "residual_motor_scale * a1): it never holds a brake the baseline "
+                               "released nor turns the motor against it")
     measured_brake: bool = param(False, src="motor = tau_d - measured brake torque (needs the "
                                  "brake torque sensor in the observation)")
 

@@ -6,7 +6,7 @@ Applied by :func:`wrap_env` in this fixed order (innermost first), each optional
 |----------------------|---------------------------|--------------|
 | `PartitionAction`    | `wrappers.action.mode`    | `brake_fraction`: a0 in [-1, 1] -> f = (a0+1)/2; brake request f·abs(tau_d), motor (1-f)·tau_d (+ a1·residual_scale·max motor torque if `motor: residual`; or tau_d - measured brake torque if `measured_brake`). The device physics still decides what the brake does: a stuck brake at release is stiction the agent must learn to avoid. |
 | `VibrationPenalty`   | `wrappers.vibration_penalty` | training reward only: minus w·((tau_r,t - tau_r,t-1)/rated brake torque)^2 per tick, from the privileged `info` torques; the env's reward has no term for a handle that buzzes against a stiff wall (motor-only scores ~60-130 per episode at K = 15-50 N·m/rad, the load-cell baseline 0.2-40) |
-| `PartitionAction`    | `wrappers.action.mode: baseline_residual` | residual RL on a published partitioner (`action.baseline`, e.g. `loadcell_deltaF`): env action = the baseline's action + `residual_scale`·a, clipped; a = 0 is the baseline |
+| `PartitionAction`    | `wrappers.action.mode: baseline_residual` | residual RL on a published partitioner (`action.baseline`, e.g. `loadcell_deltaF`): env action = the baseline's action + `residual_scale`·a, clipped; a = 0 is the baseline. `residual_form: relative`: the baseline's brake request times (1 + `residual_scale`·a₀), its motor command times (1 + `residual_motor_scale`·a₁): the agent rescales the baseline's commands, never holds a brake the baseline released, never turns the motor against it |
 | `ActionRepeat`       | `wrappers.action_repeat`  | hold each agent action for k control ticks, rewards summed (shorter horizon) |
 | `CurriculumWrapper`  | `wrappers.curriculum`     | draw the episode's wall stiffness from the soft end of the env's `stiffness_range`, widening (in log K) from `start_fraction` of the range to all of it over `steps` env steps |
 | `ScaleObservation`   | `wrappers.scale_obs`      | divide each SI field by its device scale (torques by the larger actuator rating, currents by their limits, omega by 10 rad/s); clip to ±10 |
@@ -83,21 +83,47 @@ class Partition:
 
 class BaselineResidual:
     """Agent action -> env action as a residual on a published partitioner: the baseline's own
-    env action (with its internal state, e.g. the delta-F window) plus ``residual_scale`` x
-    the agent's action, clipped to [-1, 1]. A zero agent action is the baseline itself."""
+    env action (with its internal state, e.g. the delta-F window) changed by the agent's action
+    (:func:`residual_on_baseline`). A zero agent action is the baseline itself."""
 
     def __init__(self, fields: tuple[str, ...], preset, params):
         self.base = baseline_class(params.baseline)(preset, fields)
         self.scale = params.residual_scale
+        self.form = params.residual_form
+        self.motor_scale = params.residual_motor_scale
 
     def reset(self) -> None:
         self.base.reset()
 
     def __call__(self, a: np.ndarray, raw_obs: np.ndarray) -> np.ndarray:
-        a = np.clip(np.asarray(a, dtype=np.float64).reshape(-1), -1.0, 1.0)
         b, _ = self.base.predict(np.asarray(raw_obs))
-        out = np.clip(np.asarray(b, dtype=np.float64) + self.scale * a, -1.0, 1.0)
-        return out.astype(np.float32)
+        return residual_on_baseline(b, a, self.scale, self.form, self.motor_scale)
+
+
+def residual_on_baseline(base_action, a, scale: float, form: str = "absolute",
+                         motor_scale: float | None = None) -> np.ndarray:
+    """Env action(s) ``(..., 2)`` [brake, motor] in [-1, 1] from a baseline's env action(s) and
+    the agent's action(s) ``a`` (clipped to [-1, 1]); the single and the batched path use it.
+    ``motor_scale`` (None: ``scale``) is the motor's scale.
+
+    ``absolute``: ``base + scale * a``. ``relative``: each of the baseline's commands is
+    rescaled: the brake request u = (base0 + 1)/2 (a share of the rated torque) becomes
+    ``u * (1 + scale * a0)`` and the motor command ``base1 * (1 + motor_scale * a1)``. Where the
+    baseline releases the brake it stays released, the motor never turns against the baseline's
+    own command, and where the baseline asks no torque of an actuator the agent adds none.
+    """
+    base = np.asarray(base_action, dtype=np.float64)
+    a = np.clip(np.asarray(a, dtype=np.float64).reshape(base.shape), -1.0, 1.0)
+    sm = scale if motor_scale is None else motor_scale
+    out = np.empty_like(base)
+    if form == "relative":
+        u = np.clip(0.5 * (base[..., 0] + 1.0) * (1.0 + scale * a[..., 0]), 0.0, 1.0)
+        out[..., 0] = 2.0 * u - 1.0
+        out[..., 1] = base[..., 1] * (1.0 + sm * a[..., 1])
+    else:
+        out[..., 0] = base[..., 0] + scale * a[..., 0]
+        out[..., 1] = base[..., 1] + sm * a[..., 1]
+    return np.clip(out, -1.0, 1.0).astype(np.float32)
 
 
 def make_partition(fields: tuple[str, ...], preset, params):

@@ -152,7 +152,7 @@ class HybridEnv(gym.Env):
 
     | Term      | Per tick                                          | Scale                   |
     |-----------|---------------------------------------------------|-------------------------|
-    | rendering | `(tau_b + tau_m - tau_d)^2`, free space included  | `dt / rated_torque^2`   |
+    | rendering | `e^2`, `e = tau_b + tau_m - tau_d` clipped to ±`metrics.rendering_limit` (brake capacity + motor peak), free space included | `dt / rated_torque^2` |
     | stiction  | brake torque opposing `tau_d` (all of it if 0)    | `dt / rated_torque`     |
     | chatter   | 1 per brake engage/disengage transition           | 0.1 (ASSUMPTION)        |
     | energy    | motor + brake-coil copper loss `R i^2 dt` [J]     | `1 / P_ref`             |
@@ -160,6 +160,9 @@ class HybridEnv(gym.Env):
 
     with `P_ref = R_m I_max^2 + R_coil I_rated^2` (both actuators at full current).
     So an error equal to the rated brake torque held for 1 s costs 1: episode sums are O(1).
+    The error is counted up to the torque the actuators produce together: deeper in a broken-through
+    object `tau_d = K x` keeps growing, and unbounded one such episode (-3e6) would outweigh
+    any number of good ones in a mean return.
     `termination_rate` is the worst per-second cost the actuators can cause while the episode
     runs, so ending an episode early (e.g. pushing the handle away before contact until it leaves
     the valid range) never scores better than finishing it.

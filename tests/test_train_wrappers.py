@@ -36,6 +36,8 @@ class _Record(gym.Wrapper):
     {"action": {"mode": "brake_fraction", "measured_brake": True}, "action_repeat": 2},
     {"action": {"mode": "baseline_residual", "baseline": "loadcell_deltaF"}, "history": 2,
      "action_repeat": 3, "vibration_penalty": 0.01},
+    {"action": {"mode": "baseline_residual", "residual_form": "relative"}, "history": 2,
+     "action_repeat": 3, "vibration_penalty": 0.01},
 ])
 def test_agent_policy_on_bare_env_matches_wrapped_env(wrappers, tmp_path):
     cfg = config_from_mapping({"algo": "ppo", "env": {"id": "hapticgym/HybridWall-v0",
@@ -160,3 +162,41 @@ def test_zero_residual_is_the_baseline():
         np.testing.assert_array_equal(a, ref.predict(obs)[0])
         obs, *_ = env.step(a)
     assert res(np.array([1.0, -1.0]), obs)[1] <= ref.predict(obs)[0][1]
+
+
+def test_a_relative_residual_never_holds_a_brake_the_baseline_released():
+    """residual_form relative rescales the baseline's commands: brake request x (1 + s a0),
+    motor x (1 + s a1). A zero action is the baseline, and whatever the agent does, where the
+    baseline's brake is off (its release) the env's brake is off too, and the motor never turns
+    against the baseline's own command."""
+    from hapticgym.agents.wrappers import BaselineResidual
+    from hapticgym.baselines import make_baseline
+
+    env = gym.make("hapticgym/HybridWall-v0", stiffness_range=[40.0, 40.0])
+    u = env.unwrapped
+    params = ActionParams(mode="baseline_residual", residual_scale=0.3, residual_form="relative")
+    zero, res = (BaselineResidual(u.obs_fields, u.preset, params) for _ in range(2))
+    ref = make_baseline("loadcell_deltaF", env)  # each keeps its own delta-F state
+    rng = np.random.default_rng(4)
+    obs, _ = env.reset(seed=5)
+    for p in (zero, res, ref):
+        p.reset()
+    released = engaged = 0
+    done = False
+    while not done:
+        b = ref.predict(obs)[0]
+        np.testing.assert_array_equal(zero(np.zeros(2), obs), b)
+        a = rng.uniform(-1.0, 1.0, 2)
+        out = res(a, obs)
+        u_base, u_out = 0.5 * (b[0] + 1.0), 0.5 * (out[0] + 1.0)
+        assert u_out == pytest.approx(min(1.0, u_base * (1.0 + 0.3 * a[0])), abs=1e-6)
+        assert out[1] == pytest.approx(np.clip(b[1] * (1.0 + 0.3 * a[1]), -1, 1), abs=1e-6)
+        assert out[1] * b[1] >= 0.0
+        if b[0] == -1.0:
+            assert out[0] == -1.0
+            released += 1
+        else:
+            engaged += 1
+        obs, _, term, trunc, _ = env.step(b)
+        done = term or trunc
+    assert released > 100 and engaged > 100  # the episode has both a hold and a release

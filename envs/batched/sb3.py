@@ -58,8 +58,10 @@ class BatchedSB3VecEnv(VecEnv):
             self.i_brake = fields.index("brake_torque") if wp.action.measured_brake else -1
             self.tm = preset.motor.max_output_torque
         elif self.mode == "baseline_residual":
+            from hapticgym.agents.wrappers import residual_on_baseline
             from hapticgym.baselines.batched import make_batched_baseline
             self.base = make_batched_baseline(wp.action.baseline, v, n)
+            self._residual = residual_on_baseline
         elif wp.action.measured_brake or wp.action.motor != "complement":
             from ..validation import ConfigError
             raise ConfigError("wrappers: action: motor/measured_brake apply to mode "
@@ -115,10 +117,10 @@ class BatchedSB3VecEnv(VecEnv):
             out[:, 1] = np.clip(motor / self.tm, -1.0, 1.0)  # commands_to_action over arrays
             return out
         if self.mode == "baseline_residual":
-            a = np.clip(np.asarray(a, dtype=np.float64).reshape(self.num_envs, -1), -1.0, 1.0)
             b, _ = self.base.predict(self._raw)
-            return np.clip(b.astype(np.float64) + self.wp.action.residual_scale * a, -1.0,
-                           1.0).astype(np.float32)
+            return self._residual(b, a, self.wp.action.residual_scale,
+                                  self.wp.action.residual_form,
+                                  self.wp.action.residual_motor_scale)
         return np.asarray(a, dtype=np.float32)
 
     def _observe(self, raw: np.ndarray, fresh: np.ndarray | None) -> np.ndarray:
