@@ -152,9 +152,9 @@ class ActionParams:
     residual_form: str = param("absolute", choices=("absolute", "relative"),
                                src="baseline_residual: absolute: baseline's action + "
                                "residual_scale * a; relative: the baseline's brake request x (1 +"
-                               " residual_scale * a0), its motor command x (1 + "
-                               "residual_motor_scale * a1): it never holds a brake the baseline "
-                               "released nor turns the motor against it")
+                               " residual_scale * a0), its motor command x clip(1 + "
+                               "residual_motor_scale * a1, 0, 1): it never holds a brake the "
+                               "baseline released nor makes the motor stronger")
     measured_brake: bool = param(False, src="motor = tau_d - measured brake torque (needs the "
                                  "brake torque sensor in the observation)")
 

@@ -6,7 +6,7 @@ Applied by :func:`wrap_env` in this fixed order (innermost first), each optional
 |----------------------|---------------------------|--------------|
 | `PartitionAction`    | `wrappers.action.mode`    | `brake_fraction`: a0 in [-1, 1] -> f = (a0+1)/2; brake request f·abs(tau_d), motor (1-f)·tau_d (+ a1·residual_scale·max motor torque if `motor: residual`; or tau_d - measured brake torque if `measured_brake`). The device physics still decides what the brake does: a stuck brake at release is stiction the agent must learn to avoid. |
 | `VibrationPenalty`   | `wrappers.vibration_penalty` | training reward only: minus w·((tau_r,t - tau_r,t-1)/rated brake torque)^2 per tick, from the privileged `info` torques; the env's reward has no term for a handle that buzzes against a stiff wall (motor-only scores ~60-130 per episode at K = 15-50 N·m/rad, the load-cell baseline 0.2-40) |
-| `PartitionAction`    | `wrappers.action.mode: baseline_residual` | residual RL on a published partitioner (`action.baseline`, e.g. `loadcell_deltaF`): env action = the baseline's action + `residual_scale`·a, clipped; a = 0 is the baseline. `residual_form: relative`: the baseline's brake request times (1 + `residual_scale`·a₀), its motor command times (1 + `residual_motor_scale`·a₁): the agent rescales the baseline's commands, never holds a brake the baseline released, never turns the motor against it |
+| `PartitionAction`    | `wrappers.action.mode: baseline_residual` | residual RL on a published partitioner (`action.baseline`, e.g. `loadcell_deltaF`): env action = the baseline's action + `residual_scale`·a, clipped; a = 0 is the baseline. `residual_form: relative`: the baseline's brake request times (1 + `residual_scale`·a₀), its motor command times clip(1 + `residual_motor_scale`·a₁, 0, 1): the agent rescales the baseline's brake, only weakens its motor, never holds a brake the baseline released |
 | `ActionRepeat`       | `wrappers.action_repeat`  | hold each agent action for k control ticks, rewards summed (shorter horizon) |
 | `CurriculumWrapper`  | `wrappers.curriculum`     | draw the episode's wall stiffness from the soft end of the env's `stiffness_range`, widening (in log K) from `start_fraction` of the range to all of it over `steps` env steps |
 | `ScaleObservation`   | `wrappers.scale_obs`      | divide each SI field by its device scale (torques by the larger actuator rating, currents by their limits, omega by 10 rad/s); clip to ±10 |
@@ -108,9 +108,10 @@ def residual_on_baseline(base_action, a, scale: float, form: str = "absolute",
 
     ``absolute``: ``base + scale * a``. ``relative``: each of the baseline's commands is
     rescaled: the brake request u = (base0 + 1)/2 (a share of the rated torque) becomes
-    ``u * (1 + scale * a0)`` and the motor command ``base1 * (1 + motor_scale * a1)``. Where the
-    baseline releases the brake it stays released, the motor never turns against the baseline's
-    own command, and where the baseline asks no torque of an actuator the agent adds none.
+    ``u * (1 + scale * a0)`` and the motor command ``base1 * clip(1 + motor_scale * a1, 0, 1)``:
+    the agent may strengthen or weaken the (passive) brake, and only weaken the (active) motor,
+    so it cannot make the device more active than the baseline. Where the baseline releases the
+    brake it stays released, and where it asks no torque of an actuator the agent adds none.
     """
     base = np.asarray(base_action, dtype=np.float64)
     a = np.clip(np.asarray(a, dtype=np.float64).reshape(base.shape), -1.0, 1.0)
@@ -119,7 +120,7 @@ def residual_on_baseline(base_action, a, scale: float, form: str = "absolute",
     if form == "relative":
         u = np.clip(0.5 * (base[..., 0] + 1.0) * (1.0 + scale * a[..., 0]), 0.0, 1.0)
         out[..., 0] = 2.0 * u - 1.0
-        out[..., 1] = base[..., 1] * (1.0 + sm * a[..., 1])
+        out[..., 1] = base[..., 1] * np.clip(1.0 + sm * a[..., 1], 0.0, 1.0)
     else:
         out[..., 0] = base[..., 0] + scale * a[..., 0]
         out[..., 1] = base[..., 1] + sm * a[..., 1]

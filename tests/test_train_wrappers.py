@@ -166,9 +166,9 @@ def test_zero_residual_is_the_baseline():
 
 def test_a_relative_residual_never_holds_a_brake_the_baseline_released():
     """residual_form relative rescales the baseline's commands: brake request x (1 + s a0),
-    motor x (1 + s a1). A zero action is the baseline, and whatever the agent does, where the
-    baseline's brake is off (its release) the env's brake is off too, and the motor never turns
-    against the baseline's own command."""
+    motor x clip(1 + s a1, 0, 1). A zero action is the baseline, and whatever the agent does,
+    where the baseline's brake is off (its release) the env's brake is off too, and the motor is
+    never stronger than the baseline's own command."""
     from hapticgym.agents.wrappers import BaselineResidual
     from hapticgym.baselines import make_baseline
 
@@ -190,8 +190,8 @@ def test_a_relative_residual_never_holds_a_brake_the_baseline_released():
         out = res(a, obs)
         u_base, u_out = 0.5 * (b[0] + 1.0), 0.5 * (out[0] + 1.0)
         assert u_out == pytest.approx(min(1.0, u_base * (1.0 + 0.3 * a[0])), abs=1e-6)
-        assert out[1] == pytest.approx(np.clip(b[1] * (1.0 + 0.3 * a[1]), -1, 1), abs=1e-6)
-        assert out[1] * b[1] >= 0.0
+        assert out[1] == pytest.approx(b[1] * min(1.0, 1.0 + 0.3 * a[1]), abs=1e-6)
+        assert out[1] * b[1] >= 0.0 and abs(out[1]) <= abs(b[1])  # never a stronger motor
         if b[0] == -1.0:
             assert out[0] == -1.0
             released += 1
