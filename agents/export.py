@@ -79,6 +79,7 @@ class ExportSpec:
     brake_rated_torque: float = 0.0
     motor_max_output_torque: float = 0.0
     fed_back: tuple[str, ...] = ()     # trailing fields kept in the state (the last action)
+    baseline: dict | None = None       # baseline_residual on loadcell_deltaF (:func:`_baseline_of`)
 
     @property
     def n_obs(self) -> int:
@@ -160,6 +161,28 @@ def _actor(model) -> tuple[list, str]:
     raise ConfigError(f"export: algorithm {name} is not supported")
 
 
+def _baseline_of(res: BaselineResidual, fields: tuple[str, ...]) -> dict:
+    """The numbers of a residual on ``loadcell_deltaF`` (its detector, latch, branch logic and
+    the residual form); any other baseline is refused."""
+    b = res.base
+    if b.name != "loadcell_deltaF":
+        raise ConfigError(f"export: action mode baseline_residual on baseline {b.name!r} is not "
+                          "exportable (only loadcell_deltaF's state machine is folded in)")
+    if b.offset_fixed is not None:
+        raise ConfigError("export: loadcell_deltaF with a fixed offset is not supported (the "
+                          "export folds in the offset calibration)")
+    return {"name": b.name, "form": res.form, "residual_scale": float(res.scale),
+            "residual_motor_scale": float(res.scale if res.motor_scale is None
+                                          else res.motor_scale),
+            "i_tau": fields.index("tau_d"), "i_omega": fields.index("omega"),
+            "i_force": fields.index("brake_torque"),
+            "dt": float(b.dt), "n0": int(b.detector.n0), "nd": int(b.detector.nd),
+            "alpha": float(b.alpha), "beta": float(b.beta), "tau_bm": float(b.tau_bm),
+            "latch": bool(b.latch), "reengage_speed": float(b.reengage_speed),
+            "rated": float(b.preset.brake.rated_torque),
+            "tm": float(b.preset.motor.max_output_torque)}
+
+
 def extract(agent: AgentPolicy, preset, algo: str, name: str) -> ExportSpec:
     """The export spec of a loaded agent (``load_agent``) on its run's preset."""
     wp = agent.wp
@@ -171,10 +194,9 @@ def extract(agent: AgentPolicy, preset, algo: str, name: str) -> ExportSpec:
         raise ConfigError(f"export: the network takes {layers[0][1].shape[1]} inputs, the "
                           f"wrappers give {n_in} ({len(fields)} fields x history {wp.history})")
     agent_dim = layers[-1 if layers[-1][0] == "dense" else -2][1].shape[0]
-    part = None
+    part = base = None
     if isinstance(agent.partition, BaselineResidual):
-        raise ConfigError("export: action mode baseline_residual is not exportable (the "
-                          "baseline's internal state machine)")
+        base = _baseline_of(agent.partition, fields)
     if isinstance(agent.partition, Partition):
         p = agent.partition
         part = {"i_tau": p.i_tau, "i_brake": p.i_brake,
@@ -186,7 +208,7 @@ def extract(agent: AgentPolicy, preset, algo: str, name: str) -> ExportSpec:
         fed_back=fed, name=name, algo=algo, preset=preset.name, control_rate=float(preset.control_rate),
         fields=fields, scale=None if agent.scale is None else np.asarray(agent.scale, np.float64),
         history=int(wp.history), action_repeat=int(wp.action_repeat), layers=layers,
-        squash=squash, agent_dim=int(agent_dim), partition=part,
+        squash=squash, agent_dim=int(agent_dim), partition=part, baseline=base,
         brake_rated_torque=float(preset.brake.rated_torque),
         motor_max_output_torque=float(preset.motor.max_output_torque))
 
@@ -273,7 +295,10 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
     node("Where", [decide, cand, "hist"], "hist_out")
     node("Mod", [node("Add", ["phase", "one_i"], "phase1"), "k_i"], "phase_out")
     node("Identity", ["one_i"], "started_out")
-    if spec.partition is None:
+    extra_in, extra_out = [], []
+    if spec.baseline is not None:
+        extra_in, extra_out = _onnx_baseline(spec.baseline, const, node, full, held_out, first)
+    elif spec.partition is None:
         node("Identity", [held_out], "action")
     else:
         p = spec.partition
@@ -313,6 +338,8 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
     outputs = [vi("action", f32, [2]), vi("hist_out", f32, [n * H]), vi("held_out", f32, [A]),
                vi("phase_out", TensorProto.INT64, [1]),
                vi("started_out", TensorProto.INT64, [1])]
+    inputs += [vi(nm, t, shape) for nm, t, shape in extra_in]
+    outputs += [vi(nm, t, shape) for nm, t, shape in extra_out]
     if k_fb:
         node("Gather", ["action", "last_idx"], "last_out", axis=0)
         inputs.append(vi("last", f32, [k_fb]))
@@ -325,6 +352,149 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
                         f"{spec.control_rate:g} Hz); obs inputs: {', '.join(spec.inputs)}")
     onnx.checker.check_model(model)
     path.write_bytes(model.SerializeToString())
+
+
+# The state of the folded loadcell_deltaF baseline: (name, dtype, size or None for [1],
+# meaning); ONNX inputs NAME, outputs NAME_out, C fields s->NAME. All zeros at the reset.
+BASELINE_STATE = (
+    ("df_f", "double", "nd", "the last Nd offset-free forces F (oldest first in ONNX; a ring "
+     "at df_fpos in C)"),
+    ("df_d", "double", "n0", "the last N0 differences D = F_k - F_(k-Nd) (oldest first in "
+     "ONNX; a ring at df_dpos in C)"),
+    ("df_k", "double", None, "the running sum k of eq. 6 (dt times the sum of the last N0 D)"),
+    ("off_sum", "double", None, "sum of the load-cell readings averaged for the offset"),
+    ("off_n", "double", None, "their count (the offset is off_sum / off_n, 0 before any)"),
+    ("calibrated", "int64", None, "1 once the offset calibration has ended (the brake was on "
+     "or tau_d != 0)"),
+    ("released", "int64", None, "the dF release latch"),
+    ("brake_on", "int64", None, "1 while in the brake branch (the previous tick's brake "
+     "request was > 0)"),
+    ("t_on", "double", None, "time since the brake branch was entered [s] (h(t) = "
+     "exp(-beta t))"),
+)
+
+
+def _onnx_baseline(bl: dict, const, node, full: str, held_out: str, first: str):
+    """The ``loadcell_deltaF`` baseline and the residual on it as ONNX nodes (float64 where
+    the Python computes in float64; the shift registers are Slice + Concat). Writes the
+    ``action`` output; returns the (name, type, shape) of the extra inputs and outputs."""
+    from onnx import TensorProto
+
+    f64, i64 = TensorProto.DOUBLE, TensorProto.INT64
+
+    def d(name, v):
+        return const(name, np.atleast_1d(np.asarray(v, np.float64)), np.float64)
+
+    lo, hi, c0 = const("ds_m1", -1.0, np.float64), const("ds_p1", 1.0, np.float64), \
+        const("ds_0", 0.0, np.float64)  # scalars: Clip's bounds
+
+    def cut(src, s, e, name):
+        const(f"{name}_s", [s], np.int64)
+        const(f"{name}_e", [e], np.int64)
+        return node("Slice", [src, f"{name}_s", f"{name}_e", "ax0_i"], name)
+
+    const("ax0_i", [0], np.int64)
+    zero, one, two, half = d("d_zero", 0.0), d("d_one", 1.0), d("d_two", 2.0), d("d_half", 0.5)
+    dt = d("d_dt", bl["dt"])
+    x = node("Cast", [full], "x_d", to=f64)
+    tau = cut(x, bl["i_tau"], bl["i_tau"] + 1, "bl_tau")
+    w = cut(x, bl["i_omega"], bl["i_omega"] + 1, "bl_omega")
+    raw = cut(x, bl["i_force"], bl["i_force"] + 1, "bl_raw")
+    # offset calibration: the mean reading while tau_d = 0 and the brake is off, until either
+    # is not so (then for good)
+    calibrating = node("Equal", ["calibrated", "zero_i"], "bl_calibrating")
+    off_cond = node("And", [node("Equal", [tau, zero], "bl_tau0"),
+                            node("Equal", ["brake_on", "zero_i"], "bl_off")], "bl_off_cond")
+    cal = node("And", [calibrating, off_cond], "bl_cal")
+    off_sum = node("Where", [cal, node("Add", ["off_sum", raw], "bl_sum1"), "off_sum"],
+                   "off_sum_out")
+    off_n = node("Where", [cal, node("Add", ["off_n", one], "bl_n1"), "off_n"], "off_n_out")
+    ended = node("And", [calibrating, node("Not", [off_cond], "bl_not_off")], "bl_ended")
+    node("Where", [ended, "one_i", "calibrated"], "calibrated_out")
+    offset = node("Where", [node("Greater", [off_n, zero], "bl_has_n"),
+                            node("Div", [off_sum, node("Max", [off_n, one], "bl_n_safe")],
+                                 "bl_mean"), zero], "bl_offset")
+    F = node("Sub", [raw, offset], "bl_F")
+    # the detector (eq. 6-7): F_(k-Nd) and D_(k-N0) leave the shift registers
+    nd, n0 = bl["nd"], bl["n0"]
+    const("bl_nd", [nd], np.int64)
+    fbuf = node("Where", [first, node("Tile", [F, "bl_nd"], "bl_Ffill"), "df_f"], "bl_fbuf")
+    f_old = cut(fbuf, 0, 1, "bl_F_old")
+    if nd > 1:
+        node("Concat", [cut(fbuf, 1, nd, "bl_F_tail"), F], "df_f_out", axis=0)
+    else:
+        node("Identity", [F], "df_f_out")
+    D = node("Sub", [F, f_old], "bl_D")
+    d_old = cut("df_d", 0, 1, "bl_D_old")
+    if n0 > 1:
+        node("Concat", [cut("df_d", 1, n0, "bl_D_tail"), D], "df_d_out", axis=0)
+    else:
+        node("Identity", [D], "df_d_out")
+    k = node("Add", ["df_k", node("Mul", [dt, node("Sub", [D, d_old], "bl_dD")], "bl_dk")],
+             "df_k_out")
+    dF = node("Mul", [node("Neg", [k], "bl_mk"), node("Sign", [F], "bl_sF")], "bl_dF")
+    # the latch
+    mag = node("Abs", [tau], "bl_mag")
+    sg = node("Sign", [tau], "bl_sg")
+    fire = node("GreaterOrEqual", [dF, d("d_alpha", bl["alpha"])], "bl_fire")
+    if bl["latch"]:
+        inward = node("Mul", [node("Neg", [sg], "bl_msg"), w], "bl_inward")
+        clear = node("Or", [node("Equal", [mag, zero], "bl_mag0"),
+                            node("Greater", [inward, d("d_reengage", bl["reengage_speed"])],
+                                 "bl_moving")], "bl_clear")
+        kept = node("Where", [clear, "zero_i", "released"], "bl_kept")
+    else:
+        kept = node("Identity", ["zero_i"], "bl_kept")
+    rel = node("Where", [fire, "one_i", kept], "released_out")
+    # branch (eq. 3-5, 8): brake while P >= 0, not released and tau_d != 0
+    P = node("Mul", [node("Neg", [tau], "bl_mtau"), w], "bl_P")
+    brk = node("And", [node("And", [node("GreaterOrEqual", [P, zero], "bl_P0"),
+                                    node("Equal", [rel, "zero_i"], "bl_held")], "bl_b1"),
+                       node("Greater", [mag, zero], "bl_mag_pos")], "bl_brk")
+    node("Cast", [brk], "brake_on_out", to=i64)
+    was_on = node("Equal", ["brake_on", "one_i"], "bl_was_on")
+    t_on = node("Where", [brk, node("Where", [was_on, node("Add", ["t_on", dt], "bl_t1"), zero],
+                                    "bl_t2"), zero], "t_on_out")
+    tau_bs = node("Max", [zero, node("Sub", [mag, d("d_tau_bm", bl["tau_bm"])], "bl_over")],
+                  "bl_tau_bs")
+    brake_b = node("Sub", [mag, tau_bs], "bl_brake_b")
+    if np.isfinite(bl["beta"]):
+        h = node("Exp", [node("Mul", [d("d_mbeta", -bl["beta"]), t_on], "bl_bt")], "bl_h")
+        motor_b = node("Mul", [node("Add", [tau_bs, node("Mul", [brake_b, h], "bl_bh")],
+                                    "bl_m0"), sg], "bl_motor_b")
+    else:  # beta = inf: no transient compensation (h = 0)
+        motor_b = node("Mul", [node("Add", [tau_bs, zero], "bl_m0"), sg], "bl_motor_b")
+    brake = node("Where", [brk, brake_b, zero], "bl_brake")
+    motor = node("Where", [brk, motor_b, tau], "bl_motor")
+    # the baseline's env action, rounded to float32 as its predict() returns it
+    b0 = node("Clip", [node("Sub", [node("Div", [node("Mul", [two, brake], "bl_2b"),
+                                                  d("d_rated", bl["rated"])], "bl_2br"), one],
+                            "bl_ab0"), lo, hi], "bl_ab")
+    b1 = node("Clip", [node("Div", [motor, d("d_tm", bl["tm"])], "bl_am0"), lo, hi],
+              "bl_am")
+    base = node("Cast", [node("Cast", [node("Concat", [b0, b1], "bl_base_d", axis=0)],
+                              "bl_base_f", to=TensorProto.FLOAT)], "bl_base", to=f64)
+    # the residual (wrappers.residual_on_baseline), float64 like the Python
+    a = node("Clip", [node("Cast", [held_out], "bl_a_d", to=f64), lo, hi], "bl_a")
+    a0, a1 = cut(a, 0, 1, "bl_a0"), cut(a, 1, 2, "bl_a1")
+    g0, g1 = cut(base, 0, 1, "bl_g0"), cut(base, 1, 2, "bl_g1")
+    sc, sm = d("d_rs", bl["residual_scale"]), d("d_rms", bl["residual_motor_scale"])
+    if bl["form"] == "relative":
+        u = node("Clip", [node("Mul", [node("Mul", [half, node("Add", [g0, one], "bl_g0p1")],
+                                            "bl_u0"),
+                                       node("Add", [one, node("Mul", [sc, a0], "bl_sa0")],
+                                            "bl_f0")], "bl_u1"), c0, hi], "bl_u")
+        o0 = node("Sub", [node("Mul", [two, u], "bl_2u"), one], "bl_o0")
+        o1 = node("Mul", [g1, node("Add", [one, node("Mul", [sm, a1], "bl_sa1")], "bl_f1")],
+                  "bl_o1")
+    else:
+        o0 = node("Add", [g0, node("Mul", [sc, a0], "bl_sa0")], "bl_o0")
+        o1 = node("Add", [g1, node("Mul", [sm, a1], "bl_sa1")], "bl_o1")
+    out = node("Clip", [node("Concat", [o0, o1], "bl_o", axis=0), lo, hi], "bl_out")
+    node("Cast", [out], "action", to=TensorProto.FLOAT)
+    types = {"double": f64, "int64": i64}
+    ios = [(nm, types[t], [bl[size] if size else 1]) for nm, t, size, _ in BASELINE_STATE]
+    return ios, [(f"{nm}_out", t, shape) for nm, t, shape in ios]
 
 
 class OnnxController:
@@ -345,7 +515,8 @@ class OnnxController:
 
     def reset(self) -> None:
         """All state zeros (the started flag 0 selects the first-tick values)."""
-        self.state = {k: np.zeros(shape, np.int64 if "int64" in t else np.float32)
+        types = {"tensor(int64)": np.int64, "tensor(double)": np.float64}
+        self.state = {k: np.zeros(shape, types.get(t, np.float32))
                       for k, (shape, t) in self.inputs.items() if k != "obs"}
 
     def step(self, obs: np.ndarray) -> np.ndarray:
@@ -376,6 +547,22 @@ def write_c(spec: ExportSpec, out: Path) -> None:
     n, H, A, k_fb = spec.n_obs, spec.history, spec.agent_dim, len(spec.fed_back)
     dense = [lay for lay in spec.layers if lay[0] == "dense"]
     width = max(max(lay[1].shape[0] for lay in dense), spec.n_in)
+    bl = spec.baseline
+    bl_defs = bl_fields = ""
+    if bl is not None:
+        bl_defs = (f"/* the folded baseline {bl['name']}: the delta-F detector's windows [samples] */\n"
+                   f"#define HAPTICGYM_DF_N0 {bl['n0']}\n#define HAPTICGYM_DF_ND {bl['nd']}\n\n")
+        bl_fields = """    /* the loadcell_deltaF baseline (double, as the Python reference computes it) */
+    double df_f[HAPTICGYM_DF_ND];   /* ring: the last Nd offset-free forces F */
+    double df_d[HAPTICGYM_DF_N0];   /* ring: the last N0 differences D = F_k - F_(k-Nd) */
+    double df_k;                    /* eq. 6 running sum: dt * (sum of the last N0 D) */
+    double off_sum, off_n;          /* offset calibration: sum and count of the readings */
+    double t_on;                    /* time since the brake branch was entered [s] */
+    unsigned int df_fpos, df_dpos;  /* ring positions (the oldest entry) */
+    int calibrated;                 /* 1 once the offset calibration has ended */
+    int released;                   /* the dF release latch */
+    int brake_on;                   /* 1 while in the brake branch */
+"""
     hdr = f"""/* hapticgym partitioner {spec.name}: {spec.algo} on preset {spec.preset},
  * {spec.control_rate:g} Hz control loop. Generated by `hapticgym export`; see README.md.
  *
@@ -400,13 +587,13 @@ extern "C" {{
 #define HAPTICGYM_AGENT_DIM {A}
 #define HAPTICGYM_CONTROL_RATE_HZ {spec.control_rate:g}
 
-typedef struct {{
+{bl_defs}typedef struct {{
     float hist[HAPTICGYM_HISTORY * HAPTICGYM_N_FEATURES]; /* scaled observations, oldest first */
     float held[HAPTICGYM_AGENT_DIM];                 /* the agent's action held between decisions */
     float last[HAPTICGYM_N_LAST];                    /* {', '.join(spec.fed_back) or 'unused'} */
     unsigned int phase;                              /* tick within the action repeat, 0 = decide */
     int started;                                     /* 0 until the first tick of the episode */
-}} hapticgym_state;
+{bl_fields}}} hapticgym_state;
 
 void hapticgym_policy_reset(hapticgym_state *s);
 void hapticgym_policy_step(const float *obs, float *action, hapticgym_state *s);
@@ -493,7 +680,7 @@ static void actor(const float *in, float *out)
     parts.append(f"""
 void hapticgym_policy_step(const float *obs, float *action, hapticgym_state *s)
 {{
-    int i;
+    int i;{chr(10) + "    const int first = !s->started;" if bl is not None else ""}
     float x[HAPTICGYM_N_FEATURES]; /* the measured fields, then the fed-back last action */
 {fill}    if (s->phase == 0) {{ /* a decision tick: new history sample, new agent action */
         float o[HAPTICGYM_N_FEATURES];
@@ -514,7 +701,9 @@ void hapticgym_policy_step(const float *obs, float *action, hapticgym_state *s)
 """)
     store = "".join(f"    s->last[{j}] = action[{FED_BACK[f][1]}];\n"
                     for j, f in enumerate(spec.fed_back))
-    if spec.partition is None:
+    if bl is not None:
+        parts.append(_c_baseline(bl) + store + "}\n")
+    elif spec.partition is None:
         parts.append("    action[0] = s->held[0];\n    action[1] = s->held[1];\n" + store + "}\n")
     else:
         p = spec.partition
@@ -531,8 +720,93 @@ void hapticgym_policy_step(const float *obs, float *action, hapticgym_state *s)
     }}
 {store}}}
 """)
+    if bl is not None:  # the helpers go before the step function
+        i = next(j for j, p in enumerate(parts) if p.startswith("\nvoid hapticgym_policy_step"))
+        parts.insert(i, C_BASELINE_HELPERS)
     (out / "policy.h").write_text(hdr)
     (out / "policy.c").write_text("".join(parts))
+
+
+def _cd(v: float) -> str:
+    """A C double literal that reads back to the same float64."""
+    t = repr(float(v))
+    return t if any(c in t for c in ".e") else t + ".0"
+
+
+C_BASELINE_HELPERS = """
+static double clipd(double x, double lo, double hi) { return x < lo ? lo : (x > hi ? hi : x); }
+static double sgnd(double x) { return x > 0.0 ? 1.0 : (x < 0.0 ? -1.0 : 0.0); }
+"""
+
+
+def _c_baseline(bl: dict) -> str:
+    """The step's tail for a residual on loadcell_deltaF: the baseline on this tick's raw
+    observation (double, operation for operation as baselines/loadcell_deltaF.py), then the
+    residual (wrappers.residual_on_baseline)."""
+    dt = _cd(bl["dt"])
+    if bl["latch"]:
+        clear = f"mag == 0.0 || -sgnd(tau) * w > {_cd(bl['reengage_speed'])}"
+    else:
+        clear = "1"
+    h = (f"exp({_cd(-bl['beta'])} * s->t_on)" if np.isfinite(bl["beta"]) else "0.0")
+    sc, sm = _cd(bl["residual_scale"]), _cd(bl["residual_motor_scale"])
+    if bl["form"] == "relative":
+        resid = f"""        double u = clipd(0.5 * (g0 + 1.0) * (1.0 + {sc} * a0), 0.0, 1.0);
+        action[0] = (float)clipd(2.0 * u - 1.0, -1.0, 1.0);
+        action[1] = (float)clipd(g1 * (1.0 + {sm} * a1), -1.0, 1.0);
+"""
+    else:
+        resid = f"""        action[0] = (float)clipd(g0 + {sc} * a0, -1.0, 1.0);
+        action[1] = (float)clipd(g1 + {sm} * a1, -1.0, 1.0);
+"""
+    return f"""    {{ /* the loadcell_deltaF baseline on this tick's raw observation, then the residual */
+        const double tau = (double)x[{bl['i_tau']}], w = (double)x[{bl['i_omega']}];
+        const double raw = (double)x[{bl['i_force']}];
+        double F, D, dF, mag, brake, motor, g0, g1, a0, a1;
+        if (!s->calibrated) {{ /* offset: mean reading with the brake off, before any contact */
+            if (tau == 0.0 && !s->brake_on) {{
+                s->off_sum += raw;
+                s->off_n += 1.0;
+            }} else {{
+                s->calibrated = 1;
+            }}
+        }}
+        F = raw - (s->off_n > 0.0 ? s->off_sum / s->off_n : 0.0);
+        if (first) /* start from rest: the past equals the first sample */
+            for (i = 0; i < HAPTICGYM_DF_ND; ++i)
+                s->df_f[i] = F;
+        D = F - s->df_f[s->df_fpos];                       /* F_k - F_(k-Nd) */
+        s->df_f[s->df_fpos] = F;
+        s->df_fpos = (s->df_fpos + 1) % HAPTICGYM_DF_ND;
+        s->df_k += {dt} * (D - s->df_d[s->df_dpos]);    /* eq. 6, running sum */
+        s->df_d[s->df_dpos] = D;
+        s->df_dpos = (s->df_dpos + 1) % HAPTICGYM_DF_N0;
+        dF = -s->df_k * sgnd(F);                           /* eq. 7 */
+        mag = fabs(tau);
+        if (dF >= {_cd(bl['alpha'])})
+            s->released = 1;
+        else if ({clear})
+            s->released = 0;
+        if (-tau * w >= 0.0 && !s->released && mag > 0.0) {{ /* eq. 8: the brake branch */
+            double tau_bs = mag - {_cd(bl['tau_bm'])};         /* eq. 3 */
+            if (!(tau_bs > 0.0))
+                tau_bs = 0.0;
+            s->t_on = s->brake_on ? s->t_on + {dt} : 0.0;
+            s->brake_on = 1;
+            brake = mag - tau_bs;                          /* eq. 4, h(t) of eq. 5 */
+            motor = (tau_bs + brake * {h}) * sgnd(tau);
+        }} else {{
+            s->brake_on = 0;
+            brake = 0.0;
+            motor = tau;
+        }}
+        /* the baseline's env action, rounded to float as its predict() returns it */
+        g0 = (double)(float)clipd(2.0 * brake / {_cd(bl['rated'])} - 1.0, -1.0, 1.0);
+        g1 = (double)(float)clipd(motor / {_cd(bl['tm'])}, -1.0, 1.0);
+        a0 = clipd((double)s->held[0], -1.0, 1.0);
+        a1 = clipd((double)s->held[1], -1.0, 1.0);
+{resid}    }}
+"""
 
 
 BENCH_C = r"""
