@@ -971,8 +971,32 @@ def time_onnx(ctrl: OnnxController, obs: np.ndarray, n: int = 5000) -> float:
 def readme(spec: ExportSpec, source: str, check: dict | None) -> str:
     rows = "\n".join(f"| {i} | `{f}` | {UNITS.get(f, '-')} | {MEANING.get(f, '')} |"
                      for i, f in enumerate(spec.inputs))
-    p = spec.partition
-    if p is None:
+    p, bl = spec.partition, spec.baseline
+    bl_rows = bl_fold = ""
+    if bl is not None:
+        if bl["form"] == "relative":
+            form = (f"relative: the baseline's brake request `u = (b0 + 1)/2` becomes "
+                    f"`clip(u * (1 + {bl['residual_scale']:g} * a0), 0, 1)`, its motor command "
+                    f"`b1 * (1 + {bl['residual_motor_scale']:g} * a1)`")
+        else:
+            form = (f"absolute: `b + ({bl['residual_scale']:g}, "
+                    f"{bl['residual_motor_scale']:g}) * a`")
+        act = (f"Folded in: the baseline `{bl['name']}` (Load-cell paper eq. 3-8) runs on every "
+               f"tick's raw observation and gives its action `b`; the network's held action "
+               f"`a` changes it ({form}), clipped to [-1, 1].")
+        bl_fold = (f"\n- the baseline `{bl['name']}`, every tick: the load-cell offset (the mean "
+                   "reading while the brake is off before the first contact), the delta-F "
+                   f"detector (windows N0 = {bl['n0']}, Nd = {bl['nd']} samples, threshold alpha "
+                   f"= {bl['alpha']:.6g} N·m·s), the release latch (cleared by contact ending or "
+                   f"an inward speed above {bl['reengage_speed']:.6g} rad/s), the brake branch "
+                   f"with h(t) = exp(-{bl['beta']:g} t) and the brake saturation "
+                   f"{bl['tau_bm']:g} N·m; computed in double (float64), as in Python.")
+        sizes = {"nd": bl["nd"], "n0": bl["n0"]}
+        bl_rows = "".join(
+            f"\n| {what} | `{nm}` | `{nm}` -> `{nm}_out` | "
+            f"{'float64' if t == 'double' else 'int64'}[{sizes[n] if n else 1}] |"
+            for nm, t, n, what in BASELINE_STATE)
+    elif p is None:
         act = ("The network's action is the env action directly (raw action mode).")
     else:
         motor = ("`tau_d - brake_torque` (the measured brake torque)" if p["i_brake"] >= 0
@@ -1053,7 +1077,7 @@ NaN would propagate to the commands).{fb}
 - history: {f"the last {spec.history} scaled observations (taken at decision ticks), oldest first" if spec.history > 1 else "none (the network sees the current scaled observation)"};
 - action repeat: the network runs every {spec.action_repeat} ticks (the first tick of an
   episode included), its action is held in between; the partition uses every tick's `tau_d`;
-- the network: {' -> '.join(str(ly[1].shape[0]) if ly[0] == 'dense' else ly[1] for ly in spec.layers)}, then {'tanh' if spec.squash == 'tanh' else 'clip to [-1, 1]'}.
+- the network: {' -> '.join(str(ly[1].shape[0]) if ly[0] == 'dense' else ly[1] for ly in spec.layers)}, then {'tanh' if spec.squash == 'tanh' else 'clip to [-1, 1]'}.{bl_fold}
 
 ## State: reset between episodes
 
@@ -1066,7 +1090,7 @@ C `hapticgym_policy_reset(&s)` (zeroes `hapticgym_state`); ONNX: feed zeros (the
 | history of scaled observations | `hist` | `hist` -> `hist_out` | float[{spec.n_in}] |{last_row}
 | held agent action | `held` | `held` -> `held_out` | float[{spec.agent_dim}] |
 | tick within the action repeat (0 = decide) | `phase` | `phase` -> `phase_out` | int64[1] |
-| started flag (0 at the first tick) | `started` | `started` -> `started_out` | int64[1] |
+| started flag (0 at the first tick) | `started` | `started` -> `started_out` | int64[1] |{bl_rows}
 
 ## C API
 
@@ -1091,6 +1115,7 @@ def spec_json(spec: ExportSpec) -> dict:
             "obs_scale": None if spec.scale is None else [float(s) for s in spec.scale],
             "obs_clip": CLIP, "history": spec.history, "action_repeat": spec.action_repeat,
             "agent_dim": spec.agent_dim, "squash": spec.squash, "partition": spec.partition,
+            "baseline": spec.baseline,
             "brake_rated_torque": spec.brake_rated_torque,
             "motor_max_output_torque": spec.motor_max_output_torque,
             "layers": [[lay[0], *([list(lay[1].shape)] if lay[0] == "dense" else [lay[1], lay[2]])]
