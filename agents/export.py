@@ -385,8 +385,7 @@ def _onnx_baseline(bl: dict, const, node, full: str, held_out: str, first: str):
     def d(name, v):
         return const(name, np.atleast_1d(np.asarray(v, np.float64)), np.float64)
 
-    lo, hi, c0 = const("ds_m1", -1.0, np.float64), const("ds_p1", 1.0, np.float64), \
-        const("ds_0", 0.0, np.float64)  # scalars: Clip's bounds
+    lo, hi = const("ds_m1", -1.0, np.float64), const("ds_p1", 1.0, np.float64)  # Clip bounds
 
     def cut(src, s, e, name):
         const(f"{name}_s", [s], np.int64)
@@ -394,7 +393,7 @@ def _onnx_baseline(bl: dict, const, node, full: str, held_out: str, first: str):
         return node("Slice", [src, f"{name}_s", f"{name}_e", "ax0_i"], name)
 
     const("ax0_i", [0], np.int64)
-    zero, one, two, half = d("d_zero", 0.0), d("d_one", 1.0), d("d_two", 2.0), d("d_half", 0.5)
+    zero, one, two = d("d_zero", 0.0), d("d_one", 1.0), d("d_two", 2.0)
     dt = d("d_dt", bl["dt"])
     x = node("Cast", [full], "x_d", to=f64)
     tau = cut(x, bl["i_tau"], bl["i_tau"] + 1, "bl_tau")
@@ -480,6 +479,7 @@ def _onnx_baseline(bl: dict, const, node, full: str, held_out: str, first: str):
     g0, g1 = cut(base, 0, 1, "bl_g0"), cut(base, 1, 2, "bl_g1")
     sc, sm = d("d_rs", bl["residual_scale"]), d("d_rms", bl["residual_motor_scale"])
     if bl["form"] == "relative":
+        half, c0 = d("d_half", 0.5), const("ds_0", 0.0, np.float64)
         u = node("Clip", [node("Mul", [node("Mul", [half, node("Add", [g0, one], "bl_g0p1")],
                                             "bl_u0"),
                                        node("Add", [one, node("Mul", [sc, a0], "bl_sa0")],
@@ -721,6 +721,9 @@ void hapticgym_policy_step(const float *obs, float *action, hapticgym_state *s)
 {store}}}
 """)
     if bl is not None:  # the helpers go before the step function
+        # the baseline equals the Python only without fused multiply-adds (GCC: -std=c99 or
+        # -ffp-contract=off; it warns on this pragma, so it is for clang only)
+        parts.insert(2, "#if defined(__clang__)\n#pragma STDC FP_CONTRACT OFF\n#endif\n\n")
         i = next(j for j, p in enumerate(parts) if p.startswith("\nvoid hapticgym_policy_step"))
         parts.insert(i, C_BASELINE_HELPERS)
     (out / "policy.h").write_text(hdr)
