@@ -14,10 +14,13 @@ length, action repeat, the actor's layers, the partition parameterization). From
 3. every tick: the partition (``wrappers.action``) of the held action with this tick's raw
    observation: brake fraction ``f = (a0 + 1)/2`` of ``|tau_d|`` to the brake, the motor the
    rest (plus ``a1 * residual_scale * max motor torque``, or ``tau_d`` minus the measured brake
-   torque), mapped to the env action in [-1, 1]^2 (``hapticgym.envs.spaces``).
+   torque), mapped to the env action in [-1, 1]^2 (``hapticgym.envs.spaces``); or, for a
+   ``baseline_residual`` model on ``loadcell_deltaF``, that baseline on this tick's raw
+   observation (offset calibration, delta-F detector, release latch, brake branch; float64 as
+   in Python) changed by the held action (``wrappers.residual_on_baseline``).
 
 The state carried between ticks: the history, the held action, the tick phase (0 ...
-``action_repeat`` - 1) and a started flag. ONNX takes and returns it as explicit tensors; the
+``action_repeat`` - 1) and a started flag (and the baseline's state, ``BASELINE_STATE``). ONNX takes and returns it as explicit tensors; the
 C code keeps it in ``hapticgym_state``. torch, SB3, onnx and onnxruntime are imported inside
 the functions that need them.
 """
