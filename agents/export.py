@@ -1082,8 +1082,8 @@ NaN would propagate to the commands).{fb}
 - observation scaling: {scale};
 - history: {f"the last {spec.history} scaled observations (taken at decision ticks), oldest first" if spec.history > 1 else "none (the network sees the current scaled observation)"};
 - action repeat: the network runs every {spec.action_repeat} ticks (the first tick of an
-  episode included), its action is held in between; the partition uses every tick's `tau_d`;
-- the network: {' -> '.join(str(ly[1].shape[0]) if ly[0] == 'dense' else ly[1] for ly in spec.layers)}, then {'tanh' if spec.squash == 'tanh' else 'clip to [-1, 1]'}.{bl_fold}
+  episode included), its action is held in between; {'the baseline and the residual run every tick' if bl else "the partition uses every tick's `tau_d`"};
+- the network: {' -> '.join(str(ly[1].shape[0]) if ly[0] == 'dense' else ly[1] for ly in spec.layers)}, then {'tanh' if spec.squash == 'tanh' else 'clip to [-1, 1]'}{';' if bl else '.'}{bl_fold}
 
 ## State: reset between episodes
 
