@@ -488,8 +488,9 @@ def _onnx_baseline(bl: dict, const, node, full: str, held_out: str, first: str):
                                        node("Add", [one, node("Mul", [sc, a0], "bl_sa0")],
                                             "bl_f0")], "bl_u1"), c0, hi], "bl_u")
         o0 = node("Sub", [node("Mul", [two, u], "bl_2u"), one], "bl_o0")
-        o1 = node("Mul", [g1, node("Add", [one, node("Mul", [sm, a1], "bl_sa1")], "bl_f1")],
-                  "bl_o1")
+        f1 = node("Clip", [node("Add", [one, node("Mul", [sm, a1], "bl_sa1")], "bl_f1p"), c0,
+                           one], "bl_f1")  # the motor is only weakened
+        o1 = node("Mul", [g1, f1], "bl_o1")
     else:
         o0 = node("Add", [g0, node("Mul", [sc, a0], "bl_sa0")], "bl_o0")
         o1 = node("Add", [g1, node("Mul", [sm, a1], "bl_sa1")], "bl_o1")
@@ -759,7 +760,7 @@ def _c_baseline(bl: dict) -> str:
     if bl["form"] == "relative":
         resid = f"""        double u = clipd(0.5 * (g0 + 1.0) * (1.0 + {sc} * a0), 0.0, 1.0);
         action[0] = (float)clipd(2.0 * u - 1.0, -1.0, 1.0);
-        action[1] = (float)clipd(g1 * (1.0 + {sm} * a1), -1.0, 1.0);
+        action[1] = (float)clipd(g1 * clipd(1.0 + {sm} * a1, 0.0, 1.0), -1.0, 1.0);
 """
     else:
         resid = f"""        action[0] = (float)clipd(g0 + {sc} * a0, -1.0, 1.0);
@@ -983,7 +984,7 @@ def readme(spec: ExportSpec, source: str, check: dict | None) -> str:
         if bl["form"] == "relative":
             form = (f"relative: the baseline's brake request `u = (b0 + 1)/2` becomes "
                     f"`clip(u * (1 + {bl['residual_scale']:g} * a0), 0, 1)`, its motor command "
-                    f"`b1 * (1 + {bl['residual_motor_scale']:g} * a1)`")
+                    f"`b1 * clip(1 + {bl['residual_motor_scale']:g} * a1, 0, 1)`")
         else:
             form = (f"absolute: `b + ({bl['residual_scale']:g}, "
                     f"{bl['residual_motor_scale']:g}) * a`")
