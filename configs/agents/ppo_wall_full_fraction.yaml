@@ -1,0 +1,72 @@
+# The previous designated full-sensor design (brake fraction + residual motor), kept for
+# comparison and because the zoo's ppo_wall_full_short was trained with it: its 5-seed study on
+# the held-out users (3 of 5 seeds above delta-F, stuck share 0.13 +- 0.16, rendering 0.30) is
+# on the Results page; ppo_wall_full.yaml now rescales the delta-F partitioner instead.
+# PPO learns the partition on STIFF walls of the rossa_loadcell
+# device (Load-cell paper) where the motor alone starts to oscillate (K >= ~20 N·m/rad at 1 kHz) and
+# the published hybrids pay with stiction and brake chatter.
+# Training distribution: K log-U(15, 50) N·m/rad, press 0.05-0.08 N·m, release 0.15-0.4 s,
+# hand impedance x0.85-1.15. The held-out set (section `heldout`) is disjoint in all four:
+# K 50-80 N·m/rad, press 0.08-0.10 N·m, faster releases 0.08-0.15 s, hand x1.15-1.3.
+# Model selection (best_model.zip) uses the TRAINING distribution with its own seeds (eval),
+# never the held-out set.
+# Action: brake fraction of |tau_d| + a residual motor torque (wrappers.py): the agent decides
+# how much of the desired torque the brake takes (f in [0, 1]; 0 = motor only) and may add
+# up to ±20 % of the motor's peak torque (damping / stiction compensation).
+# Hyperparameters, and why:
+#  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (Load-cell paper beta = 5),
+#    so a decision matters for ~40 decisions; gamma 0.99 gives a ~0.5 s horizon at this rate.
+#  - history 4 (20 ms): the force drop that announces a release (Load-cell paper δF) is a change
+#    over time, not visible in one sample.
+#  - n_steps 2048 (64 envs x 32), batch 256, 10 epochs, lr 3e-4: SB3/rl-zoo defaults for continuous control;
+#    2048 decisions = ~7 episodes per rollout, enough to average over users.
+#  - log_std_init -1: exploration noise on the torque command is itself penalized.
+#  - net_arch [128, 128] tanh: 4 x 8 inputs; twice SB3's default width for the history.
+# Changes for robustness across seeds (issue 16; diagnosis of ppo_wall_light on the Verlet
+# physics, seeds 0 and 1, 600 k steps; results: docs/results.md, agents on held-out users):
+#  - eval.zwidth_gate 40 on zwidth_stiffness [5, 10, 20, 40]: model selection only among
+#    evaluations whose policy holds every wall up to K = 40 N·m/rad (inside the training range)
+#    stably in the Z-width tests. Why: on the training walls (K 15-50) the grip's damping keeps
+#    a motor-dominated split stable enough to score best (seed 0 drifted to it after 450 k
+#    steps: score -0.15 vs -0.35 for its hybrid split at 200-400 k), so best_model.zip was a
+#    split that buzzes (hf_share 99.9 %) and diverges on 77 % of the stiffer held-out walls
+#    (max stable K 20). The return cannot see that; the Z-width hold test can, without looking
+#    at the held-out set. The probe runs only for a would-be best (~10 s each).
+#  - eval.episodes 20 (was 10): the selection compares scores that differ by ~0.05; 10 users
+#    were too few to rank them.
+#  - env.batched, n_envs 64, n_steps 32 (rollout still 2048 decisions): the batched engine
+#    (docs/batched.md), 6.2x the single env's agent steps/s on one core (benchmarks/
+#    bench_train.py: 607 vs 3758 steps/s), so a 600 k-step run takes ~3 min, not ~16.
+algo: ppo
+description: previous full design — PPO, brake fraction + residual motor, stiff walls, held-out users
+env:
+  id: hapticgym/HybridWall-v0
+  batched: true
+  n_envs: 64
+  kwargs:
+    preset: rossa_loadcell
+    stiffness_range: [15.0, 50.0]
+    user: {press_torque: [0.05, 0.08], release_time: [0.15, 0.4], hand_scale: [0.85, 1.15]}
+algo_kwargs:
+  learning_rate: 3.0e-4
+  n_steps: 32
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  ent_coef: 0.0
+policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -1.0}
+wrappers:
+  action: {mode: brake_fraction, motor: residual, residual_scale: 0.2}
+  action_repeat: 5
+  scale_obs: true
+  history: 4
+train: {total_timesteps: 600000, seed: 0, checkpoint_freq: 50000, progress_bar: true}
+eval: {freq: 50000, episodes: 20, seed: 100000, zwidth_gate: 40.0,
+       zwidth_stiffness: [5.0, 10.0, 20.0, 40.0]}
+heldout:
+  episodes: 30
+  seed: 900000
+  env_kwargs:
+    stiffness_range: [50.0, 80.0]
+    user: {press_torque: [0.08, 0.10], release_time: [0.08, 0.15], hand_scale: [1.15, 1.3]}
