@@ -5,6 +5,10 @@
 # only learns corrections. Training objective: the env reward + the vibration penalty of
 # ppo_wall_smooth.yaml (0.01). Same env, training distribution and held-out set as
 # ppo_wall_full.yaml; 400k decisions (the delta-F baseline costs per-tick Python time).
+# Measured (the same additive form at residual_scale 0.3 and log_std_init -1.5 on the batched
+# engine, seed 0, 300 k steps): on the held-out users it holds a little brake where delta-F
+# released it (stuck share 0.70, return -0.496 against delta-F's -0.446). ppo_wall_full.yaml
+# therefore rescales delta-F's brake request instead (residual_form relative), which cannot.
 #  - log_std_init -1.5: exploration noise of ±0.07 in env action units around the baseline.
 # Hyperparameters, and why:
 #  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (Load-cell paper beta = 5),
