@@ -261,3 +261,100 @@ def test_coil_saturation_bends_the_quasi_static_curve_and_the_driver_inverts_it(
         b.command(tau)
         b.update_electrical(1e-3)  # no lag in this brake: the current follows at once
         assert b.tau_c == pytest.approx(tau, rel=1e-9)
+
+
+# ------------------------------------------------------------------ series forms
+def _series_inputs(n=3000, seed=0, rests=True):
+    """A recording-like motion (reversals of several sizes, rests) and a current command with
+    steps, ramps and a fall to zero."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * 1e-3
+    th = 0.02 * np.sin(2 * np.pi * 1.3 * t) + 0.004 * np.sin(2 * np.pi * 7.1 * t + 1.0)
+    if rests:
+        th[800:950] = th[800]
+        th[2000:2004] = th[2000]
+    th = np.round(th / 2e-4) * 2e-4 + np.where(np.arange(n) % 3 == 0, 0.0, 1e-5)
+    i = np.where(t < 0.7, 0.25, 0.1) + 0.05 * np.clip(np.sin(2 * np.pi * 0.9 * t), 0.0, 1.0)
+    i[1500:1700] = 0.0
+    i[2500:] = np.linspace(0.3, 0.0, n - 2500)
+    stuck = np.zeros(n, bool)
+    stuck[800:950] = True
+    stuck[2000:2004] = True
+    held = rng.uniform(-1.0, 1.0, n)
+    arrived = np.sign(np.diff(th, prepend=th[0]))
+    return th, i, stuck, held, arrived
+
+
+SERIES_CASES = [
+    ((), {}),
+    (("torque_saturation", "coulomb_drag"), {"qs_poly": (0.3, 1.2, -0.5)}),
+    (("electrical_lag", "coulomb_drag"), {"coil_time_constant": 0.02}),
+    (("electrical_lag",), {"coil_time_constant": 0.02, "eddy_time_constant": 0.01}),
+    (("electrical_lag",), {"coil_time_constant": 0.01, "eddy_time_constant": 0.01}),
+    (("transport_delay", "torque_saturation"), {"transport_delay": 0.012}),
+    (("magnetic_hysteresis", "torque_saturation"), {"magnetic_hysteresis_width": 0.08,
+                                                    "magnetic_hysteresis_current_width": 0.1}),
+    (("coil_saturation",), {"coil_saturation": 4.0}),
+    (("dahl_hysteresis", "coulomb_drag"), {"dahl_stiffness": 40.0, "dahl_alpha": 1.0}),
+    (("dahl_hysteresis", "electrical_lag"), {"dahl_stiffness": 40.0, "dahl_alpha": 1.4,
+                                             "coil_time_constant": 0.03}),
+    (("dahl_hysteresis",), {"dahl_stiffness": 15.0, "dahl_alpha": 0.7}),
+    (("backlash", "coulomb_drag"), {"backlash": 0.003}),
+    (("backlash", "dahl_hysteresis"), {"backlash": 0.003, "dahl_stiffness": 40.0}),
+    (("electrical_lag",), {"coil_model": "pi_loop"}),
+]
+
+
+@pytest.mark.parametrize("effects, kw", SERIES_CASES)
+@pytest.mark.parametrize("with_holds", [False, True])
+def test_series_forms_replay_the_per_tick_brake(effects, kw, with_holds):
+    """:meth:`Brake.capacity_series` and :meth:`Brake.prescribed_series` (a recording
+    replayed, the calibration's rig models) are the per-tick laws: the capacity within
+    rounding of the IIR filters, the friction bit for bit given that capacity (holds on a
+    stuck shaft included)."""
+    p = dataclasses.replace(load_preset("dills_particle").brake, effects=tuple(effects), **kw)
+    dt = 1e-3
+    th, i, stuck, held, arrived = _series_inputs()
+    ref = Brake(p, dt)
+    ref.reset()
+    ref.set_angle(th[0])
+    cap, fr = [], []
+    for k in range(th.size):
+        ref.command_current(float(i[k]))
+        ref.update_electrical(dt)
+        cap.append(ref.capacity)
+        f = ref.prescribed_torque(float(th[k]), dt)
+        if with_holds and stuck[k]:
+            c = ref.capacity
+            f = ref.hold(float(th[k]), min(max(float(held[k]), -c), c), 1e-4, float(arrived[k]))
+        fr.append(f)
+    b = Brake(p, dt)
+    cs = b.capacity_series(i, dt)
+    np.testing.assert_allclose(cs, cap, rtol=1e-12, atol=1e-15)
+    h = np.minimum(np.maximum(held, -np.asarray(cap)), cap)
+    fs = b.prescribed_series(th, np.asarray(cap), stuck if with_holds else None, h, 1e-4,
+                             arrived)
+    np.testing.assert_array_equal(fs, fr)
+
+
+@pytest.mark.parametrize("r, delay, offset", [(0.0, 0, 0.0), (0.5, 0, 0.003), (2.0, 3, -0.01),
+                                              (0.25, 1, 0.0)])
+def test_brake_torque_series_is_the_per_tick_sensor(r, delay, offset):
+    """:meth:`Sensors.brake_torque_series`: the torque sensor's low-pass (first or second
+    order), latency and offset of :meth:`Sensors.measure`, within rounding."""
+    from hapticgym.envs.device.sensors import Sensors
+
+    sp = dataclasses.replace(load_preset("rossa_loadcell").sensors, torque_sensor="brake_torque",
+                             torque_sensor_noise=0.0, torque_sensor_second_order=r,
+                             torque_sensor_bandwidth=90.0, torque_sensor_delay=delay * 1e-3,
+                             torque_sensor_offset=offset,
+                             effects=("sensor_lowpass", "sensor_offset", "torque_sensor_delay"))
+    u = np.random.default_rng(1).normal(size=2000).cumsum() * 1e-3
+    s = Sensors(sp, 1e-3)
+    s.reset(0.0, np.random.default_rng(0))
+    ref = []
+    for x in u:
+        s.measure(0.0, float(x), 0.0)
+        ref.append(s.brake_torque)
+    np.testing.assert_allclose(Sensors(sp, 1e-3).brake_torque_series(u), ref, rtol=1e-10,
+                               atol=1e-14)

@@ -474,6 +474,280 @@ class Brake:
             self.friction = -cap
         return self.friction
 
+    # ------------------------------------------------------------ series forms
+    # A recording replayed through the brake (calibration, prescribed motion): the per-tick
+    # laws above written over a whole series of ticks. The linear lags are IIR filters, the
+    # elements with a state that is not linear (Dahl, the play operator, the Coulomb hold)
+    # loops over floats in the scalar code's order; tests/test_physics_brake.py checks each
+    # form against the per-tick methods. Both start from the reset state (reset, then
+    # set_angle at the first angle) and leave the brake's own state unspecified.
+    def capacity_series(self, i_cmd, dt: float):
+        """Capacity [N·m] after each tick's ``command_current(i_cmd[k])`` then
+        ``update_electrical(dt)``, from the reset state, for current commands ``i_cmd`` [A]
+        (one per tick of ``dt`` [s]): the transport delay a shift, the first-order coil and
+        the eddy-current flux lag behind it exact IIR filters of the held command (the same
+        ZOH steps), the quasi-static curve, coil saturation, magnetic hysteresis and the
+        torque saturation elementwise. A PI-driven coil is replayed tick by tick."""
+        import numpy as np
+        from scipy.signal import lfilter
+
+        p = self.p
+        i_cmd = np.asarray(i_cmd, dtype=np.float64)
+        n = i_cmd.size
+        if self.has_lag and p.coil_model != "first_order":  # no series form: tick by tick
+            self.reset()
+            out = np.empty(n)
+            for k, i in enumerate(i_cmd.tolist()):
+                self.command_current(i)
+                self.update_electrical(dt)
+                out[k] = self.capacity
+            return out
+        u = i_cmd
+        if self.delay_ticks:  # the queue starts full of zeros (reset)
+            t = min(self.delay_ticks, n)
+            u = np.concatenate([np.zeros(t), i_cmd[:n - t]])
+        if not self.has_lag:
+            cur = u
+        else:
+            tc = p.coil_time_constant
+            k = 1.0 - math.exp(-dt / tc) if tc > 0 else 1.0  # as update_electrical
+            cur = lfilter([k], [1.0, k - 1.0], u)  # i' = i + (u - i) k, from i = 0
+        if self.has_eddy:
+            g, c = eddy_coefficients(p.eddy_time_constant, p.coil_time_constant, dt)
+            if c:  # f' = u + (f - u) g + (i - u) c, i the coil current before the step
+                prev = np.concatenate([[0.0], cur[:-1]])
+                flux = lfilter([1.0], [1.0, -g], (1.0 - g - c) * u + c * prev)
+            else:  # f' = i' + (f - i') g
+                flux = lfilter([1.0 - g], [1.0, -g], cur)
+            x = flux / p.rated_current
+        else:
+            x = cur / p.rated_current
+        x = np.where(x < 0.0, 0.0, x)
+        if self.has_coilsat:
+            x = np.tanh(self.sat_k * x) / self.sat_tanh_k
+        tau = p.rated_torque * ((self.a3 * x + self.a2) * x + self.a1) * x
+        if self.has_mag:  # the branch state: lam' = s + (lam - s) exp(-|dx| / width)
+            dx = np.diff(x, prepend=0.0)
+            e = np.exp(-np.abs(dx) / p.magnetic_hysteresis_current_width).tolist()
+            lam_l = [0.0] * n
+            lam = 1.0
+            for j, d in enumerate(dx.tolist()):
+                if d != 0.0:
+                    s = 1.0 if d > 0 else -1.0
+                    lam = s + (lam - s) * e[j]
+                lam_l[j] = lam
+            lam = np.asarray(lam_l)
+            tau = np.where(x < 1.0, tau - lam * 4.0 * p.magnetic_hysteresis_width
+                           * p.rated_torque * x * (1.0 - x), tau)
+        if self.has_sat:
+            tau = np.where(tau > p.rated_torque, p.rated_torque, tau)
+        return np.where(tau > 0.0, tau, 0.0) + self.drag
+
+    def prescribed_series(self, theta, capacity, stuck=None, held=None, tol: float = 0.0,
+                          arrived=None):
+        """Friction [N·m] after each tick's ``prescribed_torque(theta[k], dt)`` with the
+        tick's ``capacity[k]`` (:meth:`capacity_series`), from the reset state at
+        ``theta[0]``; where ``stuck[k]`` the tick ends with ``hold(theta[k], held[k], tol,
+        arrived[k])`` (the shaft at rest, pushed by ``held[k]``, already within the
+        capacity). Coulomb without backlash is evaluated over arrays (a slip sets +-capacity,
+        a rest holds the last friction within the capacity since); Dahl and the dead band
+        are loops in the order of :meth:`_dahl`, :meth:`_play`, :meth:`hold`; a Dahl brake
+        behind a dead band is replayed through the per-tick methods."""
+        import numpy as np
+
+        th = np.asarray(theta, dtype=np.float64)
+        cap = np.asarray(capacity, dtype=np.float64)
+        n = th.size
+        if stuck is not None and not np.any(stuck):
+            stuck = None
+        if not self.has_dahl and not self.has_backlash:
+            d = np.diff(th, prepend=th[0])
+            event = d != 0.0
+            f = np.where(d > 0.0, cap, np.where(d < 0.0, -cap, 0.0))
+            if stuck is not None:
+                st = np.asarray(stuck, dtype=bool)
+                event |= st
+                f = np.where(st, np.asarray(held, dtype=np.float64), f)
+            # a rest holds the friction of its last slip (or hold), clipped to the capacity
+            # tick by tick: |f| = min(|f_event|, the capacities since)
+            rest = np.flatnonzero(~event)
+            if rest.size:
+                brk = np.flatnonzero(np.diff(rest) != 1) + 1
+                for r in np.split(rest, brk):
+                    a = r[0]
+                    f0 = f[a - 1] if a > 0 else 0.0
+                    if f0 == 0.0:
+                        f[r] = 0.0
+                        continue
+                    m = np.minimum.accumulate(cap[r])
+                    f[r] = np.where(f0 > 0.0, np.minimum(f0, m), np.maximum(f0, -m))
+            return f
+        th_l, cap_l = th.tolist(), cap.tolist()
+        st_l = [False] * n if stuck is None else np.asarray(stuck, dtype=bool).tolist()
+        held_l = st_l if stuck is None else np.asarray(held, dtype=np.float64).tolist()
+        arr_l = [0.0] * n if arrived is None else np.asarray(arrived, np.float64).tolist()
+        out = [0.0] * n
+        if self.has_dahl:
+            return np.asarray(self._dahl_series(th, cap, th_l, cap_l, st_l, held_l, tol, arr_l))
+        f = 0.0
+        tb = th_l[0]
+        half = 0.5 * self.p.backlash  # Coulomb behind the dead band: _play, then hold
+        etol = 1e-12 + 1e-9 * half  # _at_edge
+        for k in range(n):
+            x = th_l[k]
+            c = cap_l[k]
+            if x - tb > half:
+                nb = x - half
+            elif tb - x > half:
+                nb = x + half
+            else:
+                nb = tb
+            d = nb - tb
+            tb = nb
+            if d == 0.0 and not (x - tb >= half - etol or x - tb <= -half + etol):
+                f = 0.0  # inside the dead band
+            elif d > 0.0:
+                f = c
+            elif d < 0.0:
+                f = -c
+            elif f > c:
+                f = c
+            elif f < -c:
+                f = -c
+            if st_l[k]:
+                fr = held_l[k]
+                if fr != 0.0:
+                    gap = x - tb
+                    if arr_l[k] * fr < 0.0:
+                        fr = 0.0
+                    elif fr > 0.0:
+                        if gap < half - tol - 1e-12:
+                            fr = 0.0
+                        else:
+                            tb = x - half
+                    elif gap > -half + tol + 1e-12:
+                        fr = 0.0
+                    else:
+                        tb = x + half
+                f = fr
+            out[k] = f
+        return np.asarray(out)
+
+    def _dahl_series(self, th, cap, th_l, cap_l, st_l, held_l, tol, arr_l) -> list:
+        """:meth:`prescribed_series` of a Dahl brake: :meth:`_dahl` (behind a dead band
+        :meth:`_dahl_play`, then :meth:`hold`) tick by tick, the float operations in their
+        order (the per-tick displacements and Dahl exponents computed over arrays first)."""
+        import numpy as np
+
+        sigma, a = self.p.dahl_stiffness, self.p.dahl_alpha
+        p1, q = 1.0 - a, 1.0 / (1.0 - a) if a != 1.0 else 0.0
+        exp, log = math.exp, math.log
+        out: list = []
+        app = out.append
+        f = 0.0
+        if not self.has_backlash:
+            d = np.diff(th, prepend=th[0])  # the displacement of each tick, x - theta_b
+            with np.errstate(divide="ignore", invalid="ignore"):
+                dd = sigma * np.abs(d) / cap
+            if a > 1.0:
+                dd = (a - 1.0) * dd
+            elif a < 1.0:
+                dd = (1.0 - a) * dd
+            for c, sk, ddk, stk, hk in zip(cap_l, np.sign(d).tolist(), dd.tolist(), st_l,
+                                           held_l):
+                if c <= 0.0:
+                    f = 0.0
+                else:
+                    if sk != 0.0:
+                        w0 = 1.0 - f * sk / c
+                        if w0 < 0.0:
+                            w0 = 0.0
+                        if a == 1.0:
+                            w = w0 * exp(-ddk)
+                        elif a > 1.0:
+                            w = (w0 ** p1 + ddk) ** q if w0 > 0 else 0.0
+                        else:
+                            base = w0 ** p1 - ddk
+                            w = base ** q if base > 0 else 0.0
+                        f = sk * c * (1.0 - w)
+                    if f > c:
+                        f = c
+                    elif f < -c:
+                        f = -c
+                if stk:  # hold without a dead band: the push is transmitted
+                    f = hk
+                app(f)
+            return out
+
+        def dahl(f, c, dth):  # _dahl
+            if c <= 0.0:
+                return 0.0
+            if dth != 0.0:
+                s = 1.0 if dth > 0 else -1.0
+                w0 = 1.0 - f * s / c
+                if w0 < 0.0:
+                    w0 = 0.0
+                dd = sigma * abs(dth) / c
+                if a == 1.0:
+                    w = w0 * exp(-dd)
+                elif a > 1.0:
+                    w = (w0 ** p1 + (a - 1.0) * dd) ** q if w0 > 0 else 0.0
+                else:
+                    base = w0 ** p1 - (1.0 - a) * dd
+                    w = base ** q if base > 0 else 0.0
+                f = s * c * (1.0 - w)
+            if f > c:
+                return c
+            if f < -c:
+                return -c
+            return f
+
+        half = 0.5 * self.p.backlash
+        tb = th_l[0]
+        for x, c, stk, hk, ak in zip(th_l, cap_l, st_l, held_l, arr_l):
+            gap = x - tb  # _dahl_play
+            step = True
+            if gap > half:
+                d = gap - half
+            elif gap < -half:
+                d = gap + half
+            elif f == 0.0:
+                step = False
+            elif not c > 0.0:
+                f = 0.0
+                step = False
+            else:
+                s = -1.0 if f > 0.0 else 1.0
+                d = gap + s * half
+                if d * s > 0.0:  # _dahl_unload_length
+                    w0 = 1.0 + min(abs(f), c) / c
+                    free = (log(w0) if a == 1.0 else (w0 ** p1 - 1.0) / p1) * c / sigma
+                    if d * s >= free:
+                        tb += s * free
+                        f = 0.0
+                        step = False
+            if step:
+                f = dahl(f, c, d)
+                tb += d
+            if stk:  # hold
+                fr = hk
+                if fr != 0.0:
+                    gap = x - tb
+                    if ak * fr < 0.0:
+                        fr = 0.0
+                    elif fr > 0.0:
+                        if gap < half - tol - 1e-12:
+                            fr = 0.0
+                        else:
+                            tb = x - half
+                    elif gap > -half + tol + 1e-12:
+                        fr = 0.0
+                    else:
+                        tb = x + half
+                f = fr
+            app(f)
+        return out
+
     def strain_energy_bound(self) -> float:
         """Upper bound [J] of the energy the Dahl state can give back: tau_max^2 / (2 sigma).
 

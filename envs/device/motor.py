@@ -116,3 +116,22 @@ class DCMotor:
         if self.has_cogging:
             tau += p.cogging_torque * math.sin(p.cogging_periods * theta_out)
         return tau
+
+    def torque_series(self, cmd, omega, theta, dt: float, substeps: int = 1) -> list[float]:
+        """Mean output torque [N·m] of each tick of ``dt`` [s], from :meth:`reset`, for the
+        per-tick commands ``cmd`` and the shaft's per-tick speed ``omega`` [rad/s] and angle
+        ``theta`` [rad] (a recorded motion), each tick :meth:`command` then ``substeps`` calls
+        of :meth:`torque`: the motor's torque along a prescribed motion does not depend on the
+        rest of the device (a replay of a recording, calibration)."""
+        self.reset()
+        sub = max(1, int(substeps))
+        h = dt / sub
+        mt = self.torque
+        out = [0.0] * len(cmd)
+        for k, (c, w, th) in enumerate(zip(cmd, omega, theta)):
+            self.command(c)
+            tm = 0.0
+            for _ in range(sub):
+                tm += mt(h, w, th)
+            out[k] = tm / sub
+        return out

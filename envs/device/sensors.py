@@ -192,6 +192,33 @@ class Sensors:
         self.brake_torque = self.offset
         self.user_torque = 0.0
 
+    def brake_torque_series(self, brake_torque) -> np.ndarray:
+        """``brake_torque`` [N·m] after each tick's :meth:`measure` of the series
+        ``brake_torque`` [N·m] (one per tick), from :meth:`reset`: the torque sensor's
+        low-pass (its exact first- or second-order ZOH step, as an IIR filter from rest), the
+        torque channel's latency (the delay line starts at zero) and the offset, for a replay
+        of a recording (calibration). Noise-free: the draws come tick by tick from the
+        generator, so a sensor with noise raises ValueError."""
+        from scipy.signal import lfilter
+
+        if self.torque_noise > 0:
+            raise ValueError("brake_torque_series: a noisy sensor is measured tick by tick")
+        u = np.asarray(brake_torque, dtype=np.float64)
+        if not self.has_torque_sensor:
+            return np.full(u.size, self.offset)
+        if self.torque_zoh is None:
+            a = self.torque_alpha  # x' = x + a (u - x), from x = 0
+            y = u.copy() if a == 1.0 else lfilter([a], [1.0, a - 1.0], u)
+        else:  # state (x, x'): x_k = a11 x + a12 v + (1 - a11) u, v_k = a21 x + a22 v - a21 u
+            a11, a12, a21, a22 = self.torque_zoh
+            y = lfilter([1.0 - a11, -a22 * (1.0 - a11) - a12 * a21],
+                        [1.0, -(a11 + a22), a11 * a22 - a12 * a21], u)
+        t = self.torque_delay.ticks
+        if t:
+            t = min(t, y.size)
+            y = np.concatenate([np.zeros(t), y[:y.size - t]])
+        return y + self.offset
+
     def measure(self, theta: float, brake_torque: float, grip_torque: float) -> None:
         """Update the measured angle, velocity, brake torque and user torque from the true angle
         [rad], the tick's mean brake torque [N·m] (on the rotor in the device) and the tick's
