@@ -308,6 +308,7 @@ class BrakeRigModel(_RigModel):
         self._theta_l = self.theta.tolist()
         self._omega_l = self.omega.tolist()
         self._i_l = self.i_cmd.tolist()
+        self._cache = ReplayCache()
 
     def model_preset(self, effects, values) -> DevicePreset:
         p = build_preset(self.preset, effects, values)
@@ -318,15 +319,65 @@ class BrakeRigModel(_RigModel):
 
     def simulate(self, effects, values, noise: float = 0.0, rng=None) -> np.ndarray:
         p = self.model_preset(effects, values)
-        if noise > 0:
+        if noise > 0:  # noise is drawn tick by tick: the per-tick replay
             p = dataclasses.replace(p, sensors=dataclasses.replace(
                 p.sensors, torque_sensor_noise=noise))
-        theta, omega = self._theta_l, self._omega_l
+            theta, omega = self._theta_l, self._omega_l
+            th = encoder_to_shaft(self.theta, p.sensors, self.dt)
+            if th is not None:
+                theta, omega = th.tolist(), smooth_velocity(th, self.dt).tolist()
+            return simulate_brake_rig(p, theta, omega, self._i_l, self.dt, rng)
+        theta, omega = self.theta, self.omega
         th = encoder_to_shaft(self.theta, p.sensors, self.dt)
         if th is not None:
-            theta, omega = th.tolist(), smooth_velocity(th, self.dt).tolist()
+            theta, omega = th, smooth_velocity(th, self.dt)
+        b = p.mechanics.viscous_damping if "viscous_damping" in p.mechanics.effects else 0.0
+        f = self._cache.get((p.brake, encoder_key(p.sensors, self.dt)), lambda: brake_friction(
+            p.brake, theta, self.i_cmd, self.dt))
         # the rig's torque sensor reads the brake-torque channel: its latency is in Sensors
-        return simulate_brake_rig(p, theta, omega, self._i_l, self.dt, rng)
+        return Sensors(p.sensors, self.dt).brake_torque_series(f + b * omega)
+
+
+class ReplayCache:
+    """The last few results of the expensive part of a replay (the brake's friction along the
+    recorded motion), keyed by the parameters it depends on: a parameter that acts after it
+    (the torque sensor, an offset, viscous damping, the inertia) is varied without replaying
+    the brake again (finite-difference columns, 1-D searches)."""
+
+    def __init__(self, size: int = 16):
+        self.size = size
+        self._d: dict = {}
+
+    def get(self, key, make):
+        d = self._d
+        if key in d:
+            d[key] = v = d.pop(key)  # the most recently used last
+            return v
+        v = make()
+        if len(d) >= self.size:
+            del d[next(iter(d))]
+        d[key] = v
+        return v
+
+
+def encoder_key(sp, dt: float) -> tuple:
+    """What :func:`encoder_to_shaft` depends on: the encoder latency [ticks] and dead band."""
+    eff = set(sp.effects)
+    return (int(round(sp.encoder_delay / dt)) if "encoder_delay" in eff else 0,
+            sp.encoder_backlash if "encoder_backlash" in eff else 0.0)
+
+
+def brake_friction(bp, theta: np.ndarray, i_cmd: np.ndarray, dt: float, stuck=None,
+                   held=None, tol: float = 0.0, arrived=None) -> np.ndarray:
+    """The brake's friction [N·m] along a recorded motion ``theta`` [rad] under the current
+    commands ``i_cmd`` [A], one tick of ``dt`` [s] per sample, through the brake's series forms
+    (:meth:`Brake.capacity_series`, :meth:`Brake.prescribed_series`: the per-tick laws over
+    the series). ``held`` (a function of the capacity series) gives the push on a stuck shaft
+    where ``stuck`` (see :meth:`Brake.hold`)."""
+    brake = Brake(bp, dt)
+    cap = brake.capacity_series(i_cmd, dt)
+    return brake.prescribed_series(theta, cap, stuck, None if held is None else held(cap), tol,
+                                   arrived)
 
 
 def encoder_to_shaft(theta: np.ndarray, sp, dt: float) -> np.ndarray | None:
@@ -478,6 +529,7 @@ class DeviceRigModel(_RigModel):
         self._l = [a.tolist() for a in (self.theta, self.omega, self.alpha, self.i_cmd,
                                          rec["motor_cmd"], self.raw_measured, self.stuck,
                                          self.arrived)]
+        self._cache = ReplayCache()
 
     def model_preset(self, effects, values) -> DevicePreset:
         p = build_preset(self.preset, effects, values)
@@ -486,55 +538,40 @@ class DeviceRigModel(_RigModel):
 
     def simulate(self, effects, values) -> np.ndarray:
         p = self.model_preset(effects, values)
-        brake = Brake(p.brake, self.dt)
-        motor = DCMotor(p.motor)
-        theta, omega, alpha, i_cmd, m_cmd, tau_meas, stuck, arrived = self._l
-        alpha = self.alpha
+        theta, omega, alpha = self.theta, self.omega, self.alpha
         sp = p.sensors
         eff = set(sp.effects)
+        ekey = encoder_key(sp, self.dt)
         th_shaft = encoder_to_shaft(self.theta, sp, self.dt)
         if th_shaft is not None:
-            omega_a = smooth_velocity(th_shaft, self.dt)
-            alpha = smooth_velocity(omega_a, self.dt, half=5)
-            theta, omega = th_shaft.tolist(), omega_a.tolist()
+            omega = smooth_velocity(th_shaft, self.dt)
+            alpha = smooth_velocity(omega, self.dt, half=5)
+            theta = th_shaft
         # the external-torque transducer: its offset and latency
         off = sp.user_torque_offset if "external_torque_offset" in eff else 0.0
         lag = int(round(sp.torque_sensor_delay / self.dt)) if "torque_sensor_delay" in eff \
             else 0
+        tau_meas = self.raw_measured
         if off or lag:
-            tau_meas = (shift(self.raw_measured, -lag) - off).tolist()
-        brake.reset()
-        brake.set_angle(theta[0])
-        motor.reset()
+            tau_meas = shift(self.raw_measured, -lag) - off
         J = p.mechanics.inertia
         b = p.mechanics.viscous_damping if "viscous_damping" in p.mechanics.effects else 0.0
-        tol = self.angle_tolerance
-        dt = self.dt
-        sub = max(1, p.substeps)
-        h = dt / sub
-        n = len(theta)
-        out = [0.0] * n
-        cmd, elec, presc, mt = (brake.command_current, brake.update_electrical,
-                                brake.prescribed_torque, motor.torque)
-        for k in range(n):
-            cmd(i_cmd[k])
-            elec(dt)
-            th, w = theta[k], omega[k]
-            f = presc(th, dt)
-            motor.command(m_cmd[k])
-            tm = 0.0
-            for _ in range(sub):
-                tm += mt(h, w, th)
-            tm /= sub
-            if stuck[k]:  # Karnopp stick: the brake balances the rest, within its capacity
-                cap = brake.capacity
-                f = brake.hold(th, min(max(tau_meas[k] + tm - b * w, -cap), cap), tol,
-                               arrived[k])
-            out[k] = b * w + f - tm
-        y = J * alpha + self.smooth(np.asarray(out))
+        # the motor's torque along the measured motion (its current loop, saturation, cogging)
+        tm = self._cache.get(("motor", p.motor, p.substeps, ekey), lambda: np.asarray(
+            DCMotor(p.motor).torque_series(self._l[4], omega.tolist(), theta.tolist(), self.dt,
+                                           p.substeps)))
+        bal = tau_meas + tm - b * omega
+
+        def held(cap):  # Karnopp stick: the brake balances the rest, within its capacity
+            return np.minimum(np.maximum(bal, -cap), cap)
+
+        f = self._cache.get((p.brake, p.motor, p.substeps, ekey, b, off, lag), lambda: brake_friction(
+            p.brake, theta, self.i_cmd, self.dt, self.stuck, held, self.angle_tolerance,
+            self.arrived))
+        y = J * alpha + self.smooth(b * omega + f - tm)
         if lag:
             y = shift(y, lag)
-        return y + self.smooth(np.full(n, off)) if off else y
+        return y + self.smooth(np.full(len(y), off)) if off else y
 
     def smooth(self, x: np.ndarray) -> np.ndarray:
         return np.convolve(x, self.kernel, mode="same")
