@@ -264,19 +264,25 @@ def test_coil_saturation_bends_the_quasi_static_curve_and_the_driver_inverts_it(
 
 
 # ------------------------------------------------------------------ series forms
-def _series_inputs(n=3000, seed=0, rests=True):
+def _series_inputs(n=3000, seed=0, smooth=False):
     """A recording-like motion (reversals of several sizes, rests) and a current command with
-    steps, ramps and a fall to zero."""
+    steps, ramps and a fall to zero; ``smooth``: long monotone strokes at held currents."""
     rng = np.random.default_rng(seed)
     t = np.arange(n) * 1e-3
-    th = 0.02 * np.sin(2 * np.pi * 1.3 * t) + 0.004 * np.sin(2 * np.pi * 7.1 * t + 1.0)
-    if rests:
+    if smooth:
+        th = 0.05 * np.sin(2 * np.pi * 0.7 * t) + 0.002 * np.sin(2 * np.pi * 9.0 * t)
         th[800:950] = th[800]
         th[2000:2004] = th[2000]
-    th = np.round(th / 2e-4) * 2e-4 + np.where(np.arange(n) % 3 == 0, 0.0, 1e-5)
-    i = np.where(t < 0.7, 0.25, 0.1) + 0.05 * np.clip(np.sin(2 * np.pi * 0.9 * t), 0.0, 1.0)
-    i[1500:1700] = 0.0
-    i[2500:] = np.linspace(0.3, 0.0, n - 2500)
+        i = np.where(t < 0.6, 0.25, np.where(t < 1.9, 0.1, 0.2))
+        i[2400:2500] = np.linspace(0.2, 0.05, 100)
+    else:
+        th = 0.02 * np.sin(2 * np.pi * 1.3 * t) + 0.004 * np.sin(2 * np.pi * 7.1 * t + 1.0)
+        th[800:950] = th[800]
+        th[2000:2004] = th[2000]
+        th = np.round(th / 2e-4) * 2e-4 + np.where(np.arange(n) % 3 == 0, 0.0, 1e-5)
+        i = np.where(t < 0.7, 0.25, 0.1) + 0.05 * np.clip(np.sin(2 * np.pi * 0.9 * t), 0.0, 1.0)
+        i[1500:1700] = 0.0
+        i[2500:] = np.linspace(0.3, 0.0, n - 2500)
     stuck = np.zeros(n, bool)
     stuck[800:950] = True
     stuck[2000:2004] = True
@@ -307,14 +313,16 @@ SERIES_CASES = [
 
 @pytest.mark.parametrize("effects, kw", SERIES_CASES)
 @pytest.mark.parametrize("with_holds", [False, True])
-def test_series_forms_replay_the_per_tick_brake(effects, kw, with_holds):
+@pytest.mark.parametrize("smooth", [False, True])
+def test_series_forms_replay_the_per_tick_brake(effects, kw, with_holds, smooth):
     """:meth:`Brake.capacity_series` and :meth:`Brake.prescribed_series` (a recording
     replayed, the calibration's rig models) are the per-tick laws: the capacity within
-    rounding of the IIR filters, the friction bit for bit given that capacity (holds on a
-    stuck shaft included)."""
+    rounding of the IIR filters, the friction given that capacity bit for bit (holds on a
+    stuck shaft included), a Dahl brake's within rounding (its long runs at one capacity in
+    one direction summed as one displacement)."""
     p = dataclasses.replace(load_preset("dills_particle").brake, effects=tuple(effects), **kw)
     dt = 1e-3
-    th, i, stuck, held, arrived = _series_inputs()
+    th, i, stuck, held, arrived = _series_inputs(smooth=smooth)
     ref = Brake(p, dt)
     ref.reset()
     ref.set_angle(th[0])
@@ -334,7 +342,13 @@ def test_series_forms_replay_the_per_tick_brake(effects, kw, with_holds):
     h = np.minimum(np.maximum(held, -np.asarray(cap)), cap)
     fs = b.prescribed_series(th, np.asarray(cap), stuck if with_holds else None, h, 1e-4,
                              arrived)
-    np.testing.assert_array_equal(fs, fr)
+    if "dahl_hysteresis" in effects and "backlash" not in effects:
+        np.testing.assert_allclose(fs, fr, rtol=0.0, atol=1e-12 * max(cap))
+        if smooth:  # the runs were used
+            assert Brake._dahl_runs(np.sign(np.diff(th, prepend=th[0])), np.asarray(cap),
+                                    None)
+    else:
+        np.testing.assert_array_equal(fs, fr)
 
 
 @pytest.mark.parametrize("r, delay, offset", [(0.0, 0, 0.0), (0.5, 0, 0.003), (2.0, 3, -0.01),

@@ -647,36 +647,64 @@ class Brake:
         f = 0.0
         if not self.has_backlash:
             d = np.diff(th, prepend=th[0])  # the displacement of each tick, x - theta_b
-            with np.errstate(divide="ignore", invalid="ignore"):
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                 dd = sigma * np.abs(d) / cap
             if a > 1.0:
                 dd = (a - 1.0) * dd
             elif a < 1.0:
                 dd = (1.0 - a) * dd
-            for c, sk, ddk, stk, hk in zip(cap_l, np.sign(d).tolist(), dd.tolist(), st_l,
-                                           held_l):
-                if c <= 0.0:
-                    f = 0.0
+            sg = np.sign(d)
+            runs = self._dahl_runs(sg, cap, st_l if any(st_l) else None)
+            sg_l, dd_l = sg.tolist(), dd.tolist()
+            out = []
+
+            def ticks(i, j, f):  # _dahl tick by tick over ticks i..j-1
+                app = out.append
+                for c, sk, ddk, stk, hk in zip(cap_l[i:j], sg_l[i:j], dd_l[i:j], st_l[i:j],
+                                               held_l[i:j]):
+                    if c <= 0.0:
+                        f = 0.0
+                    else:
+                        if sk != 0.0:
+                            w0 = 1.0 - f * sk / c
+                            if w0 < 0.0:
+                                w0 = 0.0
+                            if a == 1.0:
+                                w = w0 * exp(-ddk)
+                            elif a > 1.0:
+                                w = (w0 ** p1 + ddk) ** q if w0 > 0 else 0.0
+                            else:
+                                base = w0 ** p1 - ddk
+                                w = base ** q if base > 0 else 0.0
+                            f = sk * c * (1.0 - w)
+                        if f > c:
+                            f = c
+                        elif f < -c:
+                            f = -c
+                    if stk:  # hold without a dead band: the push is transmitted
+                        f = hk
+                    app(f)
+                return f
+
+            # a run of ticks at one capacity moving one way (or resting) is one Dahl
+            # displacement: the exponents add up (w = w0 exp(-sum), or its power form)
+            i = 0
+            for r0, r1, sr in runs:
+                f = ticks(i, r0 + 1, f)
+                c = cap_l[r0]
+                w0 = 1.0 - f * sr / c
+                D = np.cumsum(dd[r0 + 1:r1])
+                if a == 1.0:
+                    w = w0 * np.exp(-D)
+                elif a > 1.0:
+                    w = (w0 ** p1 + D) ** q if w0 > 0 else np.zeros(D.size)
                 else:
-                    if sk != 0.0:
-                        w0 = 1.0 - f * sk / c
-                        if w0 < 0.0:
-                            w0 = 0.0
-                        if a == 1.0:
-                            w = w0 * exp(-ddk)
-                        elif a > 1.0:
-                            w = (w0 ** p1 + ddk) ** q if w0 > 0 else 0.0
-                        else:
-                            base = w0 ** p1 - ddk
-                            w = base ** q if base > 0 else 0.0
-                        f = sk * c * (1.0 - w)
-                    if f > c:
-                        f = c
-                    elif f < -c:
-                        f = -c
-                if stk:  # hold without a dead band: the push is transmitted
-                    f = hk
-                app(f)
+                    w = np.maximum(w0 ** p1 - D, 0.0) ** q
+                fr = sr * c * (1.0 - w)
+                out.extend(fr.tolist())
+                f = out[-1]
+                i = r1
+            ticks(i, len(cap_l), f)
             return out
 
         def dahl(f, c, dth):  # _dahl
@@ -747,6 +775,35 @@ class Brake:
                 f = fr
             app(f)
         return out
+
+    @staticmethod
+    def _dahl_runs(sg, cap, stuck, min_len: int = 64) -> list:
+        """Runs ``(first, end, sign)`` of at least ``min_len`` ticks over which a Dahl state
+        evolves as one displacement: the same positive capacity, no hold, and every tick
+        after the first moving the way of the last motion (``sign``) or resting. Between
+        such ticks ``1 - f sign / capacity`` is the Dahl state w of :meth:`_dahl` and stays
+        in [0, 2], so neither clip acts."""
+        import numpy as np
+
+        n = sg.size
+        if n < min_len:
+            return []
+        nz = np.flatnonzero(sg)
+        if not nz.size:
+            return []
+        last = np.maximum.accumulate(np.where(sg != 0, np.arange(n), -1))
+        sf = np.where(last >= 0, sg[np.maximum(last, 0)], 0.0)  # sign of the last motion
+        cont = np.zeros(n, dtype=bool)
+        cont[1:] = (cap[1:] == cap[:-1]) & (cap[1:] > 0.0) & (sf[:-1] != 0.0) & \
+            ((sg[1:] == 0.0) | (sg[1:] == sf[:-1]))
+        if stuck is not None:
+            st = np.asarray(stuck, dtype=bool)
+            cont[1:] &= ~st[1:] & ~st[:-1]
+        starts = np.flatnonzero(~cont)
+        ends = np.append(starts[1:], n)
+        long = ends - starts >= min_len
+        return [(a, b, float(sf[a])) for a, b in zip(starts[long].tolist(),
+                                                     ends[long].tolist())]
 
     def strain_energy_bound(self) -> float:
         """Upper bound [J] of the energy the Dahl state can give back: tau_max^2 / (2 sigma).
