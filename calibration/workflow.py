@@ -44,6 +44,7 @@ from hapticgym.envs.presets import DevicePreset
 from hapticgym.envs.validation import ConfigError
 from tqdm import tqdm
 
+from .blas import single_thread
 from .data import Recording
 from .fit import EFFECT_PARAMS, QS_KEYS, Fit, Fitter, Scales, n_eff, param_spec
 from .regimes import analyse, regime_masks
@@ -368,6 +369,10 @@ class Calibration:
 
     # -------------------------------------------------------------- run
     def run(self) -> dict:
+        with single_thread():  # many small problems in parallel processes: one BLAS thread
+            return self._run()
+
+    def _run(self) -> dict:
         t0 = time.perf_counter()
         n_c = len([c for c in self.candidates if c not in self.base])
         total = 1 + sum(max(n_c - r, 0) for r in range(self.max_rounds + 1))
