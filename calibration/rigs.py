@@ -332,8 +332,9 @@ class BrakeRigModel(_RigModel):
         if th is not None:
             theta, omega = th, smooth_velocity(th, self.dt)
         b = p.mechanics.viscous_damping if "viscous_damping" in p.mechanics.effects else 0.0
-        f = self._cache.get((p.brake, encoder_key(p.sensors, self.dt)), lambda: brake_friction(
-            p.brake, theta, self.i_cmd, self.dt))
+        ekey = encoder_key(p.sensors, self.dt)
+        f = self._cache.get((p.brake, ekey), lambda: brake_friction(
+            p.brake, theta, self.i_cmd, self.dt, cache=self._cache, key=ekey))
         # the rig's torque sensor reads the brake-torque channel: its latency is in Sensors
         return Sensors(p.sensors, self.dt).brake_torque_series(f + b * omega)
 
@@ -344,7 +345,7 @@ class ReplayCache:
     (the torque sensor, an offset, viscous damping, the inertia) is varied without replaying
     the brake again (finite-difference columns, 1-D searches)."""
 
-    def __init__(self, size: int = 16):
+    def __init__(self, size: int = 32):
         self.size = size
         self._d: dict = {}
 
@@ -368,16 +369,24 @@ def encoder_key(sp, dt: float) -> tuple:
 
 
 def brake_friction(bp, theta: np.ndarray, i_cmd: np.ndarray, dt: float, stuck=None,
-                   held=None, tol: float = 0.0, arrived=None) -> np.ndarray:
+                   held=None, tol: float = 0.0, arrived=None, cache: ReplayCache | None = None,
+                   key=None) -> np.ndarray:
     """The brake's friction [N·m] along a recorded motion ``theta`` [rad] under the current
     commands ``i_cmd`` [A], one tick of ``dt`` [s] per sample, through the brake's series forms
     (:meth:`Brake.capacity_series`, :meth:`Brake.prescribed_series`: the per-tick laws over
     the series). ``held`` (a function of the capacity series) gives the push on a stuck shaft
-    where ``stuck`` (see :meth:`Brake.hold`)."""
+    where ``stuck`` (see :meth:`Brake.hold`). With a ``cache`` the dead band's pass of a
+    Coulomb brake (:meth:`Brake.play_series`: it depends on the band, the motion ``key`` and
+    the signs of the pushes, not on the torque) is kept across calls."""
     brake = Brake(bp, dt)
     cap = brake.capacity_series(i_cmd, dt)
-    return brake.prescribed_series(theta, cap, stuck, None if held is None else held(cap), tol,
-                                   arrived)
+    h = None if held is None else held(cap)
+    play = None
+    if cache is not None and brake.has_backlash and not brake.has_dahl:
+        push = None if stuck is None else np.sign(h)
+        pk = ("play", bp.backlash, key, None if push is None else push[stuck].tobytes())
+        play = cache.get(pk, lambda: brake.play_series(theta, stuck, push, tol, arrived))
+    return brake.prescribed_series(theta, cap, stuck, h, tol, arrived, play)
 
 
 def encoder_to_shaft(theta: np.ndarray, sp, dt: float) -> np.ndarray | None:
@@ -567,7 +576,7 @@ class DeviceRigModel(_RigModel):
 
         f = self._cache.get((p.brake, p.motor, p.substeps, ekey, b, off, lag), lambda: brake_friction(
             p.brake, theta, self.i_cmd, self.dt, self.stuck, held, self.angle_tolerance,
-            self.arrived))
+            self.arrived, self._cache, ekey))
         y = J * alpha + self.smooth(b * omega + f - tm)
         if lag:
             y = shift(y, lag)

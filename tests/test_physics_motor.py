@@ -39,3 +39,28 @@ def test_voltage_drive_books_close_at_the_current_limit(substeps):
     i = dev.motor.current
     books = dev.motor_copper + 0.5 * m.inductance * i * i + dev.work_motor / m.efficiency
     assert dev.motor_electrical == pytest.approx(books, rel=0.01)
+
+
+@pytest.mark.parametrize("drive, scale", [("current", 0.5), ("current", 3.0), ("voltage", 1.0)])
+def test_torque_series_is_the_per_tick_motor(drive, scale):
+    """:meth:`DCMotor.torque_series` (a recorded motion replayed, the calibration's device rig)
+    is :meth:`DCMotor.command` then ``substeps`` x :meth:`DCMotor.torque` per tick, bit for
+    bit, through the voltage and current limits too (``scale`` 3: commands beyond them)."""
+    from hapticgym.envs.device.motor import DCMotor
+
+    p = dataclasses.replace(load_preset("rossa_loadcell").motor, drive=drive)
+    rng = np.random.default_rng(3)
+    n = 3000
+    t = np.arange(n) * 1e-3
+    cmd = scale * p.max_output_torque * np.sin(2 * np.pi * 3 * t) * (1 + 0.3 * rng.normal(size=n))
+    if drive == "voltage":
+        cmd = 2 * p.max_voltage * np.sin(2 * np.pi * 3 * t)
+    w = 20.0 * np.sin(2 * np.pi * 1.1 * t)
+    th = np.cumsum(w) * 1e-3
+    ref = DCMotor(p)
+    exp = []
+    for c, wk, x in zip(cmd.tolist(), w.tolist(), th.tolist()):
+        ref.command(c)
+        exp.append((ref.torque(5e-4, wk, x) + ref.torque(5e-4, wk, x)) / 2)
+    got = DCMotor(p).torque_series(cmd.tolist(), w.tolist(), th.tolist(), 1e-3, 2)
+    assert got == exp

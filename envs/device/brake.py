@@ -544,15 +544,17 @@ class Brake:
         return np.where(tau > 0.0, tau, 0.0) + self.drag
 
     def prescribed_series(self, theta, capacity, stuck=None, held=None, tol: float = 0.0,
-                          arrived=None):
+                          arrived=None, play=None):
         """Friction [N·m] after each tick's ``prescribed_torque(theta[k], dt)`` with the
         tick's ``capacity[k]`` (:meth:`capacity_series`), from the reset state at
         ``theta[0]``; where ``stuck[k]`` the tick ends with ``hold(theta[k], held[k], tol,
         arrived[k])`` (the shaft at rest, pushed by ``held[k]``, already within the
-        capacity). Coulomb without backlash is evaluated over arrays (a slip sets +-capacity,
-        a rest holds the last friction within the capacity since); Dahl and the dead band
-        are loops in the order of :meth:`_dahl`, :meth:`_play`, :meth:`hold`; a Dahl brake
-        behind a dead band is replayed through the per-tick methods."""
+        capacity). A Coulomb brake is evaluated over arrays (a slip sets +-capacity, a rest
+        holds the last friction within the capacity since; behind a dead band the play
+        operator's pass, :meth:`play_series`, says where the shaft is free), a Dahl brake is a
+        loop in the order of :meth:`_dahl` (behind a dead band :meth:`_dahl_play`) and
+        :meth:`hold`. ``play`` is :meth:`play_series` of this motion when the caller has it
+        already."""
         import numpy as np
 
         th = np.asarray(theta, dtype=np.float64)
@@ -560,42 +562,74 @@ class Brake:
         n = th.size
         if stuck is not None and not np.any(stuck):
             stuck = None
-        if not self.has_dahl and not self.has_backlash:
-            d = np.diff(th, prepend=th[0])
-            event = d != 0.0
-            f = np.where(d > 0.0, cap, np.where(d < 0.0, -cap, 0.0))
-            if stuck is not None:
-                st = np.asarray(stuck, dtype=bool)
-                event |= st
-                f = np.where(st, np.asarray(held, dtype=np.float64), f)
-            # a rest holds the friction of its last slip (or hold), clipped to the capacity
-            # tick by tick: |f| = min(|f_event|, the capacities since)
-            rest = np.flatnonzero(~event)
-            if rest.size:
-                brk = np.flatnonzero(np.diff(rest) != 1) + 1
-                for r in np.split(rest, brk):
-                    a = r[0]
-                    f0 = f[a - 1] if a > 0 else 0.0
-                    if f0 == 0.0:
-                        f[r] = 0.0
-                        continue
-                    m = np.minimum.accumulate(cap[r])
-                    f[r] = np.where(f0 > 0.0, np.minimum(f0, m), np.maximum(f0, -m))
-            return f
+        if stuck is not None:
+            stuck = np.asarray(stuck, dtype=bool)
+            held = np.asarray(held, dtype=np.float64)
+        if not self.has_dahl:
+            if not self.has_backlash:
+                d = np.diff(th, prepend=th[0])
+                event = d != 0.0
+                f = np.where(d > 0.0, cap, np.where(d < 0.0, -cap, 0.0))
+                if stuck is not None:
+                    event |= stuck
+                    f = np.where(stuck, held, f)
+            else:  # behind the dead band: the rotor's displacement, free ticks and holds
+                if play is None:
+                    play = self.play_series(th, stuck, None if stuck is None else
+                                            np.sign(held), tol, arrived)
+                d, free, passes = play
+                event = (d != 0.0) | free
+                f = np.where(d > 0.0, cap, np.where(d < 0.0, -cap, 0.0))
+                if stuck is not None:
+                    event |= stuck
+                    f = np.where(stuck, np.where(passes, held, 0.0), f)
+            return self._coulomb_rests(f, event, cap)
         th_l, cap_l = th.tolist(), cap.tolist()
-        st_l = [False] * n if stuck is None else np.asarray(stuck, dtype=bool).tolist()
-        held_l = st_l if stuck is None else np.asarray(held, dtype=np.float64).tolist()
+        st_l = [False] * n if stuck is None else stuck.tolist()
+        held_l = st_l if stuck is None else held.tolist()
         arr_l = [0.0] * n if arrived is None else np.asarray(arrived, np.float64).tolist()
-        out = [0.0] * n
-        if self.has_dahl:
-            return np.asarray(self._dahl_series(th, cap, th_l, cap_l, st_l, held_l, tol, arr_l))
-        f = 0.0
+        return np.asarray(self._dahl_series(th, cap, th_l, cap_l, st_l, held_l, tol, arr_l))
+
+    @staticmethod
+    def _coulomb_rests(f, event, cap):
+        """A Coulomb brake's friction between events (a slip sets +-capacity, a free tick 0, a
+        hold its push): a rest holds the last event's friction clipped to the capacity tick by
+        tick, |f| = min(|f_event|, the capacities since) (the else branch of
+        :meth:`prescribed_torque`)."""
+        import numpy as np
+
+        rest = np.flatnonzero(~event)
+        if rest.size:
+            brk = np.flatnonzero(np.diff(rest) != 1) + 1
+            for r in np.split(rest, brk):
+                a = r[0]
+                f0 = f[a - 1] if a > 0 else 0.0
+                if f0 == 0.0:
+                    f[r] = 0.0
+                    continue
+                m = np.minimum.accumulate(cap[r])
+                f[r] = np.where(f0 > 0.0, np.minimum(f0, m), np.maximum(f0, -m))
+        return f
+
+    def play_series(self, theta, stuck=None, push=None, tol: float = 0.0, arrived=None):
+        """The dead band of a Coulomb brake along ``theta`` [rad] from ``set_angle(theta[0])``
+        (:meth:`_play`, :meth:`_at_edge`, and where ``stuck`` :meth:`hold` with a push of
+        sign ``push``): per tick the brake rotor's displacement [rad], whether the shaft is
+        free inside the band (no torque), and whether a hold transmits its push. None of it
+        depends on the capacity, so a replay varying only the brake's torque reuses it
+        (:meth:`prescribed_series` ``play``)."""
+        import numpy as np
+
+        th_l = np.asarray(theta, dtype=np.float64).tolist()
+        n = len(th_l)
+        st_l = [False] * n if stuck is None else np.asarray(stuck, dtype=bool).tolist()
+        pu_l = st_l if stuck is None else np.asarray(push, dtype=np.float64).tolist()
+        arr_l = [0.0] * n if arrived is None else np.asarray(arrived, np.float64).tolist()
+        d_l, free_l, pass_l = [0.0] * n, [False] * n, [False] * n
         tb = th_l[0]
-        half = 0.5 * self.p.backlash  # Coulomb behind the dead band: _play, then hold
+        half = 0.5 * self.p.backlash
         etol = 1e-12 + 1e-9 * half  # _at_edge
-        for k in range(n):
-            x = th_l[k]
-            c = cap_l[k]
+        for k, (x, stk, fr, ak) in enumerate(zip(th_l, st_l, pu_l, arr_l)):
             if x - tb > half:
                 nb = x - half
             elif tb - x > half:
@@ -604,34 +638,23 @@ class Brake:
                 nb = tb
             d = nb - tb
             tb = nb
+            d_l[k] = d
             if d == 0.0 and not (x - tb >= half - etol or x - tb <= -half + etol):
-                f = 0.0  # inside the dead band
-            elif d > 0.0:
-                f = c
-            elif d < 0.0:
-                f = -c
-            elif f > c:
-                f = c
-            elif f < -c:
-                f = -c
-            if st_l[k]:
-                fr = held_l[k]
-                if fr != 0.0:
-                    gap = x - tb
-                    if arr_l[k] * fr < 0.0:
-                        fr = 0.0
-                    elif fr > 0.0:
-                        if gap < half - tol - 1e-12:
-                            fr = 0.0
-                        else:
-                            tb = x - half
-                    elif gap > -half + tol + 1e-12:
-                        fr = 0.0
-                    else:
-                        tb = x + half
-                f = fr
-            out[k] = f
-        return np.asarray(out)
+                free_l[k] = True  # inside the dead band
+            if stk and fr != 0.0:  # hold
+                gap = x - tb
+                if ak * fr < 0.0:
+                    continue
+                if fr > 0.0:
+                    if gap < half - tol - 1e-12:
+                        continue
+                    tb = x - half
+                elif gap > -half + tol + 1e-12:
+                    continue
+                else:
+                    tb = x + half
+                pass_l[k] = True
+        return np.asarray(d_l), np.asarray(free_l), np.asarray(pass_l)
 
     def _dahl_series(self, th, cap, th_l, cap_l, st_l, held_l, tol, arr_l) -> list:
         """:meth:`prescribed_series` of a Dahl brake: :meth:`_dahl` (behind a dead band

@@ -122,16 +122,44 @@ class DCMotor:
         per-tick commands ``cmd`` and the shaft's per-tick speed ``omega`` [rad/s] and angle
         ``theta`` [rad] (a recorded motion), each tick :meth:`command` then ``substeps`` calls
         of :meth:`torque`: the motor's torque along a prescribed motion does not depend on the
-        rest of the device (a replay of a recording, calibration)."""
+        rest of the device (a replay of a recording, calibration). The current drive's step
+        is inlined with the constants of :meth:`pi_constants` (bit for bit :meth:`torque`)."""
         self.reset()
         sub = max(1, int(substeps))
         h = dt / sub
-        mt = self.torque
         out = [0.0] * len(cmd)
-        for k, (c, w, th) in enumerate(zip(cmd, omega, theta)):
-            self.command(c)
+        c = self.pi_constants(h)
+        if c is None:  # voltage drive or cogging: tick by tick
+            mt = self.torque
+            for k, (u, w, th) in enumerate(zip(cmd, omega, theta)):
+                self.command(u)
+                tm = 0.0
+                for _ in range(sub):
+                    tm += mt(h, w, th)
+                out[k] = tm / sub
+            return out
+        g, imax, ce, ratio, a, kpk, den, ar, kdt, kp, vmax = c[:11]
+        i = integ = v = 0.0
+        for k, (u, w) in enumerate(zip(cmd, omega)):
+            i_ref = u / g
+            if i_ref > imax:
+                i_ref = imax
+            elif i_ref < -imax:
+                i_ref = -imax
+            emf = ce * w * ratio
             tm = 0.0
-            for _ in range(sub):
-                tm += mt(h, w, th)
+            for _ in range(sub):  # amplifier.pi_current_step, then the current limit
+                i_new = (a * i + kpk * i_ref + integ - emf) / den
+                integ_new = integ + kdt * (i_ref - i_new)
+                v = kp * (i_ref - i_new) + integ_new
+                if v > vmax or v < -vmax:
+                    v = vmax if v > 0 else -vmax
+                    i_new = (a * i + v - emf) / ar
+                    integ_new = integ
+                if not -imax <= i_new <= imax:
+                    i_new = imax if i_new > 0.0 else -imax
+                    v = ar * i_new - a * i + emf
+                i, integ = i_new, integ_new
+                tm += g * i_new
             out[k] = tm / sub
         return out
