@@ -7,6 +7,11 @@
   :class:`Sensors` (``sensor_lowpass``, ``sensor_offset``), plus the rotor's viscous term
   ``b·omega`` of :class:`MechanicsParams` when ``viscous_damping`` is on (an in-line torque
   sensor between the drive and the brake sees the bearings too).
+  A replay uses the parts' series forms (:meth:`Brake.capacity_series`,
+  :meth:`Brake.prescribed_series`, :meth:`Sensors.brake_torque_series`,
+  :meth:`DCMotor.torque_series`): the same per-tick laws over the whole recording, checked
+  against the per-tick methods; :func:`simulate_brake_rig` is the per-tick replay (test
+  recordings with physics substeps and noise).
 - :class:`DeviceRigModel` (the device driven by a known external torque, Dills et al. Fig. 8):
   inverse dynamics on the measured motion with the same Brake, the simulator's DCMotor and the
   MechanicsParams (see the class docstring for why not an open-loop replay).
