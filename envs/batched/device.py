@@ -37,6 +37,10 @@ _ANGLE = pb.BodyFields.ANGLE
 _W = pb.BodyFields.ANGULAR_VELOCITY
 _ANGLE_W = _ANGLE | _W
 NOISE_BLOCK = 128  # standard-normal draws buffered per device (chunking does not change them)
+# ``mask.any()`` costs about 2 us on a small array; ``count_nonzero`` answers the same question
+# (as an int) in a sixth of that. The engine's per-step cost at a few dozen devices is such
+# fixed costs of numpy calls, so the hot paths test masks with it.
+_count = np.count_nonzero
 
 
 def exact(fn, x: np.ndarray, fallback=None) -> np.ndarray:
@@ -77,9 +81,11 @@ class BatchedNoise:
     def __call__(self) -> np.ndarray:
         """The next draw of every device [N]."""
         idx = self.idx
-        for r in np.flatnonzero(idx >= NOISE_BLOCK).tolist():
-            self.buf[r] = self.rngs[r].standard_normal(NOISE_BLOCK)
-            idx[r] = 0
+        empty = idx >= NOISE_BLOCK
+        if _count(empty):
+            for r in empty.nonzero()[0].tolist():
+                self.buf[r] = self.rngs[r].standard_normal(NOISE_BLOCK)
+                idx[r] = 0
         v = self.buf[self._rows, idx]
         idx += 1
         return v
@@ -107,6 +113,19 @@ class DelayRing:
         q[self.pos] = x
         self.pos = (self.pos + 1) % self.ticks
         return out
+
+
+class PiLoop:
+    """The constants of :func:`~..device.amplifier.pi_current_step` for one loop, computed
+    once as that function computes them per call (the same floats): ``a = L/h`` [ohm],
+    ``kp`` [V/A], ``kdt = ki h`` [V/A], ``kp + kdt``, the denominators ``a + R + kp + kdt``
+    and ``a + R`` [ohm], and the voltage limit ``vmax`` [V]."""
+
+    def __init__(self, h: float, L: float, R: float, kp: float, ki: float, vmax: float):
+        kdt = ki * h
+        a = L / h
+        self.a, self.kp, self.kdt, self.kp_kdt = a, kp, kdt, kp + kdt
+        self.den, self.a_R, self.vmax = a + R + kp + kdt, a + R, vmax
 
 
 class BatchedDevice:
@@ -141,6 +160,14 @@ class BatchedDevice:
             self.eddy_g, self.eddy_c = eddy_coefficients(
                 bp.eddy_time_constant, tc if bp.coil_model == "first_order" else 0.0, h)
         self.motor_gain, self.has_cogging = mo.gain, mo.has_cogging
+        mp = mo.p
+        self.motor_loop = PiLoop(h, mp.inductance, mp.resistance, mp.current_kp, mp.current_ki,
+                                 mp.max_voltage) if mp.drive == "current" else None
+        self.coil_loop = PiLoop(h, bp.coil_inductance, bp.coil_resistance, bp.amp_kp, bp.amp_ki,
+                                bp.amp_max_voltage) if bp.coil_model == "pi_loop" else None
+        # Brake.update_electrical's hysteresis term lam * 4 * width * rated torque: 4 * width
+        # is exact (a power of two), so lam * (4 width) is lam * 4 * width bit for bit
+        self.mag_4w = 4.0 * bp.magnetic_hysteresis_width
         self.quantum, self.torque_alpha = se.quantum, se.torque_alpha
         self.torque_zoh, self.offset, self.vel_alpha = se.torque_zoh, se.offset, se.vel_alpha
         # the sensor placements (Sensors): encoder play and latency, torque-channel latency,
@@ -166,7 +193,7 @@ class BatchedDevice:
         self._vel = np.zeros(2 * n)
         self._vel_buf = pb.Buffer()
         self._vel_buf.set_float_buf(self._vel)
-        self._ang_buf = pb.Buffer()
+        self._ang_buf = pb.Buffer()  # (pymunk's own array: a get would reallocate a set one)
         self._state = np.zeros((2 * n, 2))  # [angle, angular velocity] records (reset)
         self._state_buf = pb.Buffer()
         self._state_buf.set_float_buf(self._state.reshape(-1))
@@ -251,24 +278,24 @@ class BatchedDevice:
             self.queue[:, idx] = 0.0
 
     # ------------------------------------------------------------------ laws
-    def _pi_step(self, i, integ, i_ref, emf, L, R, kp, ki, vmax):
+    @staticmethod
+    def _pi_step(c: PiLoop, i, integ, i_ref, emf):
         """:func:`~..device.amplifier.pi_current_step` over arrays (``emf`` None: zero)."""
-        h = self.h
-        kdt = ki * h
-        a = L / h
-        num = a * i + (kp + kdt) * i_ref + integ
+        num = c.a * i + c.kp_kdt * i_ref + integ
         if emf is not None:
             num = num - emf
-        i_new = num / (a + R + kp + kdt)
-        integ_new = integ + kdt * (i_ref - i_new)
-        v = kp * (i_ref - i_new) + integ_new
+        i_new = num / c.den
+        e = i_ref - i_new
+        integ_new = integ + c.kdt * e
+        v = c.kp * e + integ_new
+        vmax = c.vmax
         sat = np.abs(v) > vmax  # v > vmax or v < -vmax (False for NaN, as there)
-        if sat.any():
+        if _count(sat):
             v = np.where(sat, np.where(v > 0, vmax, -vmax), v)
-            num = a * i + v
+            num = c.a * i + v
             if emf is not None:
                 num = num - emf
-            i_new = np.where(sat, num / (a + R), i_new)
+            i_new = np.where(sat, num / c.a_R, i_new)
             integ_new = np.where(sat, integ, integ_new)
         return i_new, integ_new, v
 
@@ -279,17 +306,17 @@ class BatchedDevice:
         L, R = p.inductance, p.resistance
         emf = p.back_emf_constant * w * p.ratio
         vmax, imax = p.max_voltage, p.max_current
-        if p.drive == "current":
-            i_ref = self._i_ref  # the held command's current reference (command_motor)
+        if self.motor_loop is not None:
+            # the held command's current reference (tick)
             i_new, self.m_integrator, v = self._pi_step(
-                self.m_current, self.m_integrator, i_ref, emf, L, R, p.current_kp,
-                p.current_ki, vmax)
+                self.motor_loop, self.m_current, self.m_integrator, self._i_ref, emf)
         else:
             v = np.clip(self.motor_cmd, -vmax, vmax)
             a = L / h
             i_new = (a * self.m_current + v - emf) / (a + R)
-        out = ~(np.abs(i_new) <= imax)  # not -imax <= i_new <= imax (True for NaN, as there)
-        if out.any():
+        inside = np.abs(i_new) <= imax  # -imax <= i_new <= imax (False for NaN, as there)
+        if _count(inside) != self.n:
+            out = ~inside
             a = L / h
             i_lim = np.where(i_new > 0.0, imax, -imax)
             v = np.where(out, (a + R) * i_lim - a * self.m_current + emf, v)
@@ -312,8 +339,7 @@ class BatchedDevice:
             self.current = self.current + (i_cmd - self.current) * self.lag_k
         else:
             self.current, self.b_integrator, self.b_voltage = self._pi_step(
-                self.current, self.b_integrator, i_cmd, None, p.coil_inductance,
-                p.coil_resistance, p.amp_kp, p.amp_ki, p.amp_max_voltage)
+                self.coil_loop, self.current, self.b_integrator, i_cmd, None)
         if self.has_eddy:
             f0 = self.flux_current
             if self.eddy_c:
@@ -333,32 +359,47 @@ class BatchedDevice:
             tau = p.rated_torque * ((self.a3 * x + self.a2) * x + self.a1) * x
         if self.has_mag:
             dx = x - self.x_prev
-            nz = np.flatnonzero(dx != 0.0)
+            nz = (dx != 0.0).nonzero()[0]
             if nz.size:
                 d = dx[nz]
                 s = np.where(d > 0, 1.0, -1.0)
                 lam = self.lam
                 lam[nz] = s + (lam[nz] - s) * exact(
                     math.exp, -np.abs(d) / p.magnetic_hysteresis_current_width)
-            tau = np.where(x < 1.0, tau - self.lam * 4.0 * p.magnetic_hysteresis_width
-                           * p.rated_torque * x * (1.0 - x), tau)
+            tau = np.where(x < 1.0, tau - self.lam * self.mag_4w * p.rated_torque * x
+                           * (1.0 - x), tau)
         self.x_prev = x
-        if self.has_sat:
-            tau = np.where(tau > p.rated_torque, p.rated_torque, tau)
+        if self.has_sat:  # tau > rated ? rated : tau (rated > 0: min gives it, NaN kept)
+            tau = np.minimum(tau, p.rated_torque)
         self.tau_c = np.where(tau > 0.0, tau, 0.0)
         self.capacity = self.tau_c + self.drag
+
+    @staticmethod
+    def _clip(f, cap, dead=None):
+        """Brake's friction clip over arrays: ``f`` within ``[-cap, cap]``, 0 where ``cap <= 0``
+        (``dead``, computed when not given). Where every capacity is positive (the usual case:
+        cap = tau_c + drag, tau_c >= 0 and never NaN), min/max give that chain of np.where's
+        result bit for bit (NaN and signed zeros included) in fewer calls."""
+        if dead is None:
+            dead = cap <= 0.0
+        if _count(dead):
+            return np.where(dead, 0.0, np.where(f > cap, cap, np.where(f < -cap, -cap, f)))
+        return np.minimum(np.maximum(f, -cap), cap)
 
     def _dahl(self, dtheta):
         """:meth:`Brake._dahl` over arrays."""
         cap = self.capacity
         f = self.friction
-        live = ~(cap <= 0.0)
-        m = np.flatnonzero(live & (dtheta != 0.0))
+        dead = cap <= 0.0
+        moved = dtheta != 0.0
+        if _count(dead):
+            moved &= ~dead
+        m = moved.nonzero()[0]
         if m.size:
             dt_, c = dtheta[m], cap[m]
             s = np.where(dt_ > 0, 1.0, -1.0)
-            w0 = 1.0 - f[m] * s / c
-            w0 = np.where(w0 < 0.0, 0.0, w0)
+            # w0 < 0 ? 0 : w0; 1 - q is never -0, so max gives it (NaN kept)
+            w0 = np.maximum(1.0 - f[m] * s / c, 0.0)
             d = self.bp.dahl_stiffness * np.abs(dt_) / c
             a = self.bp.dahl_alpha
             if a == 1.0:
@@ -366,19 +407,18 @@ class BatchedDevice:
             elif a > 1.0:
                 w = np.zeros_like(w0)
                 pos = w0 > 0
-                if pos.any():
+                if _count(pos):
                     w[pos] = exact_pow(exact_pow(w0[pos], 1.0 - a) + (a - 1.0) * d[pos],
                                        1.0 / (1.0 - a))
             else:
                 base = exact_pow(w0, 1.0 - a) - (1.0 - a) * d
                 w = np.zeros_like(w0)
                 pos = base > 0
-                if pos.any():
+                if _count(pos):
                     w[pos] = exact_pow(base[pos], 1.0 / (1.0 - a))
             f = f.copy()
             f[m] = s * c * (1.0 - w)
-        f = np.where(f > cap, cap, np.where(f < -cap, -cap, f))
-        self.friction = np.where(live, f, 0.0)
+        self.friction = self._clip(f, cap, dead)
 
     def _play(self, theta):
         """:meth:`Brake._play` over arrays: move the brake rotor, return its displacement."""
@@ -400,7 +440,7 @@ class BatchedDevice:
         d = np.where(hi, gap - half, np.where(lo, gap + half, 0.0))
         f0 = self.friction
         inside = ~(hi | lo) & (f0 != 0.0)
-        if not inside.any():
+        if not _count(inside):
             self._dahl(d)
             self.theta_b = tb + d
             return
@@ -412,7 +452,7 @@ class BatchedDevice:
         dead = inside & ~(cap > 0.0)  # no capacity: no strain
         # (inside, cap > 0, ds == 0: the shaft rests on the edge, _dahl(0) clips to capacity)
         free = np.zeros(self.n)
-        r = np.flatnonzero(relax)
+        r = relax.nonzero()[0]
         if r.size:  # Brake._dahl_unload_length
             c = cap[r]
             w0 = 1.0 + np.minimum(np.abs(f0[r]), c) / c
@@ -462,15 +502,18 @@ class BatchedDevice:
         transport delay)."""
         p = self.bp
         y = torque / p.rated_torque
-        y = np.where(y < 0.0, 0.0, np.where(y > 1.0, 1.0, y))
+        # y < 0 ? 0 : (y > 1 ? 1 : y): max/min give it but for y = -0 (+0 then); a zero y
+        # commands zero current either way
+        y = np.minimum(np.maximum(y, 0.0), 1.0)
         if self.linear_brake:
             i_cmd = np.where(y != 0.0, y * p.rated_current, 0.0)
         else:
             a1, a2, a3 = self.a1, self.a2, self.a3
+            a3_3, a2_2 = 3 * a3, 2 * a2  # 3 * a3 * x is (3 * a3) * x
             x = y
             for _ in range(6):  # Newton as Brake.current_for_torque (f == 0 keeps x exactly)
                 f = ((a3 * x + a2) * x + a1) * x - y
-                x = x - f / ((3 * a3 * x + 2 * a2) * x + a1)
+                x = x - f / ((a3_3 * x + a2_2) * x + a1)
                 x = np.minimum(np.maximum(x, 0.0), 1.0)
             if self.has_coilsat:  # Brake.unsaturate, the flux fraction back to the current
                 u = exact(math.atanh, x * self.sat_tanh_k) / self.sat_k
@@ -495,9 +538,9 @@ class BatchedDevice:
             (motor_cmd, self.pending_m) = (self.pending_m, motor_cmd)
         self.command_brake(brake_cmd)
         self.motor_cmd = motor_cmd
-        if self.mp.drive == "current":  # DCMotor.torque's i_ref, the same every substep
-            imax = self.mp.max_current
-            self._i_ref = np.clip(motor_cmd / self.motor_gain, -imax, imax)
+        if self.motor_loop is not None:  # DCMotor.torque's i_ref, the same every substep
+            imax = self.mp.max_current  # > 0: min/max give the scalar clip bit for bit
+            self._i_ref = np.minimum(np.maximum(motor_cmd / self.motor_gain, -imax), imax)
         n = self.n
         J, h = self.J, self.h
         hh = 0.5 * h
@@ -508,10 +551,12 @@ class BatchedDevice:
         nb = -self.damping
         kg, bg = self.k_grip, self.b_grip
         sp, vel, vbuf, abuf = self.space, self._vel, self._vel_buf, self._ang_buf
+        w1_out, wh_out = vel[:n], vel[n:]
         sb = sm = ss = sgd = e_el = e_cu = e_bc = 0.0
         th, w, thh, wh = self.th, self.w, self.thh, self.wh
         stuck = self.stuck
         tau_b = None
+        hk_ref = hand_k * hand_ref  # the hand servo's reference term, the same every substep
         for _ in range(self.substeps):
             tau_m = self._motor_torque(w, th)
             self._update_electrical()
@@ -519,30 +564,26 @@ class BatchedDevice:
             tau_d = nb * w
             g_damp = bg * (wh - w)
             held = tau_m + g_damp + external + tau_d
-            hand_held = hand_force + hand_b * (hand_ref_vel - wh) - g_damp + hand_k * hand_ref
+            hand_held = hand_force + hand_b * (hand_ref_vel - wh) - g_damp + hk_ref
             spring = kg * (thh - th)
             tau_other = held + spring
+            # first half kick (torques at the substep's start), into the velocity buffer
             if mode == 0:
-                tau_b = -(tau_other + w * J_hh)
-                stuck = (-cap <= tau_b) & (tau_b <= cap)
-                tau_b = np.where(stuck, tau_b, np.where(w + tau_other * kr > 0, -cap, cap))
+                tau_b, stuck = self._karnopp(w, tau_other, cap, kr, J_hh)
             elif mode == 1:
-                f = self.friction
-                f = np.where(cap <= 0.0, 0.0, np.where(f > cap, cap, np.where(f < -cap, -cap, f)))
-                self.friction = f
+                f = self.friction = self._clip(self.friction, cap)
                 tau_b = -f
             else:
                 tau_b = self._rotor_torque(th, w, tau_other, 0.0)
                 stuck = self.stuck
-            if mode == 1:
-                w1 = w + kr * (tau_other + tau_b)
-            else:
-                w1 = np.where(stuck, 0.0, w + kr * (tau_other + tau_b))
+            # w1 and wh are views of the velocity buffer, read by pymunk and this substep only
+            w1 = np.add(w, kr * (tau_other + tau_b), out=w1_out)
+            if mode != 1:
+                w1[stuck] = 0.0
             sb = sb + tau_b
             ss = ss + spring
-            wh = wh + kh * (hand_held - hand_k * thh - spring)
-            vel[:n] = w1
-            vel[n:] = wh
+            wh = np.add(wh, kh * (hand_held - hand_k * thh - spring), out=wh_out)
+            # drift (pymunk), then the second half kick at the new angles
             pb.set_space_bodies(sp, _W, vbuf)
             sp.step(h)
             abuf.clear()
@@ -552,9 +593,7 @@ class BatchedDevice:
             spring = kg * (thh - th)
             tau_other = held + spring
             if mode == 0:
-                tau_b = -(tau_other + w1 * J_hh)
-                stuck = (-cap <= tau_b) & (tau_b <= cap)
-                tau_b = np.where(stuck, tau_b, np.where(w1 + tau_other * kr > 0, -cap, cap))
+                tau_b, stuck = self._karnopp(w1, tau_other, cap, kr, J_hh)
             elif mode == 1:
                 self._dahl(th - self.theta_b)
                 self.theta_b = th
@@ -562,10 +601,9 @@ class BatchedDevice:
             else:
                 tau_b = self._rotor_torque(th, w1, tau_other, 0.0)
                 stuck = self.stuck
-            if mode == 1:
-                w = w1 + kr * (tau_other + tau_b)
-            else:
-                w = np.where(stuck, 0.0, w1 + kr * (tau_other + tau_b))
+            w = w1 + kr * (tau_other + tau_b)
+            if mode != 1:
+                w[stuck] = 0.0
             sb = sb + tau_b
             ss = ss + spring
             wh = wh + kh * (hand_held - hand_k * thh - spring)
@@ -588,6 +626,16 @@ class BatchedDevice:
         self.brake_copper = self.brake_copper + e_bc * self.rc_h
         self.t = self.t + self.dt
         self._measure(th, self.tau_brake, self.tau_grip)
+
+    @staticmethod
+    def _karnopp(w, tau_other, cap, kr, J_hh):
+        """One half kick's Karnopp brake (no backlash, no Dahl): the torque that stops the
+        rotor where the capacity suffices (stuck), else the capacity against the free motion.
+        Returns (brake torque [N·m], stuck)."""
+        tau_b = -(tau_other + w * J_hh)
+        stuck = np.abs(tau_b) <= cap  # -cap <= tau_b <= cap (cap >= 0; False for NaN)
+        tau_b = np.where(stuck, tau_b, np.where(w + tau_other * kr > 0, -cap, cap))
+        return tau_b, stuck
 
     def _measure(self, theta, brake_torque, grip_torque):
         """:meth:`Sensors.measure` over arrays."""
