@@ -61,6 +61,12 @@ def compare(env_id: str, n: int = 3, seed: int = 7, episodes: int = 1, max_steps
     batched = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
                            **kwargs)
     single = gym.make_vec(env_id, num_envs=n, vectorization_mode="sync", **kwargs)
+    return compare_envs(batched, single, env_id, n, seed, episodes, max_steps)
+
+
+def compare_envs(batched, single, env_id: str, n: int, seed: int = 7, episodes: int = 1,
+                 max_steps: int = 40_000) -> tuple[float, int, int]:
+    """:func:`compare` on a given batched env and SyncVectorEnv of ``n`` envs each."""
     assert isinstance(batched, VectorEnv)
     rng = np.random.default_rng(seed)
     ob, ib = batched.reset(seed=seed)
@@ -295,6 +301,25 @@ def test_terminations_match(mechanics, reason):
         if te or tr:
             break
     assert te and info["termination_reason"] == reason
+
+
+def test_per_env_virtual_kinds_and_user_protocols_match_single_envs():
+    """Envs of several virtual kinds and user protocols in one vector env (as the leaderboard
+    runs a preset's press and free-space scenarios) equal their single envs, through the
+    autoresets."""
+    per_env = [{"virtual": {"kind": "wall"}}, {"virtual": {"kind": "spring"}},
+               {"virtual": {"kind": "button"}},
+               {"virtual": {"kind": "wall", "position": 0.05}},
+               {"virtual": {"kind": "free"}, "user": {"protocol": "free_space", "duration": 0.5}},
+               {"virtual": {"kind": "spring", "position": 0.0},
+                "user": {"protocol": "chirp", "duration": 0.4}},
+               {"virtual": {"kind": "spring"}, "user": {"protocol": "hold", "duration": 0.3}}]
+    n = len(per_env)
+    batched = gym.make_vec(WALL, num_envs=n, vectorization_mode="vector_entry_point",
+                           per_env=per_env)
+    single = gym.vector.SyncVectorEnv([lambda kw=kw: gym.make(WALL, **kw) for kw in per_env],
+                                      observation_mode="different")
+    assert compare_envs(batched, single, WALL, n, episodes=2)[0] <= REL
 
 
 def test_unknown_stiffness_with_hardening():

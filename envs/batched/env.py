@@ -32,6 +32,8 @@ from ..users import PHASES, User
 from ..validation import ConfigError
 from .device import BatchedDevice, exact
 
+_count = np.count_nonzero  # a mask's any() at a sixth of its cost on small arrays (device.py)
+
 _PER_ENV = ("virtual", "user", "stiffness_range", "reward_weights")
 _PHASE = {p: k for k, p in enumerate(PHASES)}
 _PHASE_OBJ = np.array(PHASES, dtype=object)
@@ -45,8 +47,8 @@ class HybridVectorEnv(VectorEnv):
     """``num_envs`` copies of :attr:`ENV_CLASS` (a :class:`HybridEnv` subclass) on one batched
     device. Keyword arguments are the single env's; ``per_env`` (a list of ``num_envs``
     mappings with keys ``virtual``, ``user``, ``stiffness_range``, ``reward_weights``) overrides
-    them env by env. Every env must share the preset, the sensors, the virtual object's kind
-    and the user's protocol."""
+    them env by env. Every env must share the preset and the sensors; the virtual objects may
+    differ in kind (envs of one kind share its shape parameters) and the users in protocol."""
 
     ENV_CLASS: type[HybridEnv] = HybridEnv
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
@@ -103,21 +105,18 @@ class HybridVectorEnv(VectorEnv):
                 cache[key] = self.ENV_CLASS(**{**kwargs, **over})
             self._templates.append(cache[key])
         base = self._templates[0]
+        kind_params = {}  # virtual kind -> the parameters of its first env
         for env in cache.values():
-            for what, a, b in (("sensors", env.obs_fields, base.obs_fields),
-                               ("virtual kind", env.virtual_params.kind,
-                                base.virtual_params.kind),
-                               ("user protocol", env.user_params.protocol,
-                                base.user_params.protocol)):
-                if a != b:
-                    raise ConfigError(f"{type(self).__name__}: per_env: every env must share "
-                                      f"the {what} ({b!r} vs {a!r})")
-            vp, vb = env.virtual_params, base.virtual_params
+            if env.obs_fields != base.obs_fields:
+                raise ConfigError(f"{type(self).__name__}: per_env: every env must share "
+                                  f"the sensors ({base.obs_fields!r} vs {env.obs_fields!r})")
+            vp = env.virtual_params
+            vb = kind_params.setdefault(vp.kind, vp)
             for f in ("button_k1", "button_fr", "button_k2", "button_m", "button_n",
                       "moment_arm", "clip_pull"):
                 if getattr(vp, f) != getattr(vb, f):
-                    raise ConfigError(f"{type(self).__name__}: per_env: every env must share "
-                                      f"virtual.{f}")
+                    raise ConfigError(f"{type(self).__name__}: per_env: every env of virtual "
+                                      f"kind {vp.kind!r} must share virtual.{f}")
         self.preset = base.preset
         self.obs_fields = base.obs_fields
         self.single_action_space = base.action_space
@@ -129,17 +128,21 @@ class HybridVectorEnv(VectorEnv):
         # per-env constants
         tps = self._templates
         self._bounds_nk = np.array([t._measured_bounds for t in tps])  # [n, k]
+        self._neg_bounds_nk = -self._bounds_nk
         self._weights = np.array([t._weights for t in tps]).T  # [terms, n]
         self._scales = base._scales
         self._termination_rate = termination_rate(base.preset)
         vps = [t.virtual_params for t in tps]
-        self._vkind = base.virtual_params.kind
-        self._vp = base.virtual_params
+        # one law per virtual kind: (kind, its envs [n] bool, its parameters), in env order
+        kinds = np.array([v.kind for v in vps], dtype=object)
+        self._vgroups = [(k, kinds == k, kind_params[k]) for k in dict.fromkeys(kinds.tolist())]
         self._vpos = np.array([v.position for v in vps])
         self._vdamp = np.array([v.damping for v in vps])
         self._vhard = np.array([v.hardening for v in vps])
         self._stiffness = np.array([t.interaction.virtual.stiffness for t in tps])
-        self._protocol = base.user_params.protocol
+        # one law per user protocol: (protocol, its envs [n] bool), in env order
+        prots = np.array([t.user_params.protocol for t in tps], dtype=object)
+        self._ugroups = [(q, prots == q) for q in dict.fromkeys(prots.tolist())]
         self._timeout = np.array([t.user_params.approach_timeout for t in tps])
         self._duration = np.array([t.user_params.duration for t in tps])
         self._chirp_f0 = np.array([t.user_params.chirp_f0 for t in tps])
@@ -196,9 +199,10 @@ class HybridVectorEnv(VectorEnv):
                             not (math.isfinite(v) and v >= 0):
                         raise ConfigError(f"reset options: stiffness: must be a number in "
                                           f"[0, inf) N·m/rad, got {v!r}")
-                if self._vkind not in (*_STIFFNESS_KINDS, "unknown_stiffness"):
-                    raise ConfigError(f"reset options: stiffness: the virtual "
-                                      f"{self._vkind!r} has no stiffness")
+                for kind, _, _ in self._vgroups:
+                    if kind not in (*_STIFFNESS_KINDS, "unknown_stiffness"):
+                        raise ConfigError(f"reset options: stiffness: the virtual "
+                                          f"{kind!r} has no stiffness")
                 stiff_opt = [float(v) for v in ks]
             user_opt = options.get("user") or None
         hand0 = self.preset.hand
@@ -210,9 +214,9 @@ class HybridVectorEnv(VectorEnv):
             tpl = self._templates[i]
             up = tpl.user_params if user_opt is None else tpl._build_user(
                 user_opt, "reset options: user", base=tpl.user_params)
-            if up.protocol != self._protocol:
-                raise ConfigError(f"reset options: user: protocol: the batched envs run "
-                                  f"{self._protocol!r}, got {up.protocol!r}")
+            if up.protocol != tpl.user_params.protocol:
+                raise ConfigError(f"reset options: user: protocol: the batched env {i} runs "
+                                  f"{tpl.user_params.protocol!r}, got {up.protocol!r}")
             stiffness = stiff_opt[i]
             if stiffness is None and tpl.stiffness_range is not None:
                 lo, hi = tpl.stiffness_range
@@ -307,13 +311,29 @@ class HybridVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ per tick
     def _user_update(self, t: np.ndarray, theta: np.ndarray) -> None:
-        """:meth:`User.update` over arrays."""
-        prot = self._protocol
+        """:meth:`User.update` over arrays, each env by its user's protocol (the laws are
+        elementwise; with several protocols each one's results are kept at its envs, in new
+        arrays, so the arrays a step returned stay as they were)."""
+        (prot, _), *others = self._ugroups
+        if not others:
+            for name, v in self._protocol_update(prot, t, theta).items():
+                setattr(self, name, v)
+            return
+        new = {}
+        for prot, mask in self._ugroups:
+            for name, v in self._protocol_update(prot, t, theta).items():
+                if name not in new:
+                    new[name] = getattr(self, name).copy()
+                np.copyto(new[name], v, where=mask)
+        for name, v in new.items():
+            setattr(self, name, v)
+
+    def _protocol_update(self, prot: str, t: np.ndarray, theta: np.ndarray) -> dict:
+        """The user state (attribute name -> array) of every env as if its user ran ``prot``."""
         if prot == "press_hold_release":
             ct = self.u_contact
             none = np.isnan(ct)
             ct = np.where(none & ((theta > self.u_wall) | (t >= self._timeout)), t, ct)
-            self.u_contact = ct
             none = np.isnan(ct)
             tc = t - ct
             t1, t2, t3 = self.u_t1, self.u_t2, self.u_t3
@@ -322,39 +342,44 @@ class HybridVectorEnv(VectorEnv):
                 tc < t3, 3, 4))))
             f = np.where(phase == 0, a, np.where(phase == 2, p, -self.u_pull))
             pm = phase == 1
-            if pm.any():
+            if _count(pm):
                 f = np.where(pm, a + (p - a) * tc / t1, f)
             rm = phase == 3
-            if rm.any():
+            if _count(rm):
                 f = np.where(rm, p - (p + self.u_pull) * (tc - t2) / self.u_release, f)
-            self.u_done |= (phase == 4) & (tc >= self.u_t4)
-            self.u_phase = phase
-            self.u_force = f
-        elif prot == "hold":
-            self.u_force = self.u_press.copy()
-            self.u_done = t >= self._duration
-        elif prot == "free_space":
+            return {"u_contact": ct, "u_done": self.u_done | ((phase == 4) & (tc >= self.u_t4)),
+                    "u_phase": phase, "u_force": f}
+        if prot == "hold":
+            return {"u_force": self.u_press.copy(), "u_done": t >= self._duration}
+        if prot == "free_space":
             w = 2 * math.pi * self.u_freq
             wt = w * t
-            self.u_ref = self.u_amp * exact(math.sin, wt, np.sin)
-            self.u_ref_vel = self.u_amp * w * exact(math.cos, wt, np.cos)
-            self.u_k = self.u_arm_k.copy()
-            self.u_done = t >= self._duration
-        else:  # chirp
-            f0, f1, T = self._chirp_f0, self._chirp_f1, self._duration
-            ph = 2 * math.pi * (f0 * t + 0.5 * (f1 - f0) / T * t * t)
-            self.u_ext = self.u_amp * exact(math.sin, ph, np.sin)
-            self.u_done = t >= self._duration
+            return {"u_ref": self.u_amp * exact(math.sin, wt, np.sin),
+                    "u_ref_vel": self.u_amp * w * exact(math.cos, wt, np.cos),
+                    "u_k": self.u_arm_k.copy(), "u_done": t >= self._duration}
+        # chirp
+        f0, f1, T = self._chirp_f0, self._chirp_f1, self._duration
+        ph = 2 * math.pi * (f0 * t + 0.5 * (f1 - f0) / T * t * t)
+        return {"u_ext": self.u_amp * exact(math.sin, ph, np.sin), "u_done": t >= self._duration}
 
     def _virtual_torque(self, theta: np.ndarray, omega) -> np.ndarray:
-        """:meth:`VirtualEnvironment.torque` over arrays [N·m]."""
-        kind, p = self._vkind, self._vp
+        """:meth:`VirtualEnvironment.torque` over arrays [N·m], each env by its object's kind
+        (every law is elementwise: an env's torque does not depend on the others')."""
+        (kind, _, p), *others = self._vgroups
+        tau = self._kind_torque(kind, p, theta, omega)
+        for kind, mask, p in others:
+            np.copyto(tau, self._kind_torque(kind, p, theta, omega), where=mask)
+        return tau
+
+    def _kind_torque(self, kind: str, p, theta: np.ndarray, omega) -> np.ndarray:
+        """The torque [N·m] of every env as if its object were of ``kind`` (parameters ``p``);
+        a new array."""
         x = theta - self._vpos
         if kind in ("wall", "unknown_stiffness"):
             k = self._stiffness
             if kind == "unknown_stiffness":
                 hard = self._vhard > 0
-                if hard.any():
+                if _count(hard):
                     k = np.where(hard, k * (1.0 + self._vhard * x * x), k)
             tau = -k * x - self._vdamp * omega
             if p.clip_pull:
@@ -390,11 +415,12 @@ class HybridVectorEnv(VectorEnv):
         v = np.empty((n, k))
         for j, c in enumerate(cols):
             v[:, j] = c
-        b = self._bounds_nk
-        np.clip(v, -b, b, out=v)  # the single env's clip; NaN -> the lower bound, below
+        b, nb = self._bounds_nk, self._neg_bounds_nk
+        np.maximum(v, nb, out=v)  # the single env's clip (np.clip's min/max); NaN stays NaN
+        np.minimum(v, b, out=v)
         nan = np.isnan(v)
-        if nan.any():
-            v[nan] = -b[nan]
+        if _count(nan):  # NaN -> the lower bound
+            v[nan] = nb[nan]
         out = np.empty((n, k + 2), dtype=np.float32)
         out[:, :k] = v
         out[:, k] = a_b
@@ -410,17 +436,19 @@ class HybridVectorEnv(VectorEnv):
             raise ValueError(f"{type(self).__name__}: actions must have shape ({n}, 2) = "
                              f"(num_envs, (brake, motor)), got shape {a.shape}")
         ar = self._autoreset
-        any_ar = bool(ar.any())
-        fin = np.isfinite(a).all(axis=1)
-        if not (fin | ar).all():
-            i = int(np.flatnonzero(~(fin | ar))[0])
-            raise ValueError(f"{type(self).__name__}: action must be finite, got {a[i]!r} "
-                             f"(env {i})")
+        any_ar = bool(_count(ar))
+        if _count(~np.isfinite(a)):
+            bad = ~(np.isfinite(a).all(axis=1) | ar)
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                raise ValueError(f"{type(self).__name__}: action must be finite, got {a[i]!r} "
+                                 f"(env {i})")
         with np.errstate(all="ignore"):  # envs waiting for their autoreset may hold inf/NaN
             if any_ar:
                 a = np.where(ar[:, None], 0.0, a)
-            clipped = ((a > 1.0) | (a < -1.0)).any(axis=1)
-            a = np.clip(a, -1.0, 1.0)
+            out = np.abs(a) > 1.0  # a > 1 or a < -1
+            clipped = out[:, 0] | out[:, 1]
+            a = np.minimum(np.maximum(a, -1.0), 1.0)  # np.clip's result
             a_b, a_m = a[:, 0], a[:, 1]
             brake_cmd, motor_cmd = action_to_commands(a_b, a_m, self.preset)
             dev = self.device
@@ -452,16 +480,21 @@ class HybridVectorEnv(VectorEnv):
             sums[3] += en
             th, om = dev.th, dev.w
             ma, ms = self._max_angle, self._max_speed
-            bad_a = ~((-ma <= th) & (th <= ma))
-            bad_w = ~((-ms <= om) & (om <= ms))
-            reason = np.where(bad_a, np.where(th == th, 1, 3),
-                              np.where(bad_w, np.where(om == om, 2, 3), 0))
-            terminated = reason != 0
+            bad_a = ~(np.abs(th) <= ma)  # not -ma <= th <= ma (True for NaN)
+            bad_w = ~(np.abs(om) <= ms)
+            if _count(bad_a | bad_w):
+                reason = np.where(bad_a, np.where(th == th, 1, 3),
+                                  np.where(bad_w, np.where(om == om, 2, 3), 0))
+                terminated = reason != 0
+                # metrics.termination_term over arrays: the unrun protocol at the worst rate
+                left = self.u_max_duration - dev.t
+                term = np.where(terminated, self._termination_rate
+                                * np.where(left > 0.0, left, 0.0), 0.0)
+            else:
+                reason = np.zeros(n, dtype=np.intp)
+                terminated = np.zeros(n, dtype=bool)
+                term = np.zeros(n)
             truncated = self.u_done & ~terminated
-            # metrics.termination_term over arrays: the unrun protocol at the worst rate
-            left = self.u_max_duration - dev.t
-            term = np.where(terminated, self._termination_rate * np.where(left > 0.0, left, 0.0),
-                            0.0)
             reward = reward - w_t * term
             sums[4] += term
             phase = self.u_phase
@@ -477,13 +510,13 @@ class HybridVectorEnv(VectorEnv):
                      ("rendering", rend), ("stiction", stic), ("chatter", chat),
                      ("energy", en), ("termination", term), ("action_clipped", clipped),
                      ("termination_reason", _REASONS[reason]))
-        for k, v in step_info if not ar.all() else ():  # keys of the envs that stepped
+        for k, v in step_info if _count(ar) != n else ():  # keys of the envs that stepped
             if any_ar:
                 v = v.copy()
                 v[ar] = None if v.dtype == object else 0
             info[k], info["_" + k] = v, live
         done = (terminated | truncated) & live
-        if done.any():
+        if _count(done):
             es = {}
             for j, k in enumerate(REWARD_TERMS):
                 es[k] = np.where(done, sums[j], 0.0)
