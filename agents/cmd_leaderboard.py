@@ -178,18 +178,75 @@ def _board_result(job: BoardJob, episodes, preset, band) -> dict:
             "scenario": job.scenario.name, "rows": rows, "trace": trace}
 
 
+_PER_ENV = ("virtual", "user", "stiffness_range")  # the scenario keys a vector env sets per env
+
+
 def run_board_jobs_batched(jobs: list[BoardJob]) -> list[dict]:
-    """Baseline jobs of one preset and scenario on the batched engine: every partitioner's
-    users in one vector env (the same results as :func:`run_board_job`, job by job)."""
-    from hapticgym.envs.evaluation import chirp_band, run_episodes_batched
+    """Baseline jobs of one preset on the batched engine: every partitioner's users in every
+    scenario of the jobs in one vector env (scenarios of one user protocol side by side,
+    :func:`~hapticgym.envs.evaluation.run_variants_batched`); the same results as
+    :func:`run_board_job`, job by job. Jobs that do not form a partitioner x scenario grid
+    run one scenario at a time."""
+    from hapticgym.envs.evaluation import chirp_band, run_variants_batched
+    from hapticgym.envs.hybrid import HybridEnv
     from hapticgym.envs.presets import load_preset
 
-    kw = scenario_env_kwargs(jobs[0])
-    per_job = run_episodes_batched(kw, [(j.partitioner, {}) for j in jobs], list(jobs[0].seeds))
+    names = list(dict.fromkeys(j.scenario.name for j in jobs))
+    parts = list(dict.fromkeys(j.partitioner for j in jobs))
+    cell = {(j.partitioner, j.scenario.name): j for j in jobs}
+    kws = [scenario_env_kwargs(cell.get((parts[0], s)) or jobs[0]) for s in names]
+    shared = [{k: v for k, v in kw.items() if k not in _PER_ENV} for kw in kws]
+    if len(names) > 1 and (len(cell) != len(jobs) or len(jobs) != len(parts) * len(names)
+                           or any(sh != shared[0] for sh in shared)):
+        out = {}
+        for s in names:
+            sub = [j for j in jobs if j.scenario.name == s]
+            out.update(zip((id(j) for j in sub), run_board_jobs_batched(sub)))
+        return [out[id(j)] for j in jobs]
+    variants = [{k: kw[k] for k in _PER_ENV if k in kw} for kw in kws]
+    per_part = run_variants_batched(shared[0], variants, [(p, {}) for p in parts],
+                                    list(jobs[0].seeds))
     preset = load_preset(jobs[0].preset)
+    bands = [chirp_band(HybridEnv(**kw).user_params) for kw in kws]
+    res = {(p, s): _board_result(cell[(p, s)], per_part[a][b], preset, bands[b])
+           for a, p in enumerate(parts) for b, s in enumerate(names)}
+    return [res[(j.partitioner, j.scenario.name)] for j in jobs]
+
+
+def batched_groups(jobs: list[BoardJob]) -> list[list[int]]:
+    """The baseline jobs (indices into ``jobs``) that share one vector env on the batched
+    engine. A group steps as long as its longest episode, and a step's fixed cost is about that
+    of 400 devices' own work (docs/batched.md): a preset's scenarios go together, longest
+    first, each joining the group before it if its episodes are at least half as long (so the
+    5 kHz chirp of dills_particle runs alone). The costliest groups first (control ticks of
+    the longest episode times 1 + envs / 400), so the workers finish about together."""
     from hapticgym.envs.hybrid import HybridEnv
-    band = chirp_band(HybridEnv(**kw).user_params)
-    return [_board_result(j, eps, preset, band) for j, eps in zip(jobs, per_job)]
+
+    ticks: dict[tuple[str, str], float] = {}  # (preset, scenario) -> longest episode [ticks]
+    cells: dict[str, dict[str, list[int]]] = {}  # preset -> scenario -> jobs
+    for i, j in enumerate(jobs):
+        if j.partitioner.startswith("agent:"):
+            continue
+        key = (j.preset, j.scenario.name)
+        if key not in ticks:
+            env = HybridEnv(**scenario_env_kwargs(j))
+            longest = max(env.reset(seed=s)[1]["max_duration"] for s in j.seeds)
+            ticks[key] = longest * env.preset.control_rate
+            env.close()
+        cells.setdefault(j.preset, {}).setdefault(j.scenario.name, []).append(i)
+    groups: list[tuple[float, list[int]]] = []  # (longest [ticks], jobs)
+    for preset, by_sc in cells.items():
+        mine: list[tuple[float, list[int]]] = []
+        for name in sorted(by_sc, key=lambda sc: -ticks[(preset, sc)]):
+            if not mine or ticks[(preset, name)] < 0.5 * mine[-1][0]:
+                mine.append((ticks[(preset, name)], []))
+            mine[-1][1].extend(by_sc[name])
+        groups += mine
+
+    def cost(g: tuple[float, list[int]]) -> float:
+        return g[0] * (1.0 + sum(len(jobs[i].seeds) for i in g[1]) / 400.0)
+
+    return [idx for _, idx in sorted(groups, key=lambda g: -cost(g))]
 
 
 def run_board_job(job: BoardJob) -> dict:
@@ -462,14 +519,8 @@ def run(args) -> int:
     results: list[dict] = []
     with tqdm(total=len(jobs), desc="leaderboard", unit="job") as bar:
         if args.engine == "batched":
-            groups: dict = {}
-            for i, j in enumerate(jobs):
-                if not j.partitioner.startswith("agent:"):
-                    groups.setdefault((j.preset, j.scenario.name), []).append(i)
             by_index: dict[int, dict] = {}
-            # the costliest groups first (control rate x episodes), so workers finish together
-            order = sorted(groups.values(), key=lambda idx: -load_preset(
-                jobs[idx[0]].preset).control_rate * len(idx))
+            order = batched_groups(jobs)
             batches = [[jobs[i] for i in idx] for idx in order]
             with (ProcessPoolExecutor(max_workers=args.workers) if args.workers > 1
                   else nullcontext()) as ex:

@@ -18,6 +18,8 @@ from hapticgym.envs.spaces import observation_fields
 
 from . import baseline_class, make_baseline
 
+_count = np.count_nonzero  # a mask's any() at a sixth of its cost on small arrays
+
 
 class NoArrayVersion(Exception):
     """A baseline's array version does not cover this configuration (the looped scalar
@@ -58,7 +60,7 @@ class BatchedPartitioner:
         obs = np.asarray(observation, dtype=np.float64).reshape(self.n, -1)
         if episode_start is not None:
             start = np.asarray(episode_start, dtype=bool).reshape(-1)
-            if start.any():
+            if _count(start):
                 self.reset(start)
         o = {f: obs[:, i] for f, i in self._index.items()}
         brake, motor = self.partition(o)
@@ -217,7 +219,7 @@ class BatchedStiffnessLS:
 
     def update(self, theta: np.ndarray, tau: np.ndarray) -> np.ndarray:
         zero = tau == 0.0
-        if (zero & (self.cnt > 0)).any():
+        if _count(zero & (self.cnt > 0)):
             self.reset(zero & (self.cnt > 0))
         act = ~zero
         self.ref = np.where(act & np.isnan(self.ref), theta, self.ref)
@@ -227,7 +229,7 @@ class BatchedStiffnessLS:
         st = np.where(act, self.st + tau, self.st)
         sxt = np.where(act, self.sxt + x * tau, self.sxt)
         full = act & (self.cnt == self.n_max)
-        if full.any():
+        if _count(full):
             xo = self.xs[self.rows, self.pos]
             to = self.ts[self.rows, self.pos]
             s1 = np.where(full, s1 - xo, s1)
@@ -280,7 +282,7 @@ class BatchedDillsModelBased(BatchedPartitioner):
         tau_d, theta = o["tau_d"], o["theta"]
         m = self.model
         new = ~self.started
-        if new.any():
+        if _count(new):
             m.theta_b = np.where(new, theta, m.theta_b)
             self.started[:] = True
         # 1. open-loop model estimate at the measured angle (Brake.prescribed_torque)
@@ -336,7 +338,7 @@ class BatchedDeltaFDetector:
 
     def update(self, F: np.ndarray) -> np.ndarray:
         new = ~self.started
-        if new.any():  # start from rest: the past equals the first sample
+        if _count(new):  # start from rest: the past equals the first sample
             idx = np.flatnonzero(new)
             self.f[idx] = F[idx, None]
             self.d[idx] = 0.0
@@ -392,7 +394,7 @@ class BatchedLoadCellDeltaF(BatchedPartitioner):
     def partition(self, o):
         tau_d, w, raw = o["tau_d"], o["omega"], o["brake_torque"]
         cal = self.calibrating
-        if cal.any():  # offset: mean reading with the brake off, before any contact
+        if _count(cal):  # offset: mean reading with the brake off, before any contact
             add = cal & (tau_d == 0.0) & (self.last_brake == 0.0)
             self.off_sum = np.where(add, self.off_sum + raw, self.off_sum)
             self.off_n = np.where(add, self.off_n + 1.0, self.off_n)
@@ -412,7 +414,7 @@ class BatchedLoadCellDeltaF(BatchedPartitioner):
         tau_bs = np.maximum(0.0, mag - self.tau_bm)                         # eq. 3
         h = np.zeros(self.n)
         if math.isfinite(self.beta):                                        # eq. 5
-            idx = np.flatnonzero(branch)
+            idx = branch.nonzero()[0]
             h[idx] = [math.exp(-self.beta * t) for t in self.t_on[idx].tolist()]
         brake_b = mag - tau_bs                                              # eq. 4
         brake = np.where(branch, brake_b, 0.0)
@@ -443,7 +445,7 @@ class Looped(BatchedPartitioner):
         obs = np.asarray(observation)
         if episode_start is not None:
             start = np.asarray(episode_start, dtype=bool).reshape(-1)
-            if start.any():
+            if _count(start):
                 self.reset(start)
         return np.stack([p.predict(o, deterministic=True)[0] for p, o in
                          zip(self.policies, obs)]), state

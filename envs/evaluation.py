@@ -246,13 +246,28 @@ def run_episodes_batched(env_kwargs: Mapping, policies: list, seeds: list[int]
     its seeds' sub-envs. ``policies`` are ``(baseline name, params)`` pairs; returns, per
     policy, the episodes in seed order, the same as :func:`run_episode` gives them one by one
     (the engine and the batched baselines equal the single ones)."""
+    return [eps[0] for eps in run_variants_batched(env_kwargs, [{}], policies, seeds)]
+
+
+def run_variants_batched(env_kwargs: Mapping, variants: list[Mapping], policies: list,
+                         seeds: list[int]) -> list[list[list[Episode]]]:
+    """:func:`run_episodes_batched` for several scenarios side by side in one vector env:
+    ``variants`` are per-env overrides of ``env_kwargs`` (:class:`HybridVectorEnv`'s
+    ``per_env`` keys: virtual, user, stiffness_range, reward_weights). Returns, per policy and variant, the episodes in seed order. A bigger batch spreads
+    the fixed cost of a step over more episodes; each episode stays what it is alone."""
     from ..baselines.batched import make_batched_baseline
     from .batched.env import HybridVectorEnv
+    from .users import PHASES
 
-    ns = len(seeds)
-    n = len(policies) * ns
-    env = HybridVectorEnv(num_envs=n, **env_kwargs)
-    obs, info0 = env.reset(seed=[s for _ in policies for s in seeds])
+    # PHASE_CODE of the env's phase indices (its info["phase"] is PHASES[env.u_phase]; an env
+    # in its autoreset step, phase None in the info, is past its episode and not recorded)
+    codes = np.array([PHASE_CODE.get(p, -1) for p in PHASES], dtype=float)
+    ns, nv = len(seeds), len(variants)
+    n = len(policies) * nv * ns  # env (j * nv + v) * ns + c: policy j, variant v, seed c
+    per_env = [dict(v) for _ in policies for v in variants for _ in seeds]
+    env = HybridVectorEnv(num_envs=n, per_env=per_env, **env_kwargs)
+    obs, info0 = env.reset(seed=[s for _ in policies for _ in variants for s in seeds])
+    ns = nv * ns  # each policy's envs: its variants' seeds
     batched = [make_batched_baseline(name, env, ns, **dict(params)) for name, params in policies]
     dev = env.device
     rows: list[np.ndarray] = []
@@ -264,7 +279,7 @@ def run_episodes_batched(env_kwargs: Mapping, policies: list, seeds: list[int]
     energy = [None] * n
     start = np.ones(ns, dtype=bool)
     acts = np.empty((n, 2), dtype=np.float32)
-    while active.any():
+    while np.count_nonzero(active):
         for j, p in enumerate(batched):
             acts[j * ns:(j + 1) * ns] = p.predict(obs[j * ns:(j + 1) * ns], episode_start=start,
                                                  deterministic=True)[0]
@@ -276,7 +291,7 @@ def run_episodes_batched(env_kwargs: Mapping, policies: list, seeds: list[int]
                               dev.tau_brake, dev.tau_motor, env.u_force, dev.tau_grip,
                               info["brake_cmd"], info["motor_cmd"], dev.capacity, dev.current,
                               dev.m_current, dev.brake_torque, contact]))
-        phases.append(np.array([PHASE_CODE.get(p, -1) for p in info["phase"]], dtype=float))
+        phases.append(codes[env.u_phase])
         length[active] += 1
         done = active & (te | tr)
         for i in np.flatnonzero(done).tolist():
@@ -290,19 +305,22 @@ def run_episodes_batched(env_kwargs: Mapping, policies: list, seeds: list[int]
     data = np.array(rows)  # [steps, field, env]
     ph = np.array(phases)
     keys = tuple(k for k in info0 if not k.startswith("_"))
-    out: list[list[Episode]] = []
-    protocol = env._protocol
+    out: list[list[list[Episode]]] = []
     for j in range(len(policies)):
-        eps = []
-        for c, s in enumerate(seeds):
-            i = j * ns + c
-            L = length[i]
-            d = {k: data[:L, f, i].copy() for f, k in enumerate(FIELDS)}
-            d["phase"] = ph[:L, i].copy()
-            eps.append(Episode(data=d, energy=energy[i], protocol=protocol,
-                               stiffness=float(info0["stiffness"][i]),
-                               terminated=bool(terminated[i]), reason=reasons[i], seed=s,
-                               info={k: info0[k][i] for k in keys},
-                               surface=float(env._vpos[i])))
-        out.append(eps)
+        per_variant = []
+        for v in range(nv):
+            eps = []
+            for c, s in enumerate(seeds):
+                i = (j * nv + v) * len(seeds) + c
+                L = length[i]
+                d = {k: data[:L, f, i].copy() for f, k in enumerate(FIELDS)}
+                d["phase"] = ph[:L, i].copy()
+                protocol = env._templates[i].user_params.protocol
+                eps.append(Episode(data=d, energy=energy[i], protocol=protocol,
+                                   stiffness=float(info0["stiffness"][i]),
+                                   terminated=bool(terminated[i]), reason=reasons[i], seed=s,
+                                   info={k: info0[k][i] for k in keys},
+                                   surface=float(env._vpos[i])))
+            per_variant.append(eps)
+        out.append(per_variant)
     return out

@@ -86,17 +86,19 @@ def test_leaderboard_jobs_on_the_batched_engine_give_the_single_env_results():
         run_board_jobs_batched,
     )
     sset = load_scenarios("standard", quick=True)
-    for sc in sset.scenarios[:2]:
-        jobs = [BoardJob(n, "rossa_loadcell", sc, sset.seeds)
-                for n in ("constant_ratio", "power_flow", "loadcell_deltaF")]
-        batched = run_board_jobs_batched(jobs)
-        for j, b in zip(jobs, batched):
-            s = run_board_job(j)
-            assert b["rows"] == s["rows"] or all(
-                all(x == y or (x != x and y != y) for x, y in zip(rb.values(), rs.values()))
-                and rb.keys() == rs.keys() for rb, rs in zip(b["rows"], s["rows"]))
-            if s["trace"] is not None:
-                assert all(np.array_equal(b["trace"][k], s["trace"][k]) for k in s["trace"])
+    # every scenario (virtual kinds and user protocols side by side) in one vector env
+    jobs = [BoardJob(n, "rossa_loadcell", sc, sset.seeds)
+            for sc in sset.scenarios for n in ("constant_ratio", "power_flow", "loadcell_deltaF")]
+    assert len({sc.user.get("protocol") for sc in sset.scenarios}) > 1
+    batched = run_board_jobs_batched(jobs)
+    for j, b in zip(jobs, batched):
+        s = run_board_job(j)
+        assert (b["partitioner"], b["scenario"]) == (j.partitioner, j.scenario.name)
+        assert b["rows"] == s["rows"] or all(
+            all(x == y or (x != x and y != y) for x, y in zip(rb.values(), rs.values()))
+            and rb.keys() == rs.keys() for rb, rs in zip(b["rows"], s["rows"]))
+        if s["trace"] is not None:
+            assert all(np.array_equal(b["trace"][k], s["trace"][k]) for k in s["trace"])
 
 
 def test_zwidth_batched_runs_several_policies_in_one_vector_env():
