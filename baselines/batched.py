@@ -222,25 +222,31 @@ class BatchedStiffnessLS:
         if _count(zero & (self.cnt > 0)):
             self.reset(zero & (self.cnt > 0))
         act = ~zero
+        pick = _picker(act)
         self.ref = np.where(act & np.isnan(self.ref), theta, self.ref)
         x = theta - self.ref
-        s1 = np.where(act, self.s1 + x, self.s1)
-        s2 = np.where(act, self.s2 + x * x, self.s2)
-        st = np.where(act, self.st + tau, self.st)
-        sxt = np.where(act, self.sxt + x * tau, self.sxt)
+        s1 = pick(self.s1 + x, self.s1)
+        s2 = pick(self.s2 + x * x, self.s2)
+        st = pick(self.st + tau, self.st)
+        sxt = pick(self.sxt + x * tau, self.sxt)
         full = act & (self.cnt == self.n_max)
         if _count(full):
             xo = self.xs[self.rows, self.pos]
             to = self.ts[self.rows, self.pos]
-            s1 = np.where(full, s1 - xo, s1)
-            s2 = np.where(full, s2 - xo * xo, s2)
-            st = np.where(full, st - to, st)
-            sxt = np.where(full, sxt - xo * to, sxt)
-        r, p = self.rows[act], self.pos[act]
-        self.xs[r, p] = x[act]
-        self.ts[r, p] = tau[act]
-        self.pos = np.where(act, (self.pos + 1) % self.n_max, self.pos)
-        self.cnt = np.where(act, np.minimum(self.cnt + 1, self.n_max), self.cnt)
+            drop = _picker(full)
+            s1 = drop(s1 - xo, s1)
+            s2 = drop(s2 - xo * xo, s2)
+            st = drop(st - to, st)
+            sxt = drop(sxt - xo * to, sxt)
+        if pick is _first:
+            self.xs[self.rows, self.pos] = x
+            self.ts[self.rows, self.pos] = tau
+        else:
+            r, p = self.rows[act], self.pos[act]
+            self.xs[r, p] = x[act]
+            self.ts[r, p] = tau[act]
+        self.pos = pick((self.pos + 1) % self.n_max, self.pos)
+        self.cnt = pick(np.minimum(self.cnt + 1, self.n_max), self.cnt)
         self.s1, self.s2, self.st, self.sxt = s1, s2, st, sxt
         n = self.cnt.astype(np.float64)
         den = n * s2 - s1 * s1
@@ -350,6 +356,18 @@ class BatchedDeltaFDetector:
         self.di = (self.di + 1) % self.d.shape[1]
         self.k += self.dt * (D - self.d[:, self.di])
         return -self.k * _sgn(F)
+
+
+def _first(a, b):
+    return a
+
+
+def _picker(mask: np.ndarray):
+    """``np.where(mask, a, b)`` as a function of (a, b); ``a`` itself where the mask holds
+    everywhere (the same values, one call fewer)."""
+    if _count(mask) == mask.size:
+        return _first
+    return lambda a, b: np.where(mask, a, b)
 
 
 def _sgn(x: np.ndarray) -> np.ndarray:

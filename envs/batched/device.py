@@ -43,6 +43,12 @@ NOISE_BLOCK = 128  # standard-normal draws buffered per device (chunking does no
 _count = np.count_nonzero
 
 
+def _which(mask: np.ndarray):
+    """The positions where ``mask`` holds, as an index: ``slice(None)`` when it holds
+    everywhere (a view instead of a gather), else its indices (empty: none)."""
+    return slice(None) if _count(mask) == mask.size else mask.nonzero()[0]
+
+
 def exact(fn, x: np.ndarray, fallback=None) -> np.ndarray:
     """``fn`` (a ``math`` function) element by element: libm's result, bit for bit. Where
     ``math`` refuses an argument (inf for ``sin``, overflow), the numpy ``fallback`` answers
@@ -359,8 +365,8 @@ class BatchedDevice:
             tau = p.rated_torque * ((self.a3 * x + self.a2) * x + self.a1) * x
         if self.has_mag:
             dx = x - self.x_prev
-            nz = (dx != 0.0).nonzero()[0]
-            if nz.size:
+            nz = _which(dx != 0.0)
+            if isinstance(nz, slice) or nz.size:
                 d = dx[nz]
                 s = np.where(d > 0, 1.0, -1.0)
                 lam = self.lam
@@ -394,8 +400,8 @@ class BatchedDevice:
         moved = dtheta != 0.0
         if _count(dead):
             moved &= ~dead
-        m = moved.nonzero()[0]
-        if m.size:
+        m = _which(moved)
+        if isinstance(m, slice) or m.size:
             dt_, c = dtheta[m], cap[m]
             s = np.where(dt_ > 0, 1.0, -1.0)
             # w0 < 0 ? 0 : w0; 1 - q is never -0, so max gives it (NaN kept)
