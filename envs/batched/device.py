@@ -43,6 +43,18 @@ NOISE_BLOCK = 128  # standard-normal draws buffered per device (chunking does no
 _count = np.count_nonzero
 
 
+
+
+def _c(v: float) -> np.ndarray:
+    """``v`` as a 0-d float64 array. numpy's ufuncs take a 0-d array operand faster than a
+    Python float (no scalar conversion per call; a third less time on a small array), with the
+    same value and so the same result: the hot paths keep their constants so."""
+    return np.array(float(v))
+
+
+_ZERO, _ONE, _MINUS_ONE = _c(0.0), _c(1.0), _c(-1.0)
+
+
 def _which(mask: np.ndarray):
     """The positions where ``mask`` holds, as an index: ``slice(None)`` when it holds
     everywhere (a view instead of a gather), else its indices (empty: none)."""
@@ -130,8 +142,9 @@ class PiLoop:
     def __init__(self, h: float, L: float, R: float, kp: float, ki: float, vmax: float):
         kdt = ki * h
         a = L / h
-        self.a, self.kp, self.kdt, self.kp_kdt = a, kp, kdt, kp + kdt
-        self.den, self.a_R, self.vmax = a + R + kp + kdt, a + R, vmax
+        self.a, self.kp, self.kdt, self.kp_kdt = _c(a), _c(kp), _c(kdt), _c(kp + kdt)
+        self.den, self.a_R, self.vmax = _c(a + R + kp + kdt), _c(a + R), _c(vmax)
+        self.minus_vmax = _c(-vmax)
 
 
 class BatchedDevice:
@@ -174,6 +187,17 @@ class BatchedDevice:
         # Brake.update_electrical's hysteresis term lam * 4 * width * rated torque: 4 * width
         # is exact (a power of two), so lam * (4 width) is lam * 4 * width bit for bit
         self.mag_4w = 4.0 * bp.magnetic_hysteresis_width
+        # the hot constants as 0-d arrays (_c): brake, motor, Dahl, half kicks
+        self.c_rated_i, self.c_rated_t = _c(bp.rated_current), _c(bp.rated_torque)
+        self.c_a1, self.c_a2, self.c_a3 = _c(self.a1), _c(self.a2), _c(self.a3)
+        self.c_a3_3, self.c_a2_2 = _c(3 * self.a3), _c(2 * self.a2)  # 3 a3 x is (3 a3) x
+        self.c_mag_4w, self.c_mag_w = _c(self.mag_4w), _c(bp.magnetic_hysteresis_current_width)
+        self.c_drag, self.c_lag_k = _c(self.drag), _c(self.lag_k)
+        self.c_dahl_k = _c(bp.dahl_stiffness)
+        self.c_ke, self.c_ratio = _c(mp.back_emf_constant), _c(mp.ratio)
+        self.c_imax, self.c_gain = _c(mp.max_current), _c(mo.gain)
+        hh = 0.5 * h
+        self.c_kr, self.c_J_hh, self.c_nb = _c(hh / self.J), _c(self.J / hh), _c(-self.damping)
         self.quantum, self.torque_alpha = se.quantum, se.torque_alpha
         self.torque_zoh, self.offset, self.vel_alpha = se.torque_zoh, se.offset, se.vel_alpha
         # the sensor placements (Sensors): encoder play and latency, torque-channel latency,
@@ -297,7 +321,7 @@ class BatchedDevice:
         vmax = c.vmax
         sat = np.abs(v) > vmax  # v > vmax or v < -vmax (False for NaN, as there)
         if _count(sat):
-            v = np.where(sat, np.where(v > 0, vmax, -vmax), v)
+            v = np.where(sat, np.where(v > _ZERO, vmax, c.minus_vmax), v)
             num = c.a * i + v
             if emf is not None:
                 num = num - emf
@@ -310,7 +334,7 @@ class BatchedDevice:
         p = self.mp
         h = self.h
         L, R = p.inductance, p.resistance
-        emf = p.back_emf_constant * w * p.ratio
+        emf = self.c_ke * w * self.c_ratio
         vmax, imax = p.max_voltage, p.max_current
         if self.motor_loop is not None:
             # the held command's current reference (tick)
@@ -320,7 +344,7 @@ class BatchedDevice:
             v = np.clip(self.motor_cmd, -vmax, vmax)
             a = L / h
             i_new = (a * self.m_current + v - emf) / (a + R)
-        inside = np.abs(i_new) <= imax  # -imax <= i_new <= imax (False for NaN, as there)
+        inside = np.abs(i_new) <= self.c_imax  # -imax <= i_new <= imax (False for NaN)
         if _count(inside) != self.n:
             out = ~inside
             a = L / h
@@ -329,7 +353,7 @@ class BatchedDevice:
             i_new = np.where(out, i_lim, i_new)
         self.m_current = i_new
         self.m_voltage = v
-        tau = self.motor_gain * i_new
+        tau = self.c_gain * i_new
         if self.has_cogging:
             tau = tau + p.cogging_torque * exact(math.sin, p.cogging_periods * th)
         return tau
@@ -342,7 +366,7 @@ class BatchedDevice:
         if not self.has_lag:
             self.current = i_cmd.copy()
         elif p.coil_model == "first_order":
-            self.current = self.current + (i_cmd - self.current) * self.lag_k
+            self.current = self.current + (i_cmd - self.current) * self.c_lag_k
         else:
             self.current, self.b_integrator, self.b_voltage = self._pi_step(
                 self.coil_loop, self.current, self.b_integrator, i_cmd, None)
@@ -353,32 +377,31 @@ class BatchedDevice:
                                      + (i0 - i_cmd) * self.eddy_c)
             else:
                 self.flux_current = self.current + (f0 - self.current) * self.eddy_g
-            x = self.flux_current / p.rated_current
+            x = self.flux_current / self.c_rated_i
         else:
-            x = self.current / p.rated_current
-        x = np.where(x < 0.0, 0.0, x)
+            x = self.current / self.c_rated_i
+        x = np.where(x < _ZERO, _ZERO, x)
         if self.has_coilsat:  # Brake.saturate
             x = exact(math.tanh, self.sat_k * x) / self.sat_tanh_k
         if self.linear_brake:  # (0 x + 0) x + 1 = 1 exactly for the finite coil current
-            tau = p.rated_torque * x
+            tau = self.c_rated_t * x
         else:
-            tau = p.rated_torque * ((self.a3 * x + self.a2) * x + self.a1) * x
+            tau = self.c_rated_t * ((self.c_a3 * x + self.c_a2) * x + self.c_a1) * x
         if self.has_mag:
             dx = x - self.x_prev
-            nz = _which(dx != 0.0)
+            nz = _which(dx != _ZERO)
             if isinstance(nz, slice) or nz.size:
                 d = dx[nz]
-                s = np.where(d > 0, 1.0, -1.0)
+                s = np.where(d > _ZERO, _ONE, _MINUS_ONE)
                 lam = self.lam
-                lam[nz] = s + (lam[nz] - s) * exact(
-                    math.exp, -np.abs(d) / p.magnetic_hysteresis_current_width)
-            tau = np.where(x < 1.0, tau - self.lam * self.mag_4w * p.rated_torque * x
-                           * (1.0 - x), tau)
+                lam[nz] = s + (lam[nz] - s) * exact(math.exp, -np.abs(d) / self.c_mag_w)
+            tau = np.where(x < _ONE, tau - self.lam * self.c_mag_4w * self.c_rated_t * x
+                           * (_ONE - x), tau)
         self.x_prev = x
         if self.has_sat:  # tau > rated ? rated : tau (rated > 0: min gives it, NaN kept)
-            tau = np.minimum(tau, p.rated_torque)
-        self.tau_c = np.where(tau > 0.0, tau, 0.0)
-        self.capacity = self.tau_c + self.drag
+            tau = np.minimum(tau, self.c_rated_t)
+        self.tau_c = np.where(tau > _ZERO, tau, _ZERO)
+        self.capacity = self.tau_c + self.c_drag
 
     @staticmethod
     def _clip(f, cap, dead=None):
@@ -396,17 +419,17 @@ class BatchedDevice:
         """:meth:`Brake._dahl` over arrays."""
         cap = self.capacity
         f = self.friction
-        dead = cap <= 0.0
-        moved = dtheta != 0.0
+        dead = cap <= _ZERO
+        moved = dtheta != _ZERO
         if _count(dead):
             moved &= ~dead
         m = _which(moved)
         if isinstance(m, slice) or m.size:
             dt_, c = dtheta[m], cap[m]
-            s = np.where(dt_ > 0, 1.0, -1.0)
+            s = np.where(dt_ > _ZERO, _ONE, _MINUS_ONE)
             # w0 < 0 ? 0 : w0; 1 - q is never -0, so max gives it (NaN kept)
-            w0 = np.maximum(1.0 - f[m] * s / c, 0.0)
-            d = self.bp.dahl_stiffness * np.abs(dt_) / c
+            w0 = np.maximum(_ONE - f[m] * s / c, _ZERO)
+            d = self.c_dahl_k * np.abs(dt_) / c
             a = self.bp.dahl_alpha
             if a == 1.0:
                 w = w0 * exact(math.exp, -d)
@@ -423,7 +446,7 @@ class BatchedDevice:
                 if _count(pos):
                     w[pos] = exact_pow(base[pos], 1.0 / (1.0 - a))
             f = f.copy()
-            f[m] = s * c * (1.0 - w)
+            f[m] = s * c * (_ONE - w)
         self.friction = self._clip(f, cap, dead)
 
     def _play(self, theta):
@@ -507,24 +530,24 @@ class BatchedDevice:
         """:meth:`Brake.command` over arrays [N·m]: the coil current command (after the
         transport delay)."""
         p = self.bp
-        y = torque / p.rated_torque
+        y = torque / self.c_rated_t
         # y < 0 ? 0 : (y > 1 ? 1 : y): max/min give it but for y = -0 (+0 then); a zero y
         # commands zero current either way
-        y = np.minimum(np.maximum(y, 0.0), 1.0)
+        y = np.minimum(np.maximum(y, _ZERO), _ONE)
         if self.linear_brake:
-            i_cmd = np.where(y != 0.0, y * p.rated_current, 0.0)
+            i_cmd = np.where(y != _ZERO, y * self.c_rated_i, _ZERO)
         else:
-            a1, a2, a3 = self.a1, self.a2, self.a3
-            a3_3, a2_2 = 3 * a3, 2 * a2  # 3 * a3 * x is (3 * a3) * x
+            a1, a2, a3 = self.c_a1, self.c_a2, self.c_a3
+            a3_3, a2_2 = self.c_a3_3, self.c_a2_2
             x = y
             for _ in range(6):  # Newton as Brake.current_for_torque (f == 0 keeps x exactly)
                 f = ((a3 * x + a2) * x + a1) * x - y
                 x = x - f / ((a3_3 * x + a2_2) * x + a1)
-                x = np.minimum(np.maximum(x, 0.0), 1.0)
+                x = np.minimum(np.maximum(x, _ZERO), _ONE)
             if self.has_coilsat:  # Brake.unsaturate, the flux fraction back to the current
                 u = exact(math.atanh, x * self.sat_tanh_k) / self.sat_k
                 x = np.minimum(np.where(x > 0.0, u, 0.0), 1.0)
-            i_cmd = np.where(y == 0.0, 0.0, x * p.rated_current)
+            i_cmd = np.where(y == _ZERO, _ZERO, x * self.c_rated_i)
         if self.queue is not None:  # transport delay: a ring of delay_ticks commands
             q = self.queue
             out = q[self.qpos].copy()
@@ -545,16 +568,13 @@ class BatchedDevice:
         self.command_brake(brake_cmd)
         self.motor_cmd = motor_cmd
         if self.motor_loop is not None:  # DCMotor.torque's i_ref, the same every substep
-            imax = self.mp.max_current  # > 0: min/max give the scalar clip bit for bit
-            self._i_ref = np.minimum(np.maximum(motor_cmd / self.motor_gain, -imax), imax)
+            imax = self.c_imax  # > 0: min/max give the scalar clip bit for bit
+            self._i_ref = np.minimum(np.maximum(motor_cmd / self.c_gain, -imax), imax)
         n = self.n
-        J, h = self.J, self.h
-        hh = 0.5 * h
-        kr = hh / J
-        J_hh = J / hh
+        h = self.h
+        kr, J_hh, nb = self.c_kr, self.c_J_hh, self.c_nb  # h/2 / J, J / (h/2), -damping
         kh = self.kh
         mode = self.mode
-        nb = -self.damping
         kg, bg = self.k_grip, self.b_grip
         sp, vel, vbuf, abuf = self.space, self._vel, self._vel_buf, self._ang_buf
         w1_out, wh_out = vel[:n], vel[n:]
@@ -640,7 +660,7 @@ class BatchedDevice:
         Returns (brake torque [N·m], stuck)."""
         tau_b = -(tau_other + w * J_hh)
         stuck = np.abs(tau_b) <= cap  # -cap <= tau_b <= cap (cap >= 0; False for NaN)
-        tau_b = np.where(stuck, tau_b, np.where(w + tau_other * kr > 0, -cap, cap))
+        tau_b = np.where(stuck, tau_b, np.where(w + tau_other * kr > _ZERO, -cap, cap))
         return tau_b, stuck
 
     def _measure(self, theta, brake_torque, grip_torque):
