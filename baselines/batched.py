@@ -19,6 +19,7 @@ from hapticgym.envs.spaces import observation_fields
 from . import baseline_class, make_baseline
 
 _count = np.count_nonzero  # a mask's any() at a sixth of its cost on small arrays
+_ZERO, _ONE, _MINUS_ONE, _TWO = (np.array(v) for v in (0.0, 1.0, -1.0, 2.0))  # 0-d constants
 
 
 class NoArrayVersion(Exception):
@@ -40,6 +41,8 @@ class BatchedPartitioner:
         m = preset.motor
         self._rated = preset.brake.rated_torque
         self._motor_scale = m.max_output_torque if m.drive == "current" else m.max_voltage
+        # 0-d arrays: numpy takes them faster than Python floats (the same results)
+        self._c_rated, self._c_motor = np.array(self._rated), np.array(self._motor_scale)
         self.reset()
 
     def reset(self, mask=None) -> None:
@@ -64,11 +67,11 @@ class BatchedPartitioner:
                 self.reset(start)
         o = {f: obs[:, i] for f, i in self._index.items()}
         brake, motor = self.partition(o)
-        brake = np.where(0.0 > brake, 0.0, brake)
+        brake = np.where(_ZERO > brake, _ZERO, brake)
         a = np.empty((self.n, 2), dtype=np.float32)
         # clipped to [-1, 1] (np.minimum/np.maximum: np.clip's result, without its overhead)
-        a[:, 0] = np.minimum(np.maximum(2.0 * brake / self._rated - 1.0, -1.0), 1.0)
-        a[:, 1] = np.minimum(np.maximum(motor / self._motor_scale, -1.0), 1.0)
+        a[:, 0] = np.minimum(np.maximum(_TWO * brake / self._c_rated - _ONE, _MINUS_ONE), _ONE)
+        a[:, 1] = np.minimum(np.maximum(motor / self._c_motor, _MINUS_ONE), _ONE)
         return a, state
 
 
