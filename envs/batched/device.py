@@ -529,7 +529,6 @@ class BatchedDevice:
     def command_brake(self, torque):
         """:meth:`Brake.command` over arrays [N·m]: the coil current command (after the
         transport delay)."""
-        p = self.bp
         y = torque / self.c_rated_t
         # y < 0 ? 0 : (y > 1 ? 1 : y): max/min give it but for y = -0 (+0 then); a zero y
         # commands zero current either way
