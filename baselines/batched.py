@@ -18,6 +18,9 @@ from hapticgym.envs.spaces import observation_fields
 
 from . import baseline_class, make_baseline
 
+_count = np.count_nonzero  # a mask's any() at a sixth of its cost on small arrays
+_ZERO, _ONE, _MINUS_ONE, _TWO = (np.array(v) for v in (0.0, 1.0, -1.0, 2.0))  # 0-d constants
+
 
 class NoArrayVersion(Exception):
     """A baseline's array version does not cover this configuration (the looped scalar
@@ -38,6 +41,8 @@ class BatchedPartitioner:
         m = preset.motor
         self._rated = preset.brake.rated_torque
         self._motor_scale = m.max_output_torque if m.drive == "current" else m.max_voltage
+        # 0-d arrays: numpy takes them faster than Python floats (the same results)
+        self._c_rated, self._c_motor = np.array(self._rated), np.array(self._motor_scale)
         self.reset()
 
     def reset(self, mask=None) -> None:
@@ -58,15 +63,15 @@ class BatchedPartitioner:
         obs = np.asarray(observation, dtype=np.float64).reshape(self.n, -1)
         if episode_start is not None:
             start = np.asarray(episode_start, dtype=bool).reshape(-1)
-            if start.any():
+            if _count(start):
                 self.reset(start)
         o = {f: obs[:, i] for f, i in self._index.items()}
         brake, motor = self.partition(o)
-        brake = np.where(0.0 > brake, 0.0, brake)
+        brake = np.where(_ZERO > brake, _ZERO, brake)
         a = np.empty((self.n, 2), dtype=np.float32)
         # clipped to [-1, 1] (np.minimum/np.maximum: np.clip's result, without its overhead)
-        a[:, 0] = np.minimum(np.maximum(2.0 * brake / self._rated - 1.0, -1.0), 1.0)
-        a[:, 1] = np.minimum(np.maximum(motor / self._motor_scale, -1.0), 1.0)
+        a[:, 0] = np.minimum(np.maximum(_TWO * brake / self._c_rated - _ONE, _MINUS_ONE), _ONE)
+        a[:, 1] = np.minimum(np.maximum(motor / self._c_motor, _MINUS_ONE), _ONE)
         return a, state
 
 
@@ -217,28 +222,34 @@ class BatchedStiffnessLS:
 
     def update(self, theta: np.ndarray, tau: np.ndarray) -> np.ndarray:
         zero = tau == 0.0
-        if (zero & (self.cnt > 0)).any():
+        if _count(zero & (self.cnt > 0)):
             self.reset(zero & (self.cnt > 0))
         act = ~zero
+        pick = _picker(act)
         self.ref = np.where(act & np.isnan(self.ref), theta, self.ref)
         x = theta - self.ref
-        s1 = np.where(act, self.s1 + x, self.s1)
-        s2 = np.where(act, self.s2 + x * x, self.s2)
-        st = np.where(act, self.st + tau, self.st)
-        sxt = np.where(act, self.sxt + x * tau, self.sxt)
+        s1 = pick(self.s1 + x, self.s1)
+        s2 = pick(self.s2 + x * x, self.s2)
+        st = pick(self.st + tau, self.st)
+        sxt = pick(self.sxt + x * tau, self.sxt)
         full = act & (self.cnt == self.n_max)
-        if full.any():
+        if _count(full):
             xo = self.xs[self.rows, self.pos]
             to = self.ts[self.rows, self.pos]
-            s1 = np.where(full, s1 - xo, s1)
-            s2 = np.where(full, s2 - xo * xo, s2)
-            st = np.where(full, st - to, st)
-            sxt = np.where(full, sxt - xo * to, sxt)
-        r, p = self.rows[act], self.pos[act]
-        self.xs[r, p] = x[act]
-        self.ts[r, p] = tau[act]
-        self.pos = np.where(act, (self.pos + 1) % self.n_max, self.pos)
-        self.cnt = np.where(act, np.minimum(self.cnt + 1, self.n_max), self.cnt)
+            drop = _picker(full)
+            s1 = drop(s1 - xo, s1)
+            s2 = drop(s2 - xo * xo, s2)
+            st = drop(st - to, st)
+            sxt = drop(sxt - xo * to, sxt)
+        if pick is _first:
+            self.xs[self.rows, self.pos] = x
+            self.ts[self.rows, self.pos] = tau
+        else:
+            r, p = self.rows[act], self.pos[act]
+            self.xs[r, p] = x[act]
+            self.ts[r, p] = tau[act]
+        self.pos = pick((self.pos + 1) % self.n_max, self.pos)
+        self.cnt = pick(np.minimum(self.cnt + 1, self.n_max), self.cnt)
         self.s1, self.s2, self.st, self.sxt = s1, s2, st, sxt
         n = self.cnt.astype(np.float64)
         den = n * s2 - s1 * s1
@@ -280,7 +291,7 @@ class BatchedDillsModelBased(BatchedPartitioner):
         tau_d, theta = o["tau_d"], o["theta"]
         m = self.model
         new = ~self.started
-        if new.any():
+        if _count(new):
             m.theta_b = np.where(new, theta, m.theta_b)
             self.started[:] = True
         # 1. open-loop model estimate at the measured angle (Brake.prescribed_torque)
@@ -336,7 +347,7 @@ class BatchedDeltaFDetector:
 
     def update(self, F: np.ndarray) -> np.ndarray:
         new = ~self.started
-        if new.any():  # start from rest: the past equals the first sample
+        if _count(new):  # start from rest: the past equals the first sample
             idx = np.flatnonzero(new)
             self.f[idx] = F[idx, None]
             self.d[idx] = 0.0
@@ -348,6 +359,18 @@ class BatchedDeltaFDetector:
         self.di = (self.di + 1) % self.d.shape[1]
         self.k += self.dt * (D - self.d[:, self.di])
         return -self.k * _sgn(F)
+
+
+def _first(a, b):
+    return a
+
+
+def _picker(mask: np.ndarray):
+    """``np.where(mask, a, b)`` as a function of (a, b); ``a`` itself where the mask holds
+    everywhere (the same values, one call fewer)."""
+    if _count(mask) == mask.size:
+        return _first
+    return lambda a, b: np.where(mask, a, b)
 
 
 def _sgn(x: np.ndarray) -> np.ndarray:
@@ -392,7 +415,7 @@ class BatchedLoadCellDeltaF(BatchedPartitioner):
     def partition(self, o):
         tau_d, w, raw = o["tau_d"], o["omega"], o["brake_torque"]
         cal = self.calibrating
-        if cal.any():  # offset: mean reading with the brake off, before any contact
+        if _count(cal):  # offset: mean reading with the brake off, before any contact
             add = cal & (tau_d == 0.0) & (self.last_brake == 0.0)
             self.off_sum = np.where(add, self.off_sum + raw, self.off_sum)
             self.off_n = np.where(add, self.off_n + 1.0, self.off_n)
@@ -412,7 +435,7 @@ class BatchedLoadCellDeltaF(BatchedPartitioner):
         tau_bs = np.maximum(0.0, mag - self.tau_bm)                         # eq. 3
         h = np.zeros(self.n)
         if math.isfinite(self.beta):                                        # eq. 5
-            idx = np.flatnonzero(branch)
+            idx = branch.nonzero()[0]
             h[idx] = [math.exp(-self.beta * t) for t in self.t_on[idx].tolist()]
         brake_b = mag - tau_bs                                              # eq. 4
         brake = np.where(branch, brake_b, 0.0)
@@ -443,7 +466,7 @@ class Looped(BatchedPartitioner):
         obs = np.asarray(observation)
         if episode_start is not None:
             start = np.asarray(episode_start, dtype=bool).reshape(-1)
-            if start.any():
+            if _count(start):
                 self.reset(start)
         return np.stack([p.predict(o, deterministic=True)[0] for p, o in
                          zip(self.policies, obs)]), state
