@@ -34,6 +34,9 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in (
     Effect("coil_saturation", "brake", ("coil_saturation",),
            "saturating magnetic circuit: the flux follows tanh(k x)/tanh(k) of the coil current "
            "(a generalised quasi-static curve)"),
+    Effect("drag_stribeck", "brake", ("drag_breakaway", "drag_stribeck_speed"),
+           "Stribeck drag: a breakaway drag above the Coulomb level at rest, decaying as "
+           "exp(-(w/w_s)^2) with speed (a generalised drag's velocity shape; prescribed motion)"),
     Effect("magnetic_hysteresis", "brake", ("magnetic_hysteresis_width",),
            "rising/falling quasi-static current-torque branches (Dills et al. Fig. 12)"),
     Effect("backlash", "brake", ("backlash",),

@@ -263,6 +263,45 @@ def test_coil_saturation_bends_the_quasi_static_curve_and_the_driver_inverts_it(
         assert b.tau_c == pytest.approx(tau, rel=1e-9)
 
 
+@pytest.mark.parametrize("ws", [0.2, 1.0])
+def test_stribeck_drag_falls_from_breakaway_to_coulomb_with_speed(ws):
+    """The Stribeck drag under prescribed motion at a constant speed w: the brake slips at
+    tau_c + T_c + T_b exp(-(w/w_s)^2) (the Coulomb level T_c at speed, the breakaway level
+    T_c + T_b at rest); at a breakaway of 0 it is the constant drag bit for bit, and a device
+    refuses it (its free-rotor integrator has no speed-dependent capacity)."""
+    from hapticgym.envs.device.device import HybridDevice
+    from hapticgym.envs.validation import ConfigError
+
+    eff = ("coulomb_drag", "drag_stribeck")
+    T_c, T_b, dt = 0.004, 0.006, 1e-3
+    b = _rig_brake(eff, drag_torque=T_c, drag_breakaway=T_b, drag_stribeck_speed=ws)
+    b0 = _rig_brake(("coulomb_drag",), drag_torque=T_c)
+    z = _rig_brake(eff, drag_torque=T_c, drag_breakaway=0.0, drag_stribeck_speed=ws)
+    for w in (0.05, 0.3, 1.0, 3.0):
+        for br in (b, b0, z):
+            br.reset()
+            br.set_angle(0.0)
+        for k in range(1, 50):
+            i = 0.1 * b.p.rated_current
+            out = []
+            for br in (b, b0, z):
+                br.command_current(i)
+                br.update_electrical(dt)
+                out.append(br.prescribed_torque(-w * k * dt, dt))
+        tau_c = b0.tau_c
+        assert out[0] == pytest.approx(-(tau_c + T_c + T_b * math.exp(-(w / ws) ** 2)),
+                                       rel=1e-12)
+        assert out[1] == out[2] == -(tau_c + T_c)
+        assert b.capacity == b0.capacity  # the capacity read by holds and metrics: Coulomb
+    b.prescribed_torque(-w * k * dt, dt)  # at rest: holds within the breakaway level
+    assert b.friction == pytest.approx(out[0])
+    p = load_preset("dills_particle")
+    p = dataclasses.replace(p, brake=dataclasses.replace(p.brake, effects=eff,
+                                                         drag_breakaway=T_b))
+    with pytest.raises(ConfigError, match="drag_stribeck"):
+        HybridDevice(p)
+
+
 # ------------------------------------------------------------------ series forms
 def _series_inputs(n=3000, seed=0, smooth=False):
     """A recording-like motion (reversals of several sizes, rests) and a current command with
@@ -308,6 +347,15 @@ SERIES_CASES = [
     (("backlash", "coulomb_drag"), {"backlash": 0.003}),
     (("backlash", "dahl_hysteresis"), {"backlash": 0.003, "dahl_stiffness": 40.0}),
     (("electrical_lag",), {"coil_model": "pi_loop"}),
+    (("drag_stribeck", "coulomb_drag"), {"drag_breakaway": 0.01, "drag_stribeck_speed": 0.05}),
+    (("drag_stribeck", "electrical_lag"), {"drag_breakaway": 0.01, "drag_stribeck_speed": 0.2,
+                                           "coil_time_constant": 0.02}),
+    (("drag_stribeck", "coulomb_drag", "dahl_hysteresis"), {"drag_breakaway": 0.01,
+                                                            "drag_stribeck_speed": 0.05,
+                                                            "dahl_stiffness": 40.0}),
+    (("drag_stribeck", "coulomb_drag", "backlash"), {"drag_breakaway": 0.01,
+                                                     "drag_stribeck_speed": 0.05,
+                                                     "backlash": 0.003}),
 ]
 
 
@@ -341,7 +389,7 @@ def test_series_forms_replay_the_per_tick_brake(effects, kw, with_holds, smooth)
     np.testing.assert_allclose(cs, cap, rtol=1e-12, atol=1e-15)
     h = np.minimum(np.maximum(held, -np.asarray(cap)), cap)
     fs = b.prescribed_series(th, np.asarray(cap), stuck if with_holds else None, h, 1e-4,
-                             arrived)
+                             arrived, dt=dt)
     if "dahl_hysteresis" in effects and "backlash" not in effects:
         np.testing.assert_allclose(fs, fr, rtol=0.0, atol=1e-12 * max(cap))
         if smooth:  # the runs were used

@@ -12,6 +12,9 @@ Sources (full citations in docs/references.md):
   noted in docs/references.md (misprints) corrected: ``dtau/dtheta = sigma (1 - (tau/tau_c) sgn(dtheta))^alpha``.
 - stick-slip at zero velocity, Karnopp's model (Load-cell paper eq. 1): a stuck brake opposes the sum of
   the other torques up to its capacity tau_c.
+- optionally a Stribeck drag under prescribed motion (``drag_stribeck``, an ASSUMPTION): the drag
+  falls from a breakaway level at rest to its Coulomb level with speed,
+  ``T_c + T_b exp(-(w/w_s)^2)`` (Armstrong-Hélouvry et al. 1994; Canudas de Wit et al. 1995).
 
 Sign convention: ``friction`` (N·m) is the torque the brake transmits to its housing, positive when
 it resists positive rotation; the torque on the rotor is ``-friction`` (Coulomb/Karnopp) or the
@@ -72,6 +75,18 @@ class BrakeParams:
     amp_max_voltage: float = param(24.0, "V", 0.0, 1e4, "amplifier supply (pi_loop)",
                                    lo_open=True)
     drag_torque: float = param(0.002, "N·m", 0.0, 10.0, "off-state (latent) drag")
+    # Stribeck drag (drag_stribeck), a generalised form of the Coulomb drag's velocity shape:
+    # tau_drag(w) = T_c + T_b exp(-(w/w_s)^2), T_c = drag_torque (with coulomb_drag), T_b =
+    # drag_breakaway, w_s = drag_stribeck_speed: the Stribeck curve (Armstrong-Hélouvry et al.
+    # 1994) in the Gaussian form of Canudas de Wit et al. 1995, w the shaft speed [rad/s].
+    # ASSUMPTION (no seed gives it): that a particle/MR brake's off-state drag has this shape;
+    # 0 = none (the seeds' constant drag). A generalisation of the drag for calibration.
+    drag_breakaway: float = param(0.0, "N·m", 0.0, 10.0,
+                                  "breakaway drag above the Coulomb drag at rest, decaying "
+                                  "with speed (drag_stribeck; 0: none)")
+    drag_stribeck_speed: float = param(0.5, "rad/s", 0.0, 1e4,
+                                       "Stribeck speed w_s of the breakaway drag's decay "
+                                       "exp(-(w/w_s)^2) (drag_stribeck)", lo_open=True)
     dahl_stiffness: float = param(20.0, "N·m/rad", 0.0, 1e6, "Dahl sigma", lo_open=True)
     dahl_alpha: float = param(1.0, "", 0.0, 10.0, "Dahl shape parameter", lo_open=True)
     backlash: float = param(0.0, "rad", 0.0, 1.0, "total dead band at the brake rotor")
@@ -127,6 +142,11 @@ class Brake:
         self.a1, self.a2, self.a3 = p.qs_poly
         self._linear = tuple(p.qs_poly) == (1.0, 0.0, 0.0) and not self.has_coilsat
         self.drag = p.drag_torque if self.has_drag else 0.0
+        self.has_stribeck = "drag_stribeck" in eff and p.drag_breakaway > 0
+        self.stribeck_T = p.drag_breakaway if self.has_stribeck else 0.0
+        self.stribeck_w = p.drag_stribeck_speed
+        if self.has_stribeck:  # the step's capacity depends on the shaft's speed
+            self.prescribed_torque = self._prescribed_stribeck
         self._lag_dt = None
         self.has_eddy = self.has_lag and p.eddy_time_constant > 0
         self._eddy_dt = None
@@ -146,11 +166,13 @@ class Brake:
         self.friction = 0.0     # Dahl state / last Coulomb torque [N·m]
         self.theta_b = 0.0      # brake-rotor angle behind the backlash [rad]
         self.stuck = False      # Karnopp: the last kick ended with the rotor held at rest
+        self.theta_prev = 0.0   # shaft angle at the last prescribed_torque [rad] (Stribeck)
         self._queue = deque([0.0] * self.delay_ticks) if self.delay_ticks else None
 
     def set_angle(self, theta: float) -> None:
         """Start the backlash element centred at ``theta`` (call after reset)."""
         self.theta_b = theta
+        self.theta_prev = theta
 
     # ------------------------------------------------------------- controller
     def current_for_torque(self, torque: float) -> float:
@@ -443,13 +465,36 @@ class Brake:
         self.friction = -tau
         return tau
 
+    def _prescribed_stribeck(self, theta: float, dt: float) -> float:
+        """:meth:`prescribed_torque` of a Stribeck drag: the step's capacity is raised by
+        :meth:`stribeck_excess` at the shaft's speed over the step, ``(theta - theta_prev) /
+        dt`` (``capacity`` itself stays the Coulomb level, as read by the holds and metrics)."""
+        w = (theta - self.theta_prev) / dt
+        self.theta_prev = theta
+        cap = self.capacity
+        self.capacity = cap + self.stribeck_T * math.exp(-(w / self.stribeck_w) ** 2)
+        try:
+            return Brake.prescribed_torque(self, theta, dt)
+        finally:
+            self.capacity = cap
+
+    def stribeck_excess(self, w: float) -> float:
+        """The Stribeck drag's breakaway part [N·m] at shaft speed ``w`` [rad/s]:
+        ``drag_breakaway * exp(-(w / drag_stribeck_speed)^2)`` (0 without ``drag_stribeck``),
+        added to the capacity: the drag is ``drag_torque`` + this (Coulomb level at speed, the
+        breakaway level at rest)."""
+        if not self.has_stribeck:
+            return 0.0
+        return self.stribeck_T * math.exp(-(w / self.stribeck_w) ** 2)
+
     def prescribed_torque(self, theta: float, dt: float) -> float:
         """Brake friction [N·m] (positive resists +rotation) under prescribed motion theta(t).
 
         Coulomb/Karnopp: +/-capacity opposing the brake rotor's motion, holding its last value
         (clipped to capacity) while the rotor is at rest. Dahl: the exact Dahl update. With
         backlash the brake transmits nothing while the shaft is inside the dead band (the same
-        rule as :meth:`rotor_torque`).
+        rule as :meth:`rotor_torque`). With ``drag_stribeck`` the instance's
+        ``prescribed_torque`` is :meth:`_prescribed_stribeck`.
         """
         if self.has_dahl and self.has_backlash:
             self._dahl_play(theta)
@@ -544,7 +589,7 @@ class Brake:
         return np.where(tau > 0.0, tau, 0.0) + self.drag
 
     def prescribed_series(self, theta, capacity, stuck=None, held=None, tol: float = 0.0,
-                          arrived=None, play=None):
+                          arrived=None, play=None, dt: float | None = None):
         """Friction [N·m] after each tick's ``prescribed_torque(theta[k], dt)`` with the
         tick's ``capacity[k]`` (:meth:`capacity_series`), from the reset state at
         ``theta[0]``; where ``stuck[k]`` the tick ends with ``hold(theta[k], held[k], tol,
@@ -554,12 +599,20 @@ class Brake:
         operator's pass, :meth:`play_series`, says where the shaft is free), a Dahl brake is a
         loop in the order of :meth:`_dahl` (behind a dead band :meth:`_dahl_play`) and
         :meth:`hold`. ``play`` is :meth:`play_series` of this motion when the caller has it
-        already."""
+        already. With ``drag_stribeck`` the tick period ``dt`` [s] is needed: each tick's
+        capacity is raised by :meth:`stribeck_excess` at the shaft's speed over the tick (the
+        holds' pushes are given within the Coulomb-level capacity, as per tick)."""
         import numpy as np
 
         th = np.asarray(theta, dtype=np.float64)
         cap = np.asarray(capacity, dtype=np.float64)
         n = th.size
+        if self.has_stribeck:
+            if dt is None:
+                raise ValueError("prescribed_series: drag_stribeck needs the tick period dt")
+            T, ws = self.stribeck_T, self.stribeck_w
+            w = (np.diff(th, prepend=th[0]) / dt).tolist()
+            cap = cap + np.asarray([T * math.exp(-(x / ws) ** 2) for x in w])
         if stuck is not None and not np.any(stuck):
             stuck = None
         if stuck is not None:

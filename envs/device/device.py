@@ -12,6 +12,7 @@ from pymunk._chipmunk_cffi import lib as _cp
 
 from ..presets import DevicePreset
 from ..users import HandParams
+from ..validation import ConfigError
 from .amplifier import limit_current
 from .brake import Brake
 from .mechanics import Mechanics
@@ -38,6 +39,10 @@ class HybridDevice:
         self.hand_params = hand if hand is not None else preset.hand
         self.mech = Mechanics(preset.mechanics, self.hand_params.inertia)
         self.brake = Brake(preset.brake, self.dt)
+        if self.brake.has_stribeck:
+            raise ConfigError("drag_stribeck: the Stribeck drag is a form of the prescribed-motion "
+                              "brake (the calibration's brake rig); the device's free-rotor "
+                              "integrator does not carry a speed-dependent capacity")
         self.motor = DCMotor(preset.motor)
         self.sensors = Sensors(preset.sensors, self.dt)
         # hot-loop constants (tick)
