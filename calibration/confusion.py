@@ -91,6 +91,12 @@ def case_values(preset: DevicePreset, hidden, rng: np.random.Generator, rig: str
             # (ASSUMPTION: a flux flat from a third of the rated current on; below k ~ 4 the
             # cubic's free coefficients absorb it to within the noise)
             v["brake.coil_saturation"] = float(rng.uniform(6.0, 9.0))
+        elif h == "drag_stribeck":  # a breakaway drag the constant drag cannot follow
+            # (ASSUMPTION: a breakaway 1.5-3 times the Coulomb drag, decaying over 0.4-1.2
+            # rad/s, within the excitation's constant speeds of 0.3-2 rad/s)
+            v["brake.drag_breakaway"] = v["brake.drag_torque"] * rng.uniform(1.5, 3.0) \
+                if v["brake.drag_torque"] > 0 else T * rng.uniform(0.05, 0.1)
+            v["brake.drag_stribeck_speed"] = float(rng.uniform(0.4, 1.2))
         elif h == "external_torque_offset":
             v["sensors.user_torque_offset"] = T * rng.uniform(0.02, 0.06) * rng.choice([-1, 1])
     if rig == "device":  # a heavier drag on the device rig: the angle integrates the torques

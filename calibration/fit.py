@@ -40,6 +40,8 @@ EFFECT_PARAMS: dict[str, tuple[str, ...]] = {
     "cogging": (),
     # generalised forms of the base effects (tried when the model is bent, workflow.GENERALIZED)
     "coil_saturation": ("brake.coil_saturation",),
+    "drag_stribeck": ("brake.drag_breakaway",  # the breakaway size, then its Stribeck speed
+                      "brake.drag_stribeck_speed"),
 }
 QS_KEYS = ("brake.rated_torque", "brake.qs_a1", "brake.qs_a2")
 
@@ -56,7 +58,7 @@ def null_value(key: str, sp: ParamSpec) -> float:
         return sp.lo
     if key == "brake.dahl_alpha":
         return 1.0
-    if key == "brake.magnetic_hysteresis_current_width":
+    if key in ("brake.magnetic_hysteresis_current_width", "brake.drag_stribeck_speed"):
         return sp.grid[len(sp.grid) // 2]
     return 0.0
 SMOOTH_FAIL = 1e3  # residual value returned when a parameter set makes the simulation blow up
@@ -170,6 +172,14 @@ def param_spec(key: str, s: Scales) -> ParamSpec:
         # k = 0.3 the curve moves by < 1.2 % of the rated torque, within what the cubic's free
         # coefficients absorb (ASSUMPTION: the floor); k = 10 is a flux flat above x = 0.3
         return ParamSpec(key, False, 0.0, 10.0, (0.0, 1.0, 3.0), 0.1, 0.3)
+    if key == "brake.drag_breakaway":  # the size of drag_stribeck, like the drag's
+        return ParamSpec(key, False, 0.0, 0.5 * T, (0.0, 0.02 * T, 0.06 * T), 0.01 * T,
+                         0.005 * T)
+    if key == "brake.drag_stribeck_speed":  # shape only, like dahl_alpha
+        # the speed over which the breakaway drag decays: from what a tick of an encoder
+        # count resolves at the slowest (a count per 50 ms) to twice the recording's speeds
+        return ParamSpec(key, True, max(q / 0.05, 1e-3 * wmax), 2.0 * wmax,
+                         geom(0.03 * wmax, 0.5 * wmax, 3), 1.0, 0.0)
     if key == "sensors.torque_sensor_second_order":  # shape only, like dahl_alpha
         # from first order (0) over critically damped (0.25) to a resonance of zeta = 0.25 (4)
         return ParamSpec(key, False, 0.0, 4.0, (0.0, 0.5), 0.1, 0.0)

@@ -245,6 +245,8 @@ def preset_values(preset: DevicePreset) -> dict[str, float]:
         if b.coil_time_constant > 0 else 0.0,
         "brake.backlash": b.backlash, "brake.transport_delay": b.transport_delay,
         "brake.coil_saturation": b.coil_saturation,
+        "brake.drag_breakaway": b.drag_breakaway,
+        "brake.drag_stribeck_speed": b.drag_stribeck_speed,
         "mechanics.viscous_damping": m.viscous_damping, "mechanics.inertia": m.inertia,
         "sensors.torque_sensor_offset": s.torque_sensor_offset,
         "sensors.torque_sensor_bandwidth": s.torque_sensor_bandwidth,
@@ -391,7 +393,7 @@ def brake_friction(bp, theta: np.ndarray, i_cmd: np.ndarray, dt: float, stuck=No
         push = None if stuck is None else np.sign(h)
         pk = ("play", bp.backlash, key, None if push is None else push[stuck].tobytes())
         play = cache.get(pk, lambda: brake.play_series(theta, stuck, push, tol, arrived))
-    return brake.prescribed_series(theta, cap, stuck, h, tol, arrived, play)
+    return brake.prescribed_series(theta, cap, stuck, h, tol, arrived, play, dt)
 
 
 def encoder_to_shaft(theta: np.ndarray, sp, dt: float) -> np.ndarray | None:

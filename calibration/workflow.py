@@ -56,7 +56,10 @@ LIBRARY = ("coulomb_drag", "viscous_damping", "dahl_hysteresis", "electrical_lag
            "torque_sensor_delay", "encoder_delay", "encoder_backlash", "external_torque_offset")
 # generalised forms of the base effects: tried, and judged like the others, when the model
 # the library search ends with is still bent (a structural misfit, :meth:`Calibration.structural`)
-GENERALIZED = ("coil_saturation",)
+GENERALIZED = ("coil_saturation", "drag_stribeck")
+# effects only one rig's model carries: the Stribeck drag is a form of the prescribed-motion
+# brake (the device rig's holds balance the rest within the Coulomb-level capacity)
+RIG_ONLY = {"drag_stribeck": "brake"}
 FITTABLE = LIBRARY + ("sensor_lowpass", "torque_saturation") + GENERALIZED
 # the device rig records no brake torque: the brake-torque sensor's effects cannot show in its
 # data; the brake rig has no external-torque transducer
@@ -194,6 +197,9 @@ class Calibration:
             if c not in FITTABLE:
                 raise ConfigError(f"--candidates: effect {c!r} cannot be fitted by the workflow; "
                                   "fittable: " + ", ".join(FITTABLE))
+            if RIG_ONLY.get(c, self.rig) != self.rig:
+                raise ConfigError(f"--candidates: effect {c!r} is modelled on the "
+                                  f"{RIG_ONLY[c]} rig only")
             if c in UNOBSERVABLE[self.rig]:
                 raise ConfigError(f"--candidates: effect {c!r} does not show in {self.rig}-rig "
                                   "data (no brake-torque column)")
@@ -202,7 +208,7 @@ class Calibration:
         # the generalised forms join the candidates once the library search ends bent (named
         # in --candidates they are ordinary candidates from the start)
         self.generalized = [] if candidates is not None else \
-            [g for g in GENERALIZED if g not in base]
+            [g for g in GENERALIZED if g not in base and RIG_ONLY.get(g, self.rig) == self.rig]
         self.seed = seed
         self.workers = workers if workers is not None else min(2, os.cpu_count() or 1)
         self.progress = progress

@@ -668,6 +668,36 @@ def test_coil_saturation_candidate_is_nested_in_the_base_model():
     assert np.max(np.abs(y1 - y0)) < 1e-9 * np.max(np.abs(y0))
 
 
+def test_drag_stribeck_candidate_is_nested_in_the_base_model():
+    """The generalised drag (a Stribeck breakaway T_b exp(-(w/w_s)^2) above the Coulomb drag)
+    contains the model it extends: at T_b = 0 the rig model's prediction is the base model's
+    bit for bit at any Stribeck speed, at a tiny T_b it moves by a negligible amount; its
+    fit starts at T_b = 0; it is a brake-rig candidate only."""
+    from hapticgym.calibration.confusion import make_case
+    from hapticgym.calibration.fit import Scales, null_value, param_spec
+    from hapticgym.calibration.rigs import preset_values
+    from hapticgym.calibration.workflow import Calibration
+
+    rec, preset, base, _, _ = make_case("brake", ("coulomb_drag",), 0, 2.0)
+    m = BrakeRigModel(preset, rec)
+    v = {**preset_values(preset), "brake.drag_torque": 0.005}
+    y0 = m.simulate(tuple(base) + ("coulomb_drag",), v)
+    eff = tuple(base) + ("coulomb_drag", "drag_stribeck")
+    for ws in (0.1, 1.0):
+        y = m.simulate(eff, {**v, "brake.drag_breakaway": 0.0, "brake.drag_stribeck_speed": ws})
+        assert np.array_equal(y, y0)
+    y1 = m.simulate(eff, {**v, "brake.drag_breakaway": 1e-9, "brake.drag_stribeck_speed": 1.0})
+    assert np.max(np.abs(y1 - y0)) < 1e-6 * np.max(np.abs(y0))
+    sp = param_spec("brake.drag_breakaway", Scales.from_model(m, 0.1))
+    assert null_value("brake.drag_breakaway", sp) == 0.0 and sp.lo == 0.0
+    drec, dpreset, dbase, _, _ = make_case("device", (), 0, 2.0)
+    assert "drag_stribeck" not in Calibration(drec, dpreset, base_effects=dbase,
+                                              progress=False).generalized
+    with pytest.raises(ConfigError, match="brake rig only"):
+        Calibration(drec, dpreset, base_effects=dbase, candidates=["drag_stribeck"],
+                    progress=False)
+
+
 @pytest.mark.slow  # a calibration run (~1-3 min)
 def test_a_saturating_brake_is_fitted_by_the_generalised_form_not_bent():
     """A brake whose flux saturates from a third of its rated current on (k ~ 7) has a base
@@ -708,3 +738,32 @@ def test_a_saturating_brake_is_fitted_by_the_generalised_form_not_bent():
            for k, c in (("fitted", tf), ("bent", tb))}
     assert err["fitted"][0] < 0.03, err  # measured: 2.3 % of the rated torque
     assert err["fitted"][1] < 0.015 and err["fitted"][1] < 0.5 * err["bent"][1], err
+
+
+@pytest.mark.slow  # a calibration run (~40 s)
+def test_a_stribeck_drag_is_fitted_by_the_generalised_form_not_bent():
+    """A brake whose off-state drag has a breakaway 2.7 times its Coulomb level, decaying over
+    0.42 rad/s (a Stribeck curve, within the excitation's constant speeds of 0.3-2 rad/s): the
+    library names coulomb_drag and stays far above the noise floor (the constant drag averages
+    the slow and the fast strokes), the workflow then tries the generalised base forms, names
+    drag_stribeck and reaches the true model's own gap on this fitting path (the per-tick
+    speed of the dequantised angle keeps that above the noise floor), with the Coulomb level,
+    the breakaway and the Stribeck speed recovered."""
+    from hapticgym.calibration.confusion import make_case, oracle_gap
+    from hapticgym.calibration.workflow import Calibration
+
+    hidden = ("coulomb_drag", "drag_stribeck")
+    rec, preset, base, vals, gen = make_case("brake", hidden, 0, SHORT)
+    cal = Calibration(rec, preset, base_effects=base, workers=1, progress=False)
+    rep = cal.run()
+    assert rep["missing_effects"] == list(hidden), rep["missing_effects"]
+    g = rep["generalized"]
+    assert g["tried"] and g["gap_over_floor"] > 4.0  # measured: 8.2x the floor
+    assert not rep["structural"]["misfit"]
+    oracle = oracle_gap(cal, gen, tuple(base) + hidden, vals)
+    # measured: 1.58x the floor, 1.04x the true model's 1.52x
+    assert rep["gap_after"] < 1.1 * oracle and rep["gap_after"] < 0.25 * rep["gap_before"]
+    par = rep["parameters"]
+    for k, tol in (("brake.drag_torque", 0.05), ("brake.drag_breakaway", 0.15),
+                   ("brake.drag_stribeck_speed", 0.15)):  # measured: -1.8, -8.9, +4.6 %
+        assert abs(par[k] / vals[k] - 1.0) < tol, (k, par[k], vals[k])
