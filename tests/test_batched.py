@@ -223,6 +223,10 @@ def test_batched_equals_single_envs_for_every_effect(case):
     assert compare(env_id, n=2, preset=preset)[0] <= REL
 
 
+# effects of the prescribed-motion brake only (the calibration's brake rig): both engines refuse
+PRESCRIBED_MOTION_ONLY = {"drag_stribeck"}
+
+
 def test_effect_cases_cover_every_named_effect():
     from hapticgym.envs.effects import EFFECT_NAMES
     seen = set()
@@ -230,7 +234,17 @@ def test_effect_cases_cover_every_named_effect():
         seen |= make().effects
     for name in PRESET_NAMES:
         seen |= load_preset(name).effects
-    assert seen == set(EFFECT_NAMES)
+    assert seen | PRESCRIBED_MOTION_ONLY == set(EFFECT_NAMES)
+    assert not seen & PRESCRIBED_MOTION_ONLY
+
+
+@pytest.mark.parametrize("effect", sorted(PRESCRIBED_MOTION_ONLY))
+def test_both_engines_refuse_a_prescribed_motion_only_effect(effect):
+    preset = _with("rossa_loadcell", [effect], brake={"drag_breakaway": 0.01})
+    with pytest.raises(ConfigError, match=effect):
+        gym.make(WALL, preset=preset)
+    with pytest.raises(ConfigError, match=effect):
+        gym.make_vec(WALL, num_envs=2, vectorization_mode="vector_entry_point", preset=preset)
 
 
 @pytest.mark.parametrize("alpha", [0.6, 1.0, 1.7])
