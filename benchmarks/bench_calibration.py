@@ -1,4 +1,4 @@
-"""Benchmark: a 20 s recording at 1 kHz calibrated end to end (budget: < 2 minutes on
+"""Benchmark: a 20 s recording at 1 kHz calibrated end to end (target: <= 30 s on
 2 CPU cores), through the CLI path (CSV on disk -> ``hapticgym calibrate``).
 
     .venv/bin/python benchmarks/bench_calibration.py [--rig brake|device] [--hidden EFFECT]
@@ -43,7 +43,7 @@ def main(argv=None) -> int:
     dt = time.perf_counter() - t0
     print(f"bench_calibration: {a.rig} rig, {rec.n} samples ({rec.n * rec.dt:.1f} s at "
           f"{1 / rec.dt:.0f} Hz), hidden {'+'.join(hidden) or 'none'}, {a.workers} workers: "
-          f"{dt:.1f} s wall (budget 120 s)")
+          f"{dt:.1f} s wall (target 30 s: {'met' if dt <= 30.0 else 'NOT met'})")
     return rc
 
 
