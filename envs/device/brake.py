@@ -682,17 +682,19 @@ class Brake:
         tb = th_l[0]
         half = 0.5 * self.p.backlash
         etol = 1e-12 + 1e-9 * half  # _at_edge
+        hi, lo = half - etol, -half + etol
         for k, (x, stk, fr, ak) in enumerate(zip(th_l, st_l, pu_l, arr_l)):
-            if x - tb > half:
+            g = x - tb  # tb - x is -g exactly
+            if g > half:
                 nb = x - half
-            elif tb - x > half:
+            elif -g > half:
                 nb = x + half
             else:
                 nb = tb
             d = nb - tb
             tb = nb
             d_l[k] = d
-            if d == 0.0 and not (x - tb >= half - etol or x - tb <= -half + etol):
+            if d == 0.0 and not (g >= hi or g <= lo):  # d == 0: tb unchanged, x - tb is g
                 free_l[k] = True  # inside the dead band
             if stk and fr != 0.0:  # hold
                 gap = x - tb
