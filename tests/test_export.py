@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from export_checks import assert_closed_loop_matches
 from hapticgym.agents.cli import main
 
 pytest.importorskip("onnxruntime")
@@ -25,7 +26,6 @@ ZOO = "ppo_wall_full_short"  # history 4, action repeat 5, brake fraction + resi
 TOL = 1e-5
 # Closed loop: the C function's actions differ from torch's by ~5e-7 (float32 rounding), so
 # the episodes are the same up to that; metrics are compared to 1e-4 relative + 1e-6 absolute.
-LOOP_RTOL, LOOP_ATOL = 1e-4, 1e-6
 
 
 @pytest.fixture(scope="module")
@@ -108,24 +108,8 @@ def test_onnx_and_c_match_the_sb3_policy_on_fresh_observations(exported, agent_e
 def test_closed_loop_episode_with_the_c_controller(exported, agent_env, tmp_path):
     """A whole HybridWall-v0 episode with the C function (ctypes) as the controller gives the
     SB3 policy's metrics."""
-    from hapticgym.agents.export import CController, ControllerPolicy, compile_c
-    from hapticgym.envs.evaluation import evaluate
-
     agent, env = agent_env
-    inputs = json.loads((exported / "spec.json").read_text())["obs_inputs"]
-    c = CController(compile_c(exported, tmp_path / "build"), len(inputs))
-    sel = [list(env.unwrapped.obs_fields).index(f) for f in inputs]
-    rows_c, _ = evaluate(ControllerPolicy(c, np.array(sel)), env, episodes=2, seed=31_000)
-    rows_sb3, _ = evaluate(agent, env, episodes=2, seed=31_000)
-    compared = 0
-    for rc, rs in zip(rows_c, rows_sb3):
-        for k, v in rs.items():
-            if isinstance(v, float) and np.isfinite(v):
-                assert rc[k] == pytest.approx(v, rel=LOOP_RTOL, abs=LOOP_ATOL), k
-                compared += 1
-    print({k: (rows_c[0][k], rows_sb3[0][k]) for k in ("rendering_error", "stiction_impulse",
-                                                        "energy", "chatter_rate")})
-    assert compared > 10
+    assert_closed_loop_matches(exported, agent, env, tmp_path / "build")
 
 
 def _synthetic_run(tmp_path: Path, wrappers: dict, activation: str, algo: str = "ppo") -> Path:

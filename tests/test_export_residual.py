@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from export_checks import assert_closed_loop_matches
 from hapticgym.agents.cli import main
 
 pytest.importorskip("onnxruntime")
@@ -24,7 +25,6 @@ pytestmark = [pytest.mark.skipif(shutil.which("cc") is None, reason="needs a C c
               pytest.mark.xdist_group("export")]
 
 TOL = 1e-5
-LOOP_RTOL, LOOP_ATOL = 1e-4, 1e-6  # as tests/test_export.py: float32 network, same episodes
 
 ABSOLUTE = {"action": {"mode": "baseline_residual", "baseline": "loadcell_deltaF",
                        "residual_scale": 0.3}, "history": 4, "action_repeat": 5}
@@ -146,26 +146,10 @@ def test_residual_onnx_and_c_match_on_fresh_observations(exported, tmp_path):
 
 
 def test_closed_loop_episode_with_the_c_residual_controller(exported, tmp_path):
-    from hapticgym.agents.export import CController, ControllerPolicy, compile_c
-    from hapticgym.envs.evaluation import evaluate
-
     run, out, _ = exported
     agent, env = _agent_env(run)
-    inputs = json.loads((out / "spec.json").read_text())["obs_inputs"]
-    c = CController(compile_c(out, tmp_path / "build"), len(inputs))
-    sel = [list(env.unwrapped.obs_fields).index(f) for f in inputs]
-    rows_c, _ = evaluate(ControllerPolicy(c, np.array(sel)), env, episodes=2, seed=31_000)
-    rows_py, _ = evaluate(agent, env, episodes=2, seed=31_000)
+    assert_closed_loop_matches(out, agent, env, tmp_path / "build")
     env.close()
-    compared = 0
-    for rc, rp in zip(rows_c, rows_py):
-        for k, v in rp.items():
-            if isinstance(v, float) and np.isfinite(v):
-                assert rc[k] == pytest.approx(v, rel=LOOP_RTOL, abs=LOOP_ATOL), k
-                compared += 1
-    print({k: (rows_c[0][k], rows_py[0][k]) for k in ("rendering_error", "stiction_impulse",
-                                                       "energy", "chatter_rate")})
-    assert compared > 10
 
 
 def test_zero_residual_is_the_baseline_bit_for_bit(tmp_path):
