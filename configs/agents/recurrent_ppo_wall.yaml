@@ -1,37 +1,46 @@
-# RecurrentPPO (sb3-contrib) on the full task (same env and held-out set as
-# ppo_wall_full.yaml): an LSTM replaces the 4-frame history, so the policy can integrate the
-# press/hold phase it is in (what the load-cell baseline does with its delta-F window).
+# RecurrentPPO (sb3-contrib) on the designated full task: the same env, action, budget, model
+# selection and held-out set as ppo_wall_full.yaml (the agent rescales the delta-F
+# partitioner's brake request by (1 + 0.3 a0); see that file for why), with an LSTM in place
+# of the 4-frame history, so the policy can integrate the press/hold phase it is in (what the
+# load-cell baseline does with its delta-F window). For the algorithm comparison in
+# docs/results.md.
 # Hyperparameters, and why:
-#  - action_repeat 5 (5 ms decisions at 1 kHz): the brake coil lags 0.2 s (Load-cell paper beta = 5),
-#    so a decision matters for ~40 decisions; gamma 0.99 gives a ~0.5 s horizon at this rate.
+#  - wrappers (but history), total_timesteps 300 k, eval (zwidth gate 160), heldout: as
+#    ppo_wall_full, so the rows compare algorithms, nothing else.
 #  - history 1 + LSTM 64 units: the recurrent state carries the past instead of the stack.
-#  - batch 256, 10 epochs, lr 3e-4: SB3/rl-zoo defaults for continuous control.
-#  - log_std_init -1: exploration noise on the torque command is itself penalized.
-#  - net_arch [64] tanh after the LSTM; n_steps 1024 (BPTT over 1024 decisions per env).
+#  - env.batched, n_envs 16 x n_steps 128: 2048 decisions a rollout as ppo_wall_full, with
+#    sequences of 128 decisions (0.64 s, about a press) for backpropagation through time.
+#  - batch 256, 10 epochs, lr 3e-4, gamma 0.99, gae 0.95: as ppo_wall_full.
+#  - log_std_init -1.5: as ppo_wall_full (noise of +-0.07 around the baseline).
+#  - net_arch [64] tanh after the LSTM: the LSTM's 64 units are the feature layer.
 algo: recurrent_ppo
-description: RecurrentPPO (LSTM), brake fraction + residual motor, stiff walls, held-out users
+description: RecurrentPPO (LSTM) rescaling the delta-F partitioner's brake, stiff walls (algorithm comparison)
 env:
   id: hapticgym/HybridWall-v0
+  batched: true
+  n_envs: 16
   kwargs:
     preset: rossa_loadcell
     stiffness_range: [15.0, 50.0]
     user: {press_torque: [0.05, 0.08], release_time: [0.15, 0.4], hand_scale: [0.85, 1.15]}
 algo_kwargs:
   learning_rate: 3.0e-4
-  n_steps: 1024
+  n_steps: 128
   batch_size: 256
   n_epochs: 10
   gamma: 0.99
   gae_lambda: 0.95
   ent_coef: 0.0
-policy_kwargs: {net_arch: [64], activation_fn: tanh, log_std_init: -1.0, lstm_hidden_size: 64}
+policy_kwargs: {net_arch: [64], activation_fn: tanh, log_std_init: -1.5, lstm_hidden_size: 64}
 wrappers:
-  action: {mode: brake_fraction, motor: residual, residual_scale: 0.2}
+  action: {mode: baseline_residual, baseline: loadcell_deltaF, residual_form: relative,
+           residual_scale: 0.3, residual_motor_scale: 0.0}
   action_repeat: 5
   scale_obs: true
   history: 1
 train: {total_timesteps: 300000, seed: 0, checkpoint_freq: 50000, progress_bar: true}
-eval: {freq: 50000, episodes: 10, seed: 100000}
+eval: {freq: 50000, episodes: 20, seed: 100000, zwidth_gate: 160.0,
+       zwidth_stiffness: [20.0, 80.0, 160.0]}
 heldout:
   episodes: 30
   seed: 900000

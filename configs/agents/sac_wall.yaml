@@ -1,42 +1,54 @@
-# SAC on the full task (same env, wrappers and held-out set as ppo_wall_full.yaml), for the
-# off-policy family. Off-policy reuses each transition many times: better sample efficiency
-# than PPO, but ~5x slower per env step on one CPU core (one gradient step per decision).
+# SAC on the designated full task: the same env, action, budget, model selection and
+# held-out set as ppo_wall_full.yaml (PPO rescaling the delta-F partitioner's brake request by
+# (1 + 0.3 a0); see that file for why this action), for the algorithm comparison in
+# docs/results.md. Off-policy, stochastic actor with entropy tuning.
 # Hyperparameters, and why:
-#  - action_repeat 5 + history 4: as ppo_wall_full (5 ms decisions, 20 ms of history).
-#  - gamma 0.98: ~50 decisions = 0.25 s horizon, the brake coil's time constant (0.2 s,
-#    Load-cell paper beta = 5); longer horizons slow critic learning with little gain here.
-#  - buffer 200k (the whole run), batch 256, lr 3e-4, tau 0.005: SB3 / rl-zoo defaults.
+#  - wrappers, total_timesteps 300 k, eval (zwidth gate 160), heldout: as ppo_wall_full, so
+#    the rows compare algorithms, nothing else.
+#  - env.batched, n_envs 8, train_freq 1, gradient_steps 1: one gradient step per 8
+#    decisions, 37.5 k in all (PPO's run makes 11.7 k of the same batch size). One gradient
+#    step per decision (SB3's default) costs ~7 ms each on one core of this machine
+#    (net [128, 128], batch 256; measured): 300 k of them would be ~35 min a seed; this
+#    budget keeps a seed at ~5-10 min.
+#  - gamma 0.99: as ppo_wall_full (~0.5 s horizon; the brake coil lags 0.2 s,
+#    Load-cell paper beta = 5).
+#  - buffer 300 k (the whole run), batch 256, lr 3e-4, tau 0.005: SB3 / rl-zoo defaults.
 #  - learning_starts 5000 decisions (~17 episodes): the buffer holds every phase of the
 #    press/hold/release protocol before the first update.
+#  - net_arch [128, 128] relu: the width of ppo_wall_full's network; half SB3's default,
+#    half the cost per gradient step.
 #  - ent_coef auto_0.1: automatic entropy tuning started low: exploration noise on a torque
 #    command is itself penalized (rendering error).
-#  - net_arch [256, 256] relu: SB3's SAC default.
 algo: sac
-description: SAC, brake fraction + residual motor, stiff walls (off-policy family)
+description: SAC rescaling the delta-F partitioner's brake, stiff walls (algorithm comparison)
 env:
   id: hapticgym/HybridWall-v0
+  batched: true
+  n_envs: 8
   kwargs:
     preset: rossa_loadcell
     stiffness_range: [15.0, 50.0]
     user: {press_torque: [0.05, 0.08], release_time: [0.15, 0.4], hand_scale: [0.85, 1.15]}
 algo_kwargs:
   learning_rate: 3.0e-4
-  buffer_size: 200000
+  buffer_size: 300000
   learning_starts: 5000
   batch_size: 256
   tau: 0.005
-  gamma: 0.98
+  gamma: 0.99
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto_0.1
-policy_kwargs: {net_arch: [256, 256], activation_fn: relu}
+policy_kwargs: {net_arch: [128, 128], activation_fn: relu}
 wrappers:
-  action: {mode: brake_fraction, motor: residual, residual_scale: 0.2}
+  action: {mode: baseline_residual, baseline: loadcell_deltaF, residual_form: relative,
+           residual_scale: 0.3, residual_motor_scale: 0.0}
   action_repeat: 5
   scale_obs: true
   history: 4
-train: {total_timesteps: 100000, seed: 0, checkpoint_freq: 20000, progress_bar: true}
-eval: {freq: 20000, episodes: 10, seed: 100000}
+train: {total_timesteps: 300000, seed: 0, checkpoint_freq: 50000, progress_bar: true}
+eval: {freq: 50000, episodes: 20, seed: 100000, zwidth_gate: 160.0,
+       zwidth_stiffness: [20.0, 80.0, 160.0]}
 heldout:
   episodes: 30
   seed: 900000
