@@ -505,9 +505,13 @@ class DeviceRigModel(_RigModel):
     def __init__(self, preset: DevicePreset, rec: Recording):
         super().__init__(preset, rec)
         self.alpha = smooth_velocity(self.omega, rec.dt, half=5)
-        # alpha is a doubly smoothed second difference: compare the whole Newton balance
-        # through the same (triangular, zero-phase) smoothing kernel K
-        self.kernel = np.convolve(np.ones(11), np.ones(11)) / 121.0
+        # alpha, two +-5-sample central differences, is (theta[k+10] - 2 theta[k] +
+        # theta[k-10]) / (10 dt)^2: the one-sample second difference through the triangle
+        # K = (1_10 * 1_10) / 100 (19 samples, zero-phase). The whole Newton balance is
+        # compared through that same K; a kernel of another width (an 11 x 11 triangle) leaves
+        # J alpha off by 0.9 % at 12 Hz and 1.4 % at 15 Hz, far above a 1 % noise floor on a
+        # chirp whose torque is mostly inertial
+        self.kernel = np.convolve(np.ones(10), np.ones(10)) / 100.0
         self.noise_gain = float(np.sqrt(np.sum(self.kernel ** 2)))
         self.raw_measured = rec["tau_ext"]
         self.measured = self.smooth(rec["tau_ext"])
@@ -591,6 +595,36 @@ class DeviceRigModel(_RigModel):
 
     def smooth(self, x: np.ndarray) -> np.ndarray:
         return np.convolve(x, self.kernel, mode="same")
+
+    def encoder_step(self) -> float:
+        """The recording's encoder count [rad]: the typical smallest angle step in the data
+        (the steps within 1.5x the smallest; 0 for an unquantised angle)."""
+        d = np.abs(np.diff(self.rec["theta"]))
+        d = d[d > 0]
+        if not d.size:
+            return 0.0
+        small = d[d < 1.5 * d.min()]
+        return float(np.median(small)) if small.size > 0.01 * d.size else 0.0
+
+    def alpha_noise(self, mask: np.ndarray) -> float:
+        """RMS [rad/s²] over ``mask`` of the error that the encoder's quantisation leaves in
+        ``alpha`` after :func:`dequantize` and the two central differences: the smoothed angle
+        re-quantised at three encoder phases (a quarter count apart) and put through the same
+        path. It reaches the model's torque as ``J alpha``: at 8192 counts/rev and a few rad/s
+        this is the largest noise on the device rig, several times the torque sensor's."""
+        q = self.encoder_step()
+        if q == 0.0:
+            return 0.0
+        dt = self.dt
+        th = self.smooth(self.theta)
+        ref = smooth_velocity(smooth_velocity(th, dt, half=5), dt, half=5)
+        err = []
+        for phase in (0.25, 0.5, 0.75):
+            th_q = np.floor(th / q + phase) * q + (0.5 - phase) * q
+            th_d = dequantize(th_q, dt, kinematic=self.KINEMATIC_ANGLE)
+            a = smooth_velocity(smooth_velocity(th_d, dt, half=5), dt, half=5)
+            err.append(np.mean((a - ref)[mask] ** 2))
+        return float(math.sqrt(np.mean(err)))
 
 
 def torque_scale(rec: Recording) -> float:

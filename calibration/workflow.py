@@ -233,6 +233,7 @@ class Calibration:
         self.norm_ho = self.model_norm(self.ho)
         self.child_sims = 0
         self.removed: set[str] = set()  # effects found, then removed by :meth:`prune`
+        self._alpha_noise: float | None = None  # [rad/s²], computed when first needed
 
     # -------------------------------------------------------------- measures
     def model_norm(self, mask) -> float:
@@ -242,16 +243,25 @@ class Calibration:
         r = fit.residual[self.ho]
         return float(np.sqrt(np.mean(r * r)) / self.norm_ho)
 
-    def noise_floor(self) -> float:
-        """Held-out NRMSE a perfect model would reach: robust estimate of the white measurement
-        noise from first differences (MAD), over the held-out normaliser."""
+    def noise_floor(self, fit: Fit | None = None) -> float:
+        """Held-out NRMSE a perfect model would reach: the white measurement noise, robustly
+        estimated from first differences (MAD), through the model's smoothing; on the device
+        rig together with the encoder's quantisation through ``J alpha``
+        (:meth:`DeviceRigModel.alpha_noise`, ``J`` the fit's inertia, default the base fit's),
+        over the held-out normaliser."""
         y = getattr(self.model, "raw_measured", self.model.measured)
         d = np.diff(y)
         sig = 1.4826 * float(np.median(np.abs(d - np.median(d)))) / math.sqrt(2)
         if sig == 0:  # quantised, nearly noiseless: the ADC step
             nz = np.abs(d[d != 0])
             sig = float(nz.min()) / math.sqrt(12) if nz.size else 0.0
-        return sig * getattr(self.model, "noise_gain", 1.0) / self.norm_ho
+        sig *= getattr(self.model, "noise_gain", 1.0)
+        fit = fit or getattr(self, "base_fit", None)
+        if self.rig == "device" and fit is not None:
+            if self._alpha_noise is None:
+                self._alpha_noise = self.model.alpha_noise(self.ho)
+            sig = math.hypot(sig, fit.values["mechanics.inertia"] * self._alpha_noise)
+        return sig / self.norm_ho
 
     def analysis(self, fit: Fit) -> dict:
         rec = self.rec
@@ -407,8 +417,8 @@ class Calibration:
                 # the library could not fit it: try the generalised base forms, then (if one
                 # is added) the library again around it
                 generalized.update(tried=True, round=len(rounds) + 1,
-                                   gap_over_floor=self.gap(cur) / max(self.noise_floor(),
-                                                                      1e-300))
+                                   gap_over_floor=self.gap(cur) / max(
+                                       self.noise_floor(cur), 1e-300))
                 self.candidates = self.candidates + [g for g in self.generalized
                                                      if g not in self.candidates]
                 only = self.generalized
@@ -445,7 +455,7 @@ class Calibration:
             "removed_effects": [s["effect"] for s in steps if s.get("removed")],
             "parameters": self._params(cur), "parameters_base": self._params(base),
             "gap_before": self.gap(base), "gap_after": self.gap(cur),
-            "noise_floor": self.noise_floor(),
+            "noise_floor": self.noise_floor(cur),
             "steps": steps, "rounds": rounds,
             "regions": before, "regions_after": after,
             "criteria": {"heldout_margin": self.crit.heldout_margin,
@@ -486,7 +496,7 @@ class Calibration:
     def structural(self, base: Fit, cur: Fit, after: dict) -> dict:
         """Is the model bent rather than fitted? Its held-out gap against the noise floor, the
         regimes where the residual concentrates, and the parameters that sit on a bound."""
-        floor = self.noise_floor()
+        floor = self.noise_floor(cur)
         ratio = self.gap(cur) / floor if floor > 0 else math.inf
         regs = after["regions"]
         blamed = sorted((k for k, r in regs.items() if r["excess"] > 1.5

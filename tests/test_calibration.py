@@ -767,3 +767,27 @@ def test_a_stribeck_drag_is_fitted_by_the_generalised_form_not_bent():
     for k, tol in (("brake.drag_torque", 0.05), ("brake.drag_breakaway", 0.15),
                    ("brake.drag_stribeck_speed", 0.15)):  # measured: -1.8, -8.9, +4.6 %
         assert abs(par[k] / vals[k] - 1.0) < tol, (k, par[k], vals[k])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])  # rossa_loadcell (8192 counts/rev), dills_particle
+def test_device_rig_noise_floor_is_what_the_true_model_reaches(seed):
+    """The device rig's noise floor is the held-out gap of the *true* model on the recording
+    (the oracle: the generator's own effects and values through the fitting path), within
+    20 %. On the 8192-count encoder the quantisation error through ``J alpha`` is a good part
+    of it: the floor from the torque noise alone (the estimate before) falls short of the
+    oracle by 12-28 % on these recordings, and the floor with it is the closer one; on
+    dills_particle's 609 485 counts it adds nothing."""
+    from hapticgym.calibration.confusion import make_case, oracle_gap
+    from hapticgym.calibration.workflow import Calibration
+
+    rec, preset, base, vals, gen = make_case("device", (), seed, SHORT)
+    cal = Calibration(rec, preset, base_effects=base, workers=1, progress=False)
+    oracle = oracle_gap(cal, gen, base, vals)
+    fit = cal.fit_base()
+    floor = cal.noise_floor(fit)
+    assert 0.8 * oracle <= floor <= 1.2 * oracle, (floor, oracle)
+    torque_only = cal.noise_floor()  # no fit known to it yet: the torque sensor's noise alone
+    if preset.sensors.counts_per_rev < 1e5:
+        assert abs(floor - oracle) < abs(torque_only - oracle), (floor, torque_only, oracle)
+    else:
+        assert torque_only == pytest.approx(floor, rel=0.02)
