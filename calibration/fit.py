@@ -42,6 +42,7 @@ EFFECT_PARAMS: dict[str, tuple[str, ...]] = {
     "coil_saturation": ("brake.coil_saturation",),
     "drag_stribeck": ("brake.drag_breakaway",  # the breakaway size, then its Stribeck speed
                       "brake.drag_stribeck_speed"),
+    "presliding_scaling": ("brake.dahl_stiffness_exponent",),
 }
 QS_KEYS = ("brake.rated_torque", "brake.qs_a1", "brake.qs_a2")
 
@@ -56,7 +57,7 @@ def null_value(key: str, sp: ParamSpec) -> float:
         return sp.hi
     if key == "brake.coil_time_constant":
         return sp.lo
-    if key == "brake.dahl_alpha":
+    if key in ("brake.dahl_alpha", "brake.backlash_release"):
         return 1.0
     if key in ("brake.magnetic_hysteresis_current_width", "brake.drag_stribeck_speed"):
         return sp.grid[len(sp.grid) // 2]
@@ -172,6 +173,16 @@ def param_spec(key: str, s: Scales) -> ParamSpec:
         # k = 0.3 the curve moves by < 1.2 % of the rated torque, within what the cubic's free
         # coefficients absorb (ASSUMPTION: the floor); k = 10 is a flux flat above x = 0.3
         return ParamSpec(key, False, 0.0, 10.0, (0.0, 1.0, 3.0), 0.1, 0.3)
+    if key == "brake.backlash_release":  # shape only, like dahl_alpha
+        # the Dahl strain a rotor free inside the dead band releases: 1 all of it (the
+        # massless rotor), 0 none (held: the housing's torque stays while the band is crossed)
+        return ParamSpec(key, False, 0.0, 1.0, (1.0, 0.0), 0.1, 0.0)
+    if key == "brake.dahl_stiffness_exponent":
+        # presliding stiffness ~ (capacity / rated)^beta: 0 is Dahl's constant sigma, 1 a
+        # presliding length that does not change with the current; below 0.1 sigma changes by
+        # < 7 % over a factor 2 of capacity, within what a constant sigma absorbs (ASSUMPTION:
+        # the floor)
+        return ParamSpec(key, False, 0.0, 1.5, (0.0, 0.5, 1.0), 0.1, 0.1)
     if key == "brake.drag_breakaway":  # the size of drag_stribeck, like the drag's
         return ParamSpec(key, False, 0.0, 0.5 * T, (0.0, 0.02 * T, 0.06 * T), 0.01 * T,
                          0.005 * T)

@@ -14,6 +14,7 @@ UNITS = {
     "brake.rated_torque": "N·m", "brake.qs_a1": "", "brake.qs_a2": "",
     "brake.drag_torque": "N·m", "brake.drag_breakaway": "N·m",
     "brake.drag_stribeck_speed": "rad/s", "brake.dahl_stiffness": "N·m/rad", "brake.dahl_alpha": "",
+    "brake.dahl_stiffness_exponent": "", "brake.backlash_release": "",
     "mechanics.inertia": "kg·m²",
     "brake.coil_time_constant": "s", "brake.magnetic_hysteresis_width": "of rated torque",
     "brake.magnetic_hysteresis_current_width": "of rated current",

@@ -236,14 +236,17 @@ def preset_values(preset: DevicePreset) -> dict[str, float]:
     return {
         "brake.rated_torque": b.rated_torque, "brake.qs_a1": b.qs_poly[0],
         "brake.qs_a2": b.qs_poly[1], "brake.drag_torque": b.drag_torque,
-        "brake.dahl_stiffness": b.dahl_stiffness, "brake.dahl_alpha": b.dahl_alpha, "brake.coil_time_constant":
+        "brake.dahl_stiffness": b.dahl_stiffness, "brake.dahl_alpha": b.dahl_alpha,
+        "brake.dahl_stiffness_exponent": b.dahl_stiffness_exponent,
+        "brake.coil_time_constant":
         b.coil_time_constant if b.coil_model == "first_order" else
         b.coil_inductance / (b.coil_resistance + b.amp_kp),
         "brake.magnetic_hysteresis_width": b.magnetic_hysteresis_width,
         "brake.magnetic_hysteresis_current_width": b.magnetic_hysteresis_current_width,
         "brake.eddy_ratio": b.eddy_time_constant / b.coil_time_constant
         if b.coil_time_constant > 0 else 0.0,
-        "brake.backlash": b.backlash, "brake.transport_delay": b.transport_delay,
+        "brake.backlash": b.backlash, "brake.backlash_release": b.backlash_release,
+        "brake.transport_delay": b.transport_delay,
         "brake.coil_saturation": b.coil_saturation,
         "brake.drag_breakaway": b.drag_breakaway,
         "brake.drag_stribeck_speed": b.drag_stribeck_speed,

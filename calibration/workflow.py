@@ -56,7 +56,9 @@ LIBRARY = ("coulomb_drag", "viscous_damping", "dahl_hysteresis", "electrical_lag
            "torque_sensor_delay", "encoder_delay", "encoder_backlash", "external_torque_offset")
 # generalised forms of the base effects: tried, and judged like the others, when the model
 # the library search ends with is still bent (a structural misfit, :meth:`Calibration.structural`)
-GENERALIZED = ("coil_saturation", "drag_stribeck")
+GENERALIZED = ("coil_saturation", "drag_stribeck", "presliding_scaling")
+# generalised forms of one base effect: tried only on a model that has it
+EXTENDS = {"presliding_scaling": "dahl_hysteresis"}
 # effects only one rig's model carries: the Stribeck drag is a form of the prescribed-motion
 # brake (the device rig's holds balance the rest within the Coulomb-level capacity)
 RIG_ONLY = {"drag_stribeck": "brake"}
@@ -125,10 +127,6 @@ def heldout_mask(n: int, dt: float, seed: int = 0) -> np.ndarray:
     block = max(round(0.5 / dt), n // 40, 1)
     b = np.arange(n) // block
     return (b % 4) == (1 + seed) % 4
-
-
-def _effect_keys(effects) -> list[str]:
-    return [k for e in sorted(effects) for k in EFFECT_PARAMS.get(e, ())]
 
 
 def initial_quasistatic(model, base: set, T: float) -> dict[str, float]:
@@ -277,7 +275,7 @@ class Calibration:
         values = preset_values(self.preset)
         values.update(initial_quasistatic(self.model, self.base, self.T))
         self.init_values = dict(values)
-        free = list(QS_KEYS) + _effect_keys(self.base)
+        free = list(QS_KEYS) + [k for e in sorted(self.base) for k in self.effect_keys(e, self.base)]
         if self.rig == "device":
             free.append("mechanics.inertia")
         return self.fitter.fit(self.base, values, free)
@@ -307,7 +305,7 @@ class Calibration:
         while len(found) > 1:
             trials = []
             for e in found[:-1]:
-                keys = set(EFFECT_PARAMS.get(e, ()))
+                keys = set(self.effect_keys(e, cur.effects))
                 eff = tuple(x for x in cur.effects if x != e)
                 free = [k for k in cur.free if k not in keys]
                 if pbar is not None:  # these refits are not in the initial total
@@ -332,13 +330,16 @@ class Calibration:
 
     def try_candidates(self, cur: Fit, pbar=None, only=None) -> list[dict]:
         cands = [c for c in (only or self.candidates)
-                 if c not in cur.effects and c not in self.removed]
+                 if c not in cur.effects and c not in self.removed
+                 and (c not in EXTENDS or EXTENDS[c] in cur.effects)]
         jobs = []
         for c in cands:
-            new = list(EFFECT_PARAMS.get(c, ()))
             eff = set(cur.effects) | {c}
+            new = self.effect_keys(c, eff)
             alt = {k: v for k, v in self.init_values.items()
                    if k in cur.free and k not in QS_KEYS and k != "mechanics.inertia"}
+            if "brake.backlash_release" in new:  # the second start: a rotor that keeps it
+                alt["brake.backlash_release"] = 0.0
             jobs.append((self.fitter, eff, cur.values, list(cur.free) + new, new, alt, cur))
         fits: list[Fit] = []
         nsim0 = self.fitter.nsim
@@ -357,6 +358,16 @@ class Calibration:
             self.child_sims += sum(f.nfev for f in fits)
         return [self.judge(cur, c, f) for c, f in zip(cands, fits)]
 
+    def effect_keys(self, name: str, effects) -> list[str]:
+        """The parameters an effect brings to a model with ``effects``: its own
+        (:data:`EFFECT_PARAMS`, size first), and on the brake rig a backlash behind a Dahl
+        brake also its strain's form (``brake.backlash_release``: released or kept inside
+        the band)."""
+        keys = list(EFFECT_PARAMS.get(name, ()))
+        if name == "backlash" and self.rig == "brake" and "dahl_hysteresis" in effects:
+            keys.append("brake.backlash_release")
+        return keys
+
     def judge(self, cur: Fit, name: str, new: Fit) -> dict:
         c = self.crit
         mse_old = float(np.mean(cur.residual[self.ho] ** 2))
@@ -367,7 +378,7 @@ class Calibration:
         ratio = new.sse_train / cur.sse_train if cur.sse_train > 0 else 1.0
         dbic = ne * math.log(max(ratio, 1e-300)) + dk * math.log(ne)
         sig = {}
-        keys = EFFECT_PARAMS.get(name, ())
+        keys = self.effect_keys(name, new.effects)
         for k in keys[:1]:  # the effect's size (shape params follow)
             sp = param_spec(k, self.scales)
             mag = sp.magnitude(new.values[k], self.T)

@@ -37,6 +37,9 @@ EFFECTS: dict[str, Effect] = {e.name: e for e in (
     Effect("drag_stribeck", "brake", ("drag_breakaway", "drag_stribeck_speed"),
            "Stribeck drag: a breakaway drag above the Coulomb level at rest, decaying as "
            "exp(-(w/w_s)^2) with speed (a generalised drag's velocity shape; prescribed motion)"),
+    Effect("presliding_scaling", "brake", ("dahl_stiffness_exponent",),
+           "Dahl presliding stiffness growing with the torque level as (capacity/rated)^beta "
+           "(a generalised Dahl form; beta = 1: a presliding length independent of the current)"),
     Effect("magnetic_hysteresis", "brake", ("magnetic_hysteresis_width",),
            "rising/falling quasi-static current-torque branches (Dills et al. Fig. 12)"),
     Effect("backlash", "brake", ("backlash",),

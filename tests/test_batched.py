@@ -225,6 +225,8 @@ def test_batched_equals_single_envs_for_every_effect(case):
 
 # effects of the prescribed-motion brake only (the calibration's brake rig): both engines refuse
 PRESCRIBED_MOTION_ONLY = {"drag_stribeck"}
+# effects of the single env only: the batched engine refuses them (tested below)
+SINGLE_ENGINE_ONLY = {"presliding_scaling"}
 
 
 def test_effect_cases_cover_every_named_effect():
@@ -234,8 +236,20 @@ def test_effect_cases_cover_every_named_effect():
         seen |= make().effects
     for name in PRESET_NAMES:
         seen |= load_preset(name).effects
-    assert seen | PRESCRIBED_MOTION_ONLY == set(EFFECT_NAMES)
-    assert not seen & PRESCRIBED_MOTION_ONLY
+    assert seen | PRESCRIBED_MOTION_ONLY | SINGLE_ENGINE_ONLY == set(EFFECT_NAMES)
+    assert not seen & (PRESCRIBED_MOTION_ONLY | SINGLE_ENGINE_ONLY)
+
+
+def test_the_batched_engine_refuses_presliding_scaling_and_the_single_env_runs_it():
+    preset = _with("dills_particle", ["presliding_scaling"],
+                   brake={"dahl_stiffness_exponent": 1.0})
+    env = gym.make(WALL, preset=preset)
+    env.reset(seed=0)
+    for _ in range(50):
+        env.step(env.action_space.sample())
+    env.close()
+    with pytest.raises(ConfigError, match="presliding_scaling"):
+        gym.make_vec(WALL, num_envs=2, vectorization_mode="vector_entry_point", preset=preset)
 
 
 @pytest.mark.parametrize("effect", sorted(PRESCRIBED_MOTION_ONLY))

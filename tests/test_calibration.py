@@ -465,8 +465,9 @@ def test_every_candidate_fit_is_nested_and_never_loses(rig):
     for c in cal.candidates:
         if c in cur.effects:
             continue
-        new = list(EFFECT_PARAMS[c])
         eff = set(cur.effects) | {c}
+        new = cal.effect_keys(c, eff)
+        assert new[:len(EFFECT_PARAMS[c])] == list(EFFECT_PARAMS[c]), c
         at_null = {**cur.values, **{k: null_value(k, f.spec(k)) for k in new}}
         if new and all(null_value(k, f.spec(k)) == 0.0 for k in new[:1]):
             tiny = {**at_null, new[0]: 1e-9 * max(f.spec(new[0]).scale, 1e-3)}
@@ -791,3 +792,38 @@ def test_device_rig_noise_floor_is_what_the_true_model_reaches(seed):
         assert abs(floor - oracle) < abs(torque_only - oracle), (floor, torque_only, oracle)
     else:
         assert torque_only == pytest.approx(floor, rel=0.02)
+
+
+def test_presliding_scaling_and_backlash_release_are_nested_in_the_model_they_extend():
+    """The generalised Dahl form (presliding stiffness ~ (capacity/rated)^beta) reproduces the
+    Dahl brake at beta = 0 bit for bit and moves negligibly at a tiny beta; it is tried only
+    on a model with Dahl. A backlash's strain form (backlash_release, the brake rig's second
+    backlash parameter behind a Dahl brake) changes nothing at a zero band whatever its value,
+    and at release 1 is the backlash of the model bit for bit."""
+    from hapticgym.calibration.confusion import make_case
+    from hapticgym.calibration.rigs import preset_values
+    from hapticgym.calibration.workflow import Calibration
+
+    rec, preset, base, _, _ = make_case("brake", ("dahl_hysteresis",), 0, 2.0)
+    m = BrakeRigModel(preset, rec)
+    v = {**preset_values(preset), "brake.dahl_stiffness": 30.0}
+    dahl = tuple(base) + ("dahl_hysteresis",)
+    y0 = m.simulate(dahl, v)
+    eff = dahl + ("presliding_scaling",)
+    assert np.array_equal(m.simulate(eff, {**v, "brake.dahl_stiffness_exponent": 0.0}), y0)
+    y1 = m.simulate(eff, {**v, "brake.dahl_stiffness_exponent": 1e-9})
+    assert np.max(np.abs(y1 - y0)) < 1e-6 * np.max(np.abs(y0))
+    assert np.max(np.abs(m.simulate(eff, {**v, "brake.dahl_stiffness_exponent": 1.0}) - y0)) \
+        > 1e-3 * np.max(np.abs(y0))  # the form does change the curve
+    bl = dahl + ("backlash",)
+    for r in (0.0, 0.5):
+        y = m.simulate(bl, {**v, "brake.backlash": 0.0, "brake.backlash_release": r})
+        assert np.array_equal(y, y0)
+    vb = {**v, "brake.backlash": 0.004}
+    yb = m.simulate(bl, {**vb, "brake.backlash_release": 1.0})
+    assert np.array_equal(yb, m.simulate(bl, vb))  # the preset's default release is 1
+    cal = Calibration(rec, preset, base_effects=base, progress=False)
+    assert cal.effect_keys("backlash", set(bl)) == ["brake.backlash", "brake.backlash_release"]
+    assert cal.effect_keys("backlash", set(base) - {"dahl_hysteresis"}) == ["brake.backlash"]
+    trials = cal.try_candidates(cal.fit_base(), only=["presliding_scaling"])
+    assert trials == [] or "dahl_hysteresis" in base  # not tried on a model without Dahl

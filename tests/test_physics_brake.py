@@ -9,6 +9,8 @@ import numpy as np
 import pytest
 import scipy.signal as sg
 from hapticgym.envs.device.brake import Brake
+from hapticgym.envs.device.device import HybridDevice
+from hapticgym.envs.errors import ConfigError
 from hapticgym.envs.presets import load_preset
 from physics_helpers import bare_device
 
@@ -346,6 +348,18 @@ SERIES_CASES = [
     (("dahl_hysteresis",), {"dahl_stiffness": 15.0, "dahl_alpha": 0.7}),
     (("backlash", "coulomb_drag"), {"backlash": 0.003}),
     (("backlash", "dahl_hysteresis"), {"backlash": 0.003, "dahl_stiffness": 40.0}),
+    (("backlash", "dahl_hysteresis"), {"backlash": 0.003, "dahl_stiffness": 40.0,
+                                       "backlash_release": 0.0}),
+    (("backlash", "dahl_hysteresis", "electrical_lag"), {"backlash": 0.003,
+                                                         "dahl_stiffness": 40.0,
+                                                         "dahl_alpha": 1.3,
+                                                         "backlash_release": 0.4,
+                                                         "coil_time_constant": 0.02}),
+    (("dahl_hysteresis", "presliding_scaling", "electrical_lag"),
+     {"dahl_stiffness": 40.0, "dahl_stiffness_exponent": 1.0, "coil_time_constant": 0.03}),
+    (("dahl_hysteresis", "presliding_scaling", "backlash"),
+     {"dahl_stiffness": 40.0, "dahl_stiffness_exponent": 0.5, "dahl_alpha": 0.8,
+      "backlash": 0.003}),
     (("electrical_lag",), {"coil_model": "pi_loop"}),
     (("drag_stribeck", "coulomb_drag"), {"drag_breakaway": 0.01, "drag_stribeck_speed": 0.05}),
     (("drag_stribeck", "electrical_lag"), {"drag_breakaway": 0.01, "drag_stribeck_speed": 0.2,
@@ -420,3 +434,82 @@ def test_brake_torque_series_is_the_per_tick_sensor(r, delay, offset):
         ref.append(s.brake_torque)
     np.testing.assert_allclose(Sensors(sp, 1e-3).brake_torque_series(u), ref, rtol=1e-10,
                                atol=1e-14)
+
+
+def _slide(p, current: float, n: int = 3000, step: float = 2e-5):
+    """Friction [N·m] of a brake at a held coil current, its shaft pushed from rest by
+    ``step`` [rad] per tick (prescribed motion)."""
+    b = Brake(p, 1e-3)
+    b.reset()
+    b.set_angle(0.0)
+    out = []
+    for k in range(n):
+        b.command_current(current)
+        b.update_electrical(1e-3)
+        out.append(b.prescribed_torque((k + 1) * step, 1e-3))
+    return np.asarray(out), b.capacity
+
+
+@pytest.mark.parametrize("beta", [0.0, 1.0])
+def test_presliding_scaling_sets_how_the_presliding_length_changes_with_the_current(beta):
+    """presliding_scaling: sigma(tau_c) = dahl_stiffness (tau_c / rated)^beta. From zero
+    strain the Dahl friction (alpha = 1) is tau_c (1 - exp(-sigma x / tau_c)), so it reaches
+    1 - 1/e of the capacity after the presliding length tau_c / sigma: at beta = 1 the same
+    length at any current, at beta = 0 (Dahl's constant sigma) a length proportional to the
+    capacity."""
+    base = load_preset("dills_particle").brake
+    p = dataclasses.replace(base, effects=("dahl_hysteresis", "presliding_scaling"),
+                            dahl_stiffness=40.0, dahl_alpha=1.0, qs_poly=(1.0, 0.0, 0.0),
+                            dahl_stiffness_exponent=beta)
+    lengths, caps = [], []
+    for current in (0.3 * base.rated_current, 0.9 * base.rated_current):
+        f, cap = _slide(p, current)
+        k = int(np.argmax(f >= (1.0 - math.exp(-1.0)) * cap))
+        lengths.append((k + 1) * 2e-5)
+        caps.append(cap)
+        expected = cap / (40.0 * (cap / base.rated_torque) ** beta)
+        assert lengths[-1] == pytest.approx(expected, abs=2e-5)
+    if beta == 1.0:
+        assert lengths[0] == pytest.approx(lengths[1], abs=2e-5)
+    else:
+        assert lengths[1] / lengths[0] == pytest.approx(caps[1] / caps[0], rel=0.05)
+    if beta != 0.0:  # the batched engine's Dahl has a constant sigma: it refuses the form
+        from hapticgym.envs.batched.device import BatchedDevice
+        with pytest.raises(ConfigError, match="presliding_scaling"):
+            BatchedDevice(dataclasses.replace(load_preset("dills_particle"), brake=p), 2)
+
+
+@pytest.mark.parametrize("release", [0.0, 0.5, 1.0])
+def test_backlash_release_is_the_strain_a_free_rotor_keeps_inside_the_band(release):
+    """A Dahl brake behind a dead band, its shaft pushed forward to full friction, then
+    reversed across the band (prescribed motion): inside the band the friction falls to
+    (1 - backlash_release) of its value and stays there until the shaft meets the other edge
+    (release 1: torque-free, the massless rotor; 0: the torque held at its last value); past
+    the edge the Dahl curve runs from there to the opposite capacity."""
+    base = load_preset("dills_particle").brake
+    band = 0.01
+    p = dataclasses.replace(base, effects=("dahl_hysteresis", "backlash"), dahl_stiffness=200.0,
+                            dahl_alpha=1.0, backlash=band, backlash_release=release)
+    b = Brake(p, 1e-3)
+    b.reset()
+    b.set_angle(0.0)
+    x, fr = 0.0, []
+    path = [2e-4] * 300 + [-2e-4] * 300  # 60 mrad forward, then 60 mrad back
+    for dx in path:
+        b.command_current(base.rated_current)
+        b.update_electrical(1e-3)
+        x += dx
+        fr.append(b.prescribed_torque(x, 1e-3))
+    fr = np.asarray(fr)
+    f0 = fr[299]
+    assert f0 == pytest.approx(b.capacity, rel=1e-3)
+    # back inside the band: from the unloading's end to the far edge (band - unloading)
+    unload = b._dahl_unload_length(f0, b.capacity) - b._dahl_unload_length(
+        (1.0 - release) * f0, b.capacity)
+    inside = fr[300 + int(np.ceil(unload / 2e-4)) + 1:300 + int(band / 2e-4) - 1]
+    assert inside.size > 10
+    np.testing.assert_allclose(inside, (1.0 - release) * f0, rtol=1e-9, atol=1e-12)
+    assert fr[-1] == pytest.approx(-b.capacity, rel=1e-2)  # past the far edge: the Dahl curve
+    if release < 1.0:
+        with pytest.raises(ConfigError, match="backlash_release"):
+            HybridDevice(dataclasses.replace(load_preset("dills_particle"), brake=p))

@@ -31,6 +31,7 @@ import pymunk.batch as pb
 
 from ..device.brake import eddy_coefficients
 from ..device.device import HybridDevice
+from ..errors import ConfigError
 from ..presets import DevicePreset
 
 _ANGLE = pb.BodyFields.ANGLE
@@ -163,6 +164,10 @@ class BatchedDevice:
         self.mode = ref._brake_mode
         self.delay = preset.computational_delay
         br, mo, se = ref.brake, ref.motor, ref.sensors
+        if br.has_pscale:
+            raise ConfigError("presliding_scaling: the batched engine's Dahl brake has a "
+                              "constant presliding stiffness; run this preset on the single "
+                              "env (vectorization_mode='sync')")
         self.bp, self.mp, self.sp = br.p, mo.p, se.p
         self.brake_ref = br
         self.linear_brake = br._linear

@@ -89,7 +89,26 @@ class BrakeParams:
                                        "exp(-(w/w_s)^2) (drag_stribeck)", lo_open=True)
     dahl_stiffness: float = param(20.0, "N·m/rad", 0.0, 1e6, "Dahl sigma", lo_open=True)
     dahl_alpha: float = param(1.0, "", 0.0, 10.0, "Dahl shape parameter", lo_open=True)
+    # Presliding stiffness that grows with the torque level (presliding_scaling), a generalised
+    # form of the Dahl brake: sigma(tau_c) = dahl_stiffness (capacity / rated_torque)^beta,
+    # beta = dahl_stiffness_exponent. beta = 0 is Dahl's constant sigma (Dills et al. eq. 1);
+    # beta = 1 a presliding length tau_c/sigma that does not change with the current, as for
+    # a bristle (LuGre) stiffness proportional to the normal load (Canudas de Wit et al. 1995)
+    # or particle chains stiffened by the field. ASSUMPTION (no seed gives it): a form for
+    # calibration, not a property of the seed devices.
+    dahl_stiffness_exponent: float = param(0.0, "", 0.0, 1.5,
+                                           "presliding stiffness ~ (capacity/rated)^beta "
+                                           "(presliding_scaling; 0: constant sigma)")
     backlash: float = param(0.0, "rad", 0.0, 1.0, "total dead band at the brake rotor")
+    # What a Dahl brake rotor does with its presliding strain while it is free of the shaft
+    # inside the dead band (backlash): 1, the massless rotor of Brake._dahl_play, releases it
+    # along the Dahl unloading curve; 0 keeps it (a rotor held by its own bearing or seal
+    # friction), so the torque on the brake's housing stays at its last value while the shaft
+    # crosses the band; between, the strain falls to (1 - release) of its value. ASSUMPTION
+    # (no seed gives it): a form for the prescribed-motion brake rig's calibration.
+    backlash_release: float = param(1.0, "", 0.0, 1.0,
+                                    "fraction of the Dahl strain a rotor free inside the "
+                                    "dead band releases (backlash; 1: all)")
     transport_delay: float = param(0.0, "s", 0.0, 1.0, "command-to-coil delay")
     effects: tuple[str, ...] = param(("electrical_lag", "coulomb_drag", "torque_saturation"),
                                      src="named effects switched on (envs.effects)")
@@ -131,9 +150,13 @@ class Brake:
         self.has_lag = "electrical_lag" in eff
         self.has_mag = "magnetic_hysteresis" in eff and p.magnetic_hysteresis_width > 0
         self.has_dahl = "dahl_hysteresis" in eff
+        self.has_pscale = (self.has_dahl and "presliding_scaling" in eff
+                           and p.dahl_stiffness_exponent != 0.0)
         self.has_drag = "coulomb_drag" in eff
         self.has_sat = "torque_saturation" in eff
         self.has_backlash = "backlash" in eff and p.backlash > 0
+        # a rotor that keeps some strain inside the band (backlash_release < 1): Dahl only
+        self.keeps_strain = self.has_backlash and self.has_dahl and p.backlash_release < 1.0
         self.has_coilsat = "coil_saturation" in eff and p.coil_saturation > 0
         self.sat_k = p.coil_saturation if self.has_coilsat else 0.0
         self.sat_tanh_k = math.tanh(self.sat_k) if self.has_coilsat else 1.0
@@ -165,6 +188,7 @@ class Brake:
         self.capacity = self.drag
         self.friction = 0.0     # Dahl state / last Coulomb torque [N·m]
         self.theta_b = 0.0      # brake-rotor angle behind the backlash [rad]
+        self.kept = -1.0        # strain [N·m] a free rotor keeps (backlash_release; <0: none yet)
         self.stuck = False      # Karnopp: the last kick ended with the rotor held at rest
         self.theta_prev = 0.0   # shaft angle at the last prescribed_torque [rad] (Stribeck)
         self._queue = deque([0.0] * self.delay_ticks) if self.delay_ticks else None
@@ -305,7 +329,8 @@ class Brake:
             w0 = 1.0 - self.friction * s / cap  # in [0, 2]
             if w0 < 0.0:
                 w0 = 0.0
-            d = self.p.dahl_stiffness * abs(dtheta) / cap
+            sigma = self.dahl_sigma(cap) if self.has_pscale else self.p.dahl_stiffness
+            d = sigma * abs(dtheta) / cap
             a = self.p.dahl_alpha
             if a == 1.0:
                 w = w0 * math.exp(-d)
@@ -346,8 +371,10 @@ class Brake:
         gap = theta - self.theta_b
         if gap > half:
             d = gap - half
+            self.kept = -1.0
         elif gap < -half:
             d = gap + half
+            self.kept = -1.0
         else:
             f = self.friction
             if f == 0.0:
@@ -355,6 +382,9 @@ class Brake:
             cap = self.capacity
             if not cap > 0.0:  # no capacity: no strain
                 self.friction = 0.0
+                return
+            if self.keeps_strain:
+                self._keep_strain(gap, half)
                 return
             s = -1.0 if f > 0.0 else 1.0  # the rotor relaxes against its friction's sign
             d = gap + s * half  # the rotor's displacement to the shaft's edge (>= 0 along s)
@@ -369,6 +399,36 @@ class Brake:
         self._dahl(d)
         self.theta_b += d
 
+    def _keep_strain(self, gap: float, half: float) -> None:
+        """:meth:`_dahl_play` inside the band for a rotor that keeps ``1 - backlash_release``
+        of its strain: after the shaft leaves an edge the friction falls to that part of its
+        value then along the unloading curve, the rotor following the shaft back (by the
+        difference of the unloading lengths, or up to the shaft's edge in this tick), and
+        then holds, within the capacity."""
+        f, cap = self.friction, self.capacity
+        if self.kept < 0.0:
+            self.kept = (1.0 - self.p.backlash_release) * min(abs(f), cap)
+        if abs(f) <= self.kept:
+            self.friction = cap if f > cap else (-cap if f < -cap else f)
+            return
+        s = -1.0 if f > 0.0 else 1.0
+        d = gap + s * half  # to the shaft's edge, >= 0 along s
+        free = self._dahl_unload_length(abs(f), cap) - self._dahl_unload_length(self.kept, cap)
+        if d * s >= free:
+            self.theta_b += s * free
+            self.friction = -s * self.kept
+        else:  # the rotor meets the shaft's edge first: the Dahl unloading up to it
+            self._dahl(d)
+            self.theta_b += d
+
+    def dahl_sigma(self, cap):
+        """Presliding stiffness [N·m/rad] at the capacity ``cap`` [N·m] (a float or an
+        array): ``dahl_stiffness``, times ``(cap / rated_torque)^beta`` with
+        ``presliding_scaling``."""
+        if not self.has_pscale:
+            return self.p.dahl_stiffness
+        return self.p.dahl_stiffness * (cap / self.p.rated_torque) ** self.p.dahl_stiffness_exponent
+
     def _dahl_unload_length(self, f: float, cap: float) -> float:
         """Displacement [rad] over which a Dahl friction of magnitude ``f`` (<= ``cap``) falls
         to zero when the motion reverses (the inverse of :meth:`_dahl`)."""
@@ -378,7 +438,7 @@ class Brake:
             D = math.log(w0)
         else:
             D = (w0 ** (1.0 - a) - 1.0) / (1.0 - a)
-        return D * cap / self.p.dahl_stiffness
+        return D * cap / self.dahl_sigma(cap)
 
     def _at_edge(self, theta: float) -> int:
         """+1 / -1 when the shaft touches the + / - edge of the backlash dead band, else 0."""
@@ -718,6 +778,7 @@ class Brake:
         import numpy as np
 
         sigma, a = self.p.dahl_stiffness, self.p.dahl_alpha
+        pscale, sig = self.has_pscale, self.dahl_sigma
         p1, q = 1.0 - a, 1.0 / (1.0 - a) if a != 1.0 else 0.0
         exp, log = math.exp, math.log
         out: list = []
@@ -726,7 +787,7 @@ class Brake:
         if not self.has_backlash:
             d = np.diff(th, prepend=th[0])  # the displacement of each tick, x - theta_b
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                dd = sigma * np.abs(d) / cap
+                dd = (self.dahl_sigma(cap) if self.has_pscale else sigma) * np.abs(d) / cap
             if a > 1.0:
                 dd = (a - 1.0) * dd
             elif a < 1.0:
@@ -793,7 +854,7 @@ class Brake:
                 w0 = 1.0 - f * s / c
                 if w0 < 0.0:
                     w0 = 0.0
-                dd = sigma * abs(dth) / c
+                dd = (sig(c) if pscale else sigma) * abs(dth) / c
                 if a == 1.0:
                     w = w0 * exp(-dd)
                 elif a > 1.0:
@@ -808,26 +869,49 @@ class Brake:
                 return -c
             return f
 
+        def ulen(x, c):  # _dahl_unload_length
+            w0 = 1.0 + min(x, c) / c
+            return (log(w0) if a == 1.0 else (w0 ** p1 - 1.0) / p1) * c / (
+                sig(c) if pscale else sigma)
+
         half = 0.5 * self.p.backlash
+        keeps, kr = self.keeps_strain, 1.0 - self.p.backlash_release
+        kept = -1.0
         tb = th_l[0]
         for x, c, stk, hk, ak in zip(th_l, cap_l, st_l, held_l, arr_l):
             gap = x - tb  # _dahl_play
             step = True
             if gap > half:
                 d = gap - half
+                kept = -1.0
             elif gap < -half:
                 d = gap + half
+                kept = -1.0
             elif f == 0.0:
                 step = False
             elif not c > 0.0:
                 f = 0.0
                 step = False
+            elif keeps:  # _keep_strain
+                step = False
+                if kept < 0.0:
+                    kept = kr * min(abs(f), c)
+                if abs(f) <= kept:
+                    f = c if f > c else (-c if f < -c else f)
+                else:
+                    s = -1.0 if f > 0.0 else 1.0
+                    d = gap + s * half
+                    free = ulen(abs(f), c) - ulen(kept, c)
+                    if d * s >= free:
+                        tb += s * free
+                        f = -s * kept
+                    else:
+                        step = True
             else:
                 s = -1.0 if f > 0.0 else 1.0
                 d = gap + s * half
-                if d * s > 0.0:  # _dahl_unload_length
-                    w0 = 1.0 + min(abs(f), c) / c
-                    free = (log(w0) if a == 1.0 else (w0 ** p1 - 1.0) / p1) * c / sigma
+                if d * s > 0.0:
+                    free = ulen(abs(f), c)
                     if d * s >= free:
                         tb += s * free
                         f = 0.0
@@ -888,8 +972,10 @@ class Brake:
 
         Unloading from tau0 follows a slope sigma (1 + |tau|/tau_c)^alpha >= sigma, so at most
         tau0^2 / (2 sigma) is returned, for every alpha > 0. Zero without Dahl (pure dissipation).
+        With ``presliding_scaling`` sigma is the one at tau_max: c^2 / sigma(c) grows with c
+        for beta < 2, and a friction is never above its capacity.
         """
         if not self.has_dahl:
             return 0.0
         cap = self.p.rated_torque * (1.0 + self.p.magnetic_hysteresis_width) + self.drag
-        return cap * cap / (2.0 * self.p.dahl_stiffness)
+        return cap * cap / (2.0 * self.dahl_sigma(cap))

@@ -43,6 +43,10 @@ class HybridDevice:
             raise ConfigError("drag_stribeck: the Stribeck drag is a form of the prescribed-motion "
                               "brake (the calibration's brake rig); the device's free-rotor "
                               "integrator does not carry a speed-dependent capacity")
+        if self.brake.keeps_strain:
+            raise ConfigError("backlash_release: a brake rotor that keeps its strain inside the "
+                              "dead band is a form of the prescribed-motion brake (the "
+                              "calibration's brake rig); the device's shaft model needs 1")
         self.motor = DCMotor(preset.motor)
         self.sensors = Sensors(preset.sensors, self.dt)
         # hot-loop constants (tick)
