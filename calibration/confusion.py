@@ -34,7 +34,8 @@ from hapticgym.envs.presets import DevicePreset, load_preset
 from tqdm import tqdm
 
 from .draws import log_uniform
-from .excitation import simulate_brake_measurement, simulate_device_measurement
+from .excitation import (simulate_brake_measurement, simulate_device_measurement,
+                         simulate_torque_driven_measurement)
 from .workflow import GENERALIZED, LIBRARY, UNOBSERVABLE, Calibration
 
 BRAKE_BASE = ("torque_saturation", "sensor_lowpass")
@@ -105,8 +106,15 @@ def case_values(preset: DevicePreset, hidden, rng: np.random.Generator, rig: str
     return v
 
 
-def make_case(rig: str, hidden, seed: int, duration: float, preset_name: str | None = None):
-    """(recording, generator preset, base effects, true values) of one simulated case."""
+def make_case(rig: str, hidden, seed: int, duration: float, preset_name: str | None = None,
+              excitation: str = "shipped"):
+    """(recording, generator preset, base effects, true values) of one simulated case.
+    ``excitation``: ``shipped`` (the project's excitation for the rig) or, on the device rig,
+    ``torque`` (a torque-driven rig: chirp to 15 Hz, pushes, random steps, free motion,
+    :func:`~.excitation.simulate_torque_driven_measurement`)."""
+    if excitation not in ("shipped", "torque") or (excitation == "torque" and rig != "device"):
+        raise ValueError(f"make_case: excitation {excitation!r} on the {rig} rig; known: "
+                         "shipped, torque (device rig)")
     rng = np.random.default_rng(seed * SEED_STRIDE + sum(map(ord, "|".join(hidden))))
     name = preset_name or ("rossa_loadcell" if seed % 2 == 0 else "dills_particle")
     preset = load_preset(name)
@@ -122,8 +130,9 @@ def make_case(rig: str, hidden, seed: int, duration: float, preset_name: str | N
                                          seed=seed, noise=noise)
     else:
         base = DEVICE_BASE
-        rec = simulate_device_measurement(gen, base + tuple(hidden), vals, duration=duration,
-                                          seed=seed)
+        sim = simulate_torque_driven_measurement if excitation == "torque" \
+            else simulate_device_measurement
+        rec = sim(gen, base + tuple(hidden), vals, duration=duration, seed=seed)
     return rec, preset, base, vals, gen
 
 
@@ -137,9 +146,10 @@ def oracle_gap(cal: Calibration, gen: DevicePreset, effects, vals: dict) -> floa
 
 
 def run_case(rig: str, hidden, seed: int, duration: float, workers: int = 1,
-             preset_name: str | None = None) -> dict:
+             preset_name: str | None = None, excitation: str = "shipped") -> dict:
     t0 = time.perf_counter()
-    rec, preset, base, vals, gen = make_case(rig, hidden, seed, duration, preset_name)
+    rec, preset, base, vals, gen = make_case(rig, hidden, seed, duration, preset_name,
+                                             excitation)
     cal = Calibration(rec, preset, base_effects=base, workers=workers, progress=False)
     rep = cal.run()
     floor = oracle_gap(cal, gen, tuple(base) + tuple(hidden), vals)

@@ -271,5 +271,115 @@ def simulate_device_measurement(preset: DevicePreset, effects, values: dict, dur
                        brake_current_cmd=i_cmd, theta=theta_m)
 
 
+def torque_drive_excitation(duration: float = 20.0, rate: float = 1000.0,
+                            rated_current: float = 0.3, rated_torque: float = 0.1,
+                            seed: int = 0, chirp_f1: float = 15.0):
+    """Inputs for a torque-driven device rig, the way users record one: a known external
+    torque on the handle, no position control. Returns ``(t, tau_ext, i_cmd)``; the motor
+    renders a spring from the measured angle (:func:`simulate_torque_driven_measurement`).
+
+    =====================  ====================================================
+    segment (share)        what it is
+    =====================  ====================================================
+    chirp (30 %)           0.15 x rated torque, 0.2 Hz to ``chirp_f1`` (log sweep), brake off
+                           for its first half, at 20 % of rated current for the second
+    pushes (30 %)          ramps to +-0.4 x rated torque over 0.4 s, held 0.4 s, back over
+                           0.4 s, at 0, 30 and 60 % of rated current
+    random steps (30 %)    a torque level in +-0.3 x rated every 0.1-0.4 s, the brake
+                           current stepping through random levels of 0-80 % of rated
+    free motion (10 %)     no external torque, brake off: the rendered spring rings out
+    =====================  ====================================================
+
+    None of the shipped excitation's segments (slow triangles, a zero-current multisine) is
+    in it. ASSUMPTION: torque levels for a 0.1-1 N·m brake."""
+    rng = np.random.default_rng(seed)
+    dt = 1.0 / rate
+    n = round(duration / dt)
+    t = np.arange(n) * dt
+    T, rc = rated_torque, rated_current
+    tau = np.zeros(n)
+    i_cmd = np.zeros(n)
+    a, b, c = round(0.3 * n), round(0.6 * n), round(0.9 * n)
+    # chirp: phase of a log sweep from 0.2 Hz to chirp_f1
+    tc = t[:a]
+    dur = max(tc[-1], dt)
+    k = math.log(chirp_f1 / 0.2) / dur
+    phase = 2 * math.pi * 0.2 * (np.exp(k * tc) - 1.0) / k
+    tau[:a] = 0.15 * T * np.sin(phase)
+    i_cmd[a // 2:a] = 0.2 * rc
+    # pushes with ramps at three currents
+    seg = np.concatenate([np.linspace(0, 1, round(0.4 / dt)), np.ones(round(0.4 / dt)),
+                          np.linspace(1, 0, round(0.4 / dt))])
+    pushes, currents = [], []
+    for level in rng.permutation([0.0, 0.3, 0.6]):
+        for sign in (1.0, -1.0):
+            pushes.append(sign * 0.4 * T * seg)
+            currents.append(np.full(seg.size, level * rc))
+    push, cur = np.concatenate(pushes), np.concatenate(currents)
+    m = min(push.size, b - a)
+    tau[a:a + m], i_cmd[a:a + m] = push[:m], cur[:m]
+    # random steps of torque and current
+    j = b
+    while j < c:
+        L = min(round(float(rng.uniform(0.1, 0.4)) / dt), c - j)
+        tau[j:j + L] = float(rng.uniform(-0.3, 0.3)) * T
+        i_cmd[j:j + L] = float(rng.choice([0.0, 0.2, 0.4, 0.6, 0.8])) * rc
+        j += L
+    return t, tau, i_cmd
+
+
+def simulate_torque_driven_measurement(preset: DevicePreset, effects, values: dict,
+                                       duration: float = 20.0, seed: int = 0,
+                                       chirp_f1: float = 15.0,
+                                       spring_hz: float = 4.0) -> Recording:
+    """A device-rig recording of a torque-driven rig (:func:`torque_drive_excitation`): the
+    external torque is applied open loop, the motor renders a spring of natural frequency
+    ``spring_hz`` with the rotor inertia from the *measured* (encoder-quantised) angle of the
+    tick before, with 20 % of critical damping from the measured angle's difference
+    (ASSUMPTION: a user's spring rendering); the recorded ``tau_ext`` carries 0.5 % of
+    rated-torque noise, as :func:`simulate_device_measurement`."""
+    rate = preset.control_rate
+    p = build_preset(preset, effects, values)
+    p = dataclasses.replace(p, hand=RIG_HAND, computational_delay=False)
+    T = p.brake.rated_torque
+    J = p.mechanics.inertia
+    dt = 1.0 / rate
+    t, tau_ext, i_cmd = torque_drive_excitation(duration, rate, preset.brake.rated_current,
+                                                preset.brake.rated_torque, seed + 3000,
+                                                chirp_f1)
+    ks = J * (2 * math.pi * spring_hz) ** 2
+    bs = 0.4 * math.sqrt(ks * J)
+    q = p.sensors.quantum
+    dev = HybridDevice(p, RIG_HAND)
+    rng = np.random.default_rng(seed)
+    dev.reset(0.0, rng)
+    n = len(t)
+    theta = np.empty(n)
+    motor_cmd = np.empty(n)
+    rot = dev.mech.rotor
+    brake = dev.brake
+    rc = p.brake.rated_current
+    meas_prev = meas = 0.0
+    for kk in range(n):
+        u = -ks * meas - bs * (meas - meas_prev) / dt
+        motor_cmd[kk] = u
+        x = min(i_cmd[kk] / rc, 1.0)
+        dev.tick(brake.static_torque(x) if x > 0 else 0.0, u, external=float(tau_ext[kk]))
+        theta[kk] = rot.angle
+        meas_prev, meas = meas, (math.floor(rot.angle / q + 0.5) * q if q > 0 else rot.angle)
+    theta_m = encoder_reading(p, theta, dt)
+    tau_m = tau_ext + 0.005 * T * rng.standard_normal(n)
+    eff = set(p.sensors.effects)
+    if "torque_sensor_delay" in eff:
+        lag = DelayLine(int(round(p.sensors.torque_sensor_delay / dt)))
+        lag.reset(float(tau_m[0]))
+        tau_m = np.array([lag.push(x) for x in tau_m.tolist()])
+    if "external_torque_offset" in eff:
+        tau_m = tau_m + p.sensors.user_torque_offset
+    return from_arrays("device", "<simulated>", t=t, tau_ext=tau_m, motor_cmd=motor_cmd,
+                       brake_current_cmd=i_cmd, theta=theta_m)
+
+
 __all__ = ["brake_excitation", "device_excitation", "simulate_brake_measurement",
-           "simulate_device_measurement"]
+           "simulate_device_measurement", "simulate_torque_driven_measurement",
+           "torque_drive_excitation"]
