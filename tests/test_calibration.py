@@ -827,3 +827,19 @@ def test_presliding_scaling_and_backlash_release_are_nested_in_the_model_they_ex
     assert cal.effect_keys("backlash", set(base) - {"dahl_hysteresis"}) == ["brake.backlash"]
     trials = cal.try_candidates(cal.fit_base(), only=["presliding_scaling"])
     assert trials == [] or "dahl_hysteresis" in base  # not tried on a model without Dahl
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("hidden", [(), ("viscous_damping",), ("electrical_lag",)])
+def test_device_rig_on_a_torque_driven_recording(hidden):
+    """A device rig driven by a known external torque, as users record one (a chirp to 15 Hz,
+    pushes with ramps, random torque steps, free motion; the motor renders a spring from the
+    measured angle; none of the shipped excitation's segments): the inverse dynamics names the
+    hidden effect (nothing when nothing is hidden) and ends within 20 % of the true model's
+    own gap on this recording (12 s: at 8 s a hidden damping is named but fitted 1.3x the
+    true model's gap)."""
+    r = run_case("device", hidden, 0, 12.0, excitation="torque")
+    assert r["named"] == ("+".join(hidden) or "none"), r
+    assert r["gap_after"] <= 1.2 * r["oracle_gap"], r
+    if hidden:
+        assert r["gap_after"] < 0.5 * r["gap_before"], r
