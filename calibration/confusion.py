@@ -204,9 +204,14 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--rig", choices=("brake", "device", "both"), default="both")
     ap.add_argument("--workers", type=int, default=2, help="cases run in parallel processes")
+    ap.add_argument("--excitation", choices=("shipped", "torque"), default="shipped",
+                    help="device rig: the shipped excitation, or a torque-driven rig (chirp to "
+                         "15 Hz, pushes, random steps, free motion)")
     ap.add_argument("--summarize-only", action="store_true",
                     help="no new cases: tabulate those in cases.csv")
     a = ap.parse_args(argv)
+    if a.excitation == "torque" and a.rig != "device":
+        ap.error("--excitation torque: device rig only (add --rig device)")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "cases.csv"
@@ -230,7 +235,8 @@ def main(argv=None) -> int:
         w = csv.DictWriter(fh, fieldnames=fields)
         if new:
             w.writeheader()
-        futs = [ex.submit(run_case, rg, h, s, a.duration, 1) for rg, h, s in todo]
+        futs = [ex.submit(run_case, rg, h, s, a.duration, 1, None, a.excitation)
+                for rg, h, s in todo]
         for f in tqdm(futs, desc="confusion", file=sys.stderr):
             row = f.result()
             w.writerow(row)

@@ -787,11 +787,12 @@ class Brake:
         if not self.has_backlash:
             d = np.diff(th, prepend=th[0])  # the displacement of each tick, x - theta_b
             with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                # (inf where the capacity is 0: those ticks are skipped below)
                 dd = (self.dahl_sigma(cap) if self.has_pscale else sigma) * np.abs(d) / cap
-            if a > 1.0:
-                dd = (a - 1.0) * dd
-            elif a < 1.0:
-                dd = (1.0 - a) * dd
+                if a > 1.0:
+                    dd = (a - 1.0) * dd
+                elif a < 1.0:
+                    dd = (1.0 - a) * dd
             sg = np.sign(d)
             runs = self._dahl_runs(sg, cap, st_l if any(st_l) else None)
             sg_l, dd_l = sg.tolist(), dd.tolist()
