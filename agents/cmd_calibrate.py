@@ -69,11 +69,16 @@ def run(args) -> int:
     report.write(args.out, rep, cal)
     print(report.summary(rep))
     if args.write_preset is not None:
-        from hapticgym.calibration.preset_out import write_preset
+        from hapticgym.calibration.preset_out import calibrated_preset, rig_only_forms, write_preset
 
         write_preset(args.write_preset, cal, rep, args.preset)
         print(f"  wrote the calibrated preset {args.write_preset} (use --preset "
               f"{args.write_preset})")
+        forms = rig_only_forms(calibrated_preset(cal))
+        if forms:
+            print(f"  note: the preset holds {', '.join(forms)}, a form the brake rig's "
+                  "prescribed motion models and the envs refuse; set it to its default (0 / 1) "
+                  "to simulate the device")
     print(f"  wrote {args.out}/report.json, report.md, fit_before_after.png, residual.png "
           f"({rep['seconds']:.1f} s, {rep['simulations']} simulations)")
     return 0

@@ -34,8 +34,11 @@ from hapticgym.envs.presets import DevicePreset, load_preset
 from tqdm import tqdm
 
 from .draws import log_uniform
-from .excitation import (simulate_brake_measurement, simulate_device_measurement,
-                         simulate_torque_driven_measurement)
+from .excitation import (
+    simulate_brake_measurement,
+    simulate_device_measurement,
+    simulate_torque_driven_measurement,
+)
 from .workflow import GENERALIZED, LIBRARY, UNOBSERVABLE, Calibration
 
 BRAKE_BASE = ("torque_saturation", "sensor_lowpass")

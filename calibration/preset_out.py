@@ -55,6 +55,18 @@ def calibrated_preset(cal) -> DevicePreset:
     return dataclasses.replace(p, sensors=s)
 
 
+def rig_only_forms(p: DevicePreset) -> list[str]:
+    """The forms of ``p`` that only the prescribed-motion brake rig models (the device, and so
+    every env, refuses a preset with them): a Stribeck drag, a rotor that keeps its strain
+    inside the dead band."""
+    from hapticgym.envs.device.brake import Brake
+
+    b = Brake(p.brake, p.dt)
+    return ([f"drag_stribeck (drag_breakaway {p.brake.drag_breakaway:g} N·m)"]
+            if b.has_stribeck else []) + \
+        ([f"backlash_release {p.brake.backlash_release:g}"] if b.keeps_strain else [])
+
+
 def write_preset(path: str | Path, cal, rep: dict, base_source: str | None = None) -> Path:
     """Write the calibrated preset of ``cal`` (its report ``rep``) to ``path`` (YAML)."""
     path = Path(path)

@@ -843,3 +843,22 @@ def test_device_rig_on_a_torque_driven_recording(hidden):
     assert r["gap_after"] <= 1.2 * r["oracle_gap"], r
     if hidden:
         assert r["gap_after"] < 0.5 * r["gap_before"], r
+
+
+def test_a_calibrated_preset_names_the_brake_rig_only_forms_the_envs_refuse():
+    """A preset with a rotor that keeps its strain inside the band (or a Stribeck drag) is
+    one the device refuses: ``calibrate --write-preset`` says which form to reset."""
+    import dataclasses
+
+    from hapticgym.calibration.preset_out import rig_only_forms
+    from hapticgym.envs.device.device import HybridDevice
+
+    p = load_preset("dills_particle")
+    assert rig_only_forms(p) == []
+    b = dataclasses.replace(p.brake, effects=tuple(p.brake.effects) + ("backlash",),
+                            backlash=0.01, backlash_release=0.0)
+    q = dataclasses.replace(p, brake=b)
+    assert rig_only_forms(q) == ["backlash_release 0"]
+    with pytest.raises(ConfigError, match="backlash_release"):
+        HybridDevice(q)
+    HybridDevice(dataclasses.replace(q, brake=dataclasses.replace(b, backlash_release=1.0)))
