@@ -268,7 +268,8 @@ def main(argv=None) -> int:
     md = ["# Calibration confusion matrix", "",
           f"`python -m hapticgym.calibration.confusion --out {a.out} --seeds {a.seeds} "
           f"--duration {a.duration:g} --rig {a.rig}"
-          + (f" --device-seeds {a.device_seeds}" if a.device_seeds else "") + "`", ""]
+          + (f" --device-seeds {a.device_seeds}" if a.device_seeds else "")
+          + (f" --excitation {a.excitation}" if a.excitation != "shipped" else "") + "`", ""]
     for rg in rigs:
         s = summary[rg]
         md += [matrix_md(rows, rg), "",
