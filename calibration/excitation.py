@@ -223,6 +223,25 @@ def device_excitation(duration: float = 20.0, rate: float = 1000.0, rated_curren
     return t, ref, vel, i_cmd, motor_cmd
 
 
+def _device_recording(p: DevicePreset, t, tau_ext, motor_cmd, i_cmd, theta,
+                      rng: np.random.Generator) -> Recording:
+    """A device-rig recording of a simulated run: the angle through the encoder, the external
+    torque through its transducer (0.5 % of rated-torque noise, ASSUMPTION: force-sensor class;
+    its latency and offset when the preset has them)."""
+    dt = 1.0 / p.control_rate
+    theta_m = encoder_reading(p, theta, dt)
+    tau_m = tau_ext + 0.005 * p.brake.rated_torque * rng.standard_normal(len(t))
+    eff = set(p.sensors.effects)
+    if "torque_sensor_delay" in eff:
+        lag = DelayLine(int(round(p.sensors.torque_sensor_delay / dt)))
+        lag.reset(float(tau_m[0]))
+        tau_m = np.array([lag.push(x) for x in tau_m.tolist()])
+    if "external_torque_offset" in eff:
+        tau_m = tau_m + p.sensors.user_torque_offset
+    return from_arrays("device", "<simulated>", t=t, tau_ext=tau_m, motor_cmd=motor_cmd,
+                       brake_current_cmd=i_cmd, theta=theta_m)
+
+
 def simulate_device_measurement(preset: DevicePreset, effects, values: dict, duration=20.0,
                                 seed: int = 0, drive_k: float | None = None,
                                 drive_b: float | None = None) -> Recording:
@@ -258,17 +277,7 @@ def simulate_device_measurement(preset: DevicePreset, effects, values: dict, dur
         x = min(i_cmd[kk] / rc, 1.0)
         dev.tick(brake.static_torque(x) if x > 0 else 0.0, motor_cmd[kk], external=u)
         theta[kk] = rot.angle
-    theta_m = encoder_reading(p, theta, dt)
-    tau_m = tau_ext + 0.005 * T * rng.standard_normal(n)
-    eff = set(p.sensors.effects)
-    if "torque_sensor_delay" in eff:  # the drive's force sensor: its latency and offset
-        lag = DelayLine(int(round(p.sensors.torque_sensor_delay / dt)))
-        lag.reset(float(tau_m[0]))
-        tau_m = np.array([lag.push(x) for x in tau_m.tolist()])
-    if "external_torque_offset" in eff:
-        tau_m = tau_m + p.sensors.user_torque_offset
-    return from_arrays("device", "<simulated>", t=t, tau_ext=tau_m, motor_cmd=motor_cmd,
-                       brake_current_cmd=i_cmd, theta=theta_m)
+    return _device_recording(p, t, tau_ext, motor_cmd, i_cmd, theta, rng)
 
 
 def torque_drive_excitation(duration: float = 20.0, rate: float = 1000.0,
@@ -341,7 +350,6 @@ def simulate_torque_driven_measurement(preset: DevicePreset, effects, values: di
     rate = preset.control_rate
     p = build_preset(preset, effects, values)
     p = dataclasses.replace(p, hand=RIG_HAND, computational_delay=False)
-    T = p.brake.rated_torque
     J = p.mechanics.inertia
     dt = 1.0 / rate
     t, tau_ext, i_cmd = torque_drive_excitation(duration, rate, preset.brake.rated_current,
@@ -367,17 +375,7 @@ def simulate_torque_driven_measurement(preset: DevicePreset, effects, values: di
         dev.tick(brake.static_torque(x) if x > 0 else 0.0, u, external=float(tau_ext[kk]))
         theta[kk] = rot.angle
         meas_prev, meas = meas, (math.floor(rot.angle / q + 0.5) * q if q > 0 else rot.angle)
-    theta_m = encoder_reading(p, theta, dt)
-    tau_m = tau_ext + 0.005 * T * rng.standard_normal(n)
-    eff = set(p.sensors.effects)
-    if "torque_sensor_delay" in eff:
-        lag = DelayLine(int(round(p.sensors.torque_sensor_delay / dt)))
-        lag.reset(float(tau_m[0]))
-        tau_m = np.array([lag.push(x) for x in tau_m.tolist()])
-    if "external_torque_offset" in eff:
-        tau_m = tau_m + p.sensors.user_torque_offset
-    return from_arrays("device", "<simulated>", t=t, tau_ext=tau_m, motor_cmd=motor_cmd,
-                       brake_current_cmd=i_cmd, theta=theta_m)
+    return _device_recording(p, t, tau_ext, motor_cmd, i_cmd, theta, rng)
 
 
 __all__ = ["brake_excitation", "device_excitation", "simulate_brake_measurement",
