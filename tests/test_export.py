@@ -52,6 +52,22 @@ def agent_env():
     env.close()
 
 
+def _zoo_names():
+    from hapticgym.agents import zoo
+    return [n for n in zoo.zoo_names() if n != ZOO]
+
+
+@pytest.mark.parametrize("name", _zoo_names())
+def test_every_zoo_model_exports_and_checks(name, tmp_path):
+    """Every shipped model (both presets, both sensor sets, the residual on delta-F) exports
+    and its ONNX and C forms agree with the SB3 policy to 1e-5 on 10 000 recorded ticks."""
+    out = tmp_path / name
+    assert main(["export", "--policy", f"zoo:{name}", "--out", str(out)]) == 0
+    check = json.loads((out / "check.json").read_text())
+    assert check["ticks"] == 10_000
+    assert check["max_abs_diff_onnx"] <= TOL and check["max_abs_diff_c"] <= TOL
+
+
 def test_export_writes_the_files_and_its_check_holds(exported):
     for f in ("policy.onnx", "policy.h", "policy.c", "spec.json", "README.md", "check.json"):
         assert (exported / f).exists(), f

@@ -59,7 +59,7 @@ def test_zoo_command_lists_them(capsys):
 
 @pytest.mark.slow  # a small Z-width sweep and leaderboard
 def test_evaluate_zwidth_leaderboard_with_zoo(tmp_path, capsys):
-    name = NAMES[0]
+    name = next(n for n in NAMES if zoo.load_card(n)["preset"] == "rossa_loadcell")
     assert main(["evaluate", "--policy", f"zoo:{name}", "--episodes", "1", "--env-kwargs",
                  "{preset: rossa_loadcell}", "--out", str(tmp_path / "ev")]) == 0
     assert (tmp_path / "ev" / "summary.json").exists()
