@@ -224,11 +224,18 @@ def device_excitation(duration: float = 20.0, rate: float = 1000.0, rated_curren
 
 
 def _device_recording(p: DevicePreset, t, tau_ext, motor_cmd, i_cmd, theta,
-                      rng: np.random.Generator) -> Recording:
-    """A device-rig recording of a simulated run: the angle through the encoder, the external
-    torque through its transducer (0.5 % of rated-torque noise, ASSUMPTION: force-sensor class;
-    its latency and offset when the preset has them)."""
+                      rng: np.random.Generator, theta0: float = 0.0) -> Recording:
+    """A device-rig recording of a simulated run, sampled as a rig's DAQ samples it: tick ``k``
+    holds ``tau_ext[k]``, ``motor_cmd[k]`` and ``i_cmd[k]`` and ends at angle ``theta[k]``;
+    sample ``k`` is read at the tick's start (the angle ``theta[k - 1]``, ``theta0`` for the
+    first, and the external torque about that instant, the mean of the torques held before and
+    after it) with the commands that start there. The angle goes through the encoder, the
+    external torque through its transducer (0.5 % of rated-torque noise, ASSUMPTION:
+    force-sensor class; its latency and offset when the preset has them)."""
     dt = 1.0 / p.control_rate
+    theta = np.concatenate([[theta0], np.asarray(theta)[:-1]])
+    tau_ext = np.asarray(tau_ext, dtype=float)
+    tau_ext = np.concatenate([tau_ext[:1], 0.5 * (tau_ext[1:] + tau_ext[:-1])])
     theta_m = encoder_reading(p, theta, dt)
     tau_m = tau_ext + 0.005 * p.brake.rated_torque * rng.standard_normal(len(t))
     eff = set(p.sensors.effects)

@@ -1,10 +1,11 @@
-"""Score the calibration workflow on the independent brake-rig generator
-(:mod:`hapticgym.calibration.independent_models`): recordings this project's simulator did not
-produce. The runner uses the workflow exactly as a user would (``from_arrays`` ->
-``load_preset`` -> ``Calibration(...).run()``).
+"""Score the calibration workflow on the independent generators, recordings this project's
+simulator did not produce: the brake rig (:mod:`hapticgym.calibration.independent_models`) and
+the torque-driven device rig (:mod:`hapticgym.calibration.independent_device`). The runner uses
+the workflow exactly as a user would (``from_arrays`` -> ``load_preset`` ->
+``Calibration(...).run()``).
 
-``python -m hapticgym.calibration.independent --out results/independent --seeds 3 --workers 2``
-writes ``cases.csv`` (one row per case; resumable: finished cases are skipped), ``cases/*.json``
+``python -m hapticgym.calibration.independent --rig brake|device --out results/independent
+--seeds 3 --workers 2`` writes ``cases.csv`` (one row per case; resumable: finished cases are skipped), ``cases/*.json``
 (each case's drawn truth and the workflow's report: regions, candidate table) and
 ``independent.md`` (the confusion matrix, rows hidden, columns named). ``--diagnose
 exact_angle,first_order_sensor,stiff_bristle`` swaps parts of the base model for the fitting
@@ -24,10 +25,14 @@ from pathlib import Path
 import numpy as np
 from hapticgym.envs.presets import load_preset
 
+from . import independent_device as device_gen
+from . import independent_models as brake_gen
 from .confusion import correct, matrix_md
 from .data import from_arrays
-from .independent_models import BASE, DIAGNOSES, EFFECTS, PAIRS, PRESET, make_case
+from .independent_models import DIAGNOSES, PRESET
 from .workflow import Calibration
+
+GENERATORS = {"brake": brake_gen, "device": device_gen}
 
 
 def _jsonable(o):
@@ -39,15 +44,20 @@ def _jsonable(o):
 
 
 def run_case(hidden, seed: int, duration: float = 20.0, preset_name: str = PRESET,
-             out_dir: str | None = None, diagnose=()) -> dict:
+             out_dir: str | None = None, diagnose=(), rig: str = "brake") -> dict:
     """Generate one case and score it with the workflow, exactly as a user would."""
     t0 = time.perf_counter()
-    cols, v = make_case(hidden, seed, duration, preset_name, diagnose)
-    rec = from_arrays("brake", f"<independent {'+'.join(hidden) or 'none'} seed {seed}>", **cols)
-    rep = Calibration(rec, load_preset(preset_name), base_effects=BASE, workers=1,
+    gen = GENERATORS[rig]
+    if rig == "brake":
+        cols, v = gen.make_case(hidden, seed, duration, preset_name, diagnose)
+    else:
+        cols, v = gen.make_case(hidden, seed, duration, preset_name)
+    rec = from_arrays(rig, f"<independent {rig} {'+'.join(hidden) or 'none'} seed {seed}>",
+                      **cols)
+    rep = Calibration(rec, load_preset(preset_name), base_effects=gen.BASE, workers=1,
                       progress=False).run()
     name = "+".join(hidden) or "none"
-    row = {"rig": "brake", "preset": preset_name, "hidden": name, "seed": seed,
+    row = {"rig": rig, "preset": preset_name, "hidden": name, "seed": seed,
            "named": "+".join(rep["missing_effects"]) or "none",
            "gap_before": rep["gap_before"], "gap_after": rep["gap_after"],
            "noise_floor": rep["noise_floor"], "T_ratio": v["T"] / load_preset(
@@ -64,8 +74,9 @@ def run_case(hidden, seed: int, duration: float = 20.0, preset_name: str = PRESE
     return row
 
 
-def cases(seeds: int) -> list[tuple]:
-    hid = [()] + [(e,) for e in EFFECTS] + list(PAIRS)
+def cases(seeds: int, rig: str = "brake") -> list[tuple]:
+    gen = GENERATORS[rig]
+    hid = [()] + [(e,) for e in gen.EFFECTS] + list(gen.PAIRS)
     return [(h, s) for h in hid for s in range(seeds)]
 
 
@@ -87,11 +98,12 @@ def read_rows(path: Path) -> list[dict]:
     return rows
 
 
-def summary_md(rows: list[dict], cmd: str) -> str:
-    order = ["none"] + list(EFFECTS) + ["+".join(p) for p in PAIRS]
+def summary_md(rows: list[dict], cmd: str, rig: str = "brake") -> str:
+    gen = GENERATORS[rig]
+    order = ["none"] + list(gen.EFFECTS) + ["+".join(p) for p in gen.PAIRS]
     rows = sorted(rows, key=lambda r: (order.index(r["hidden"]) if r["hidden"] in order
                                        else 99, r["seed"]))
-    single = [r for r in rows if r["hidden"] in EFFECTS]
+    single = [r for r in rows if r["hidden"] in gen.EFFECTS]
     none = [r for r in rows if r["hidden"] == "none"]
     pairs = [r for r in rows if "+" in r["hidden"]]
     hid = [r for r in rows if r["hidden"] != "none"]
@@ -99,12 +111,12 @@ def summary_md(rows: list[dict], cmd: str) -> str:
     def pct(rs):
         return f"{sum(map(correct, rs))}/{len(rs)}"
 
-    md = ["# Calibration workflow on independently generated brake-rig recordings", "",
+    md = [f"# Calibration workflow on independently generated {rig}-rig recordings", "",
           f"`{cmd}`", "",
-          "Generator: `hapticgym.calibration.independent` (own physics, own excitation; see its "
-          "docstring). Workflow: `Calibration(rec, load_preset('" + PRESET + "'), base_effects="
-          + str(BASE) + ", workers=1).run()`.", "",
-          matrix_md(rows, "brake"), "",
+          f"Generator: `{gen.__name__}` (own physics, own excitation; see its docstring). "
+          "Workflow: `Calibration(rec, load_preset('" + PRESET + "'), base_effects="
+          + str(gen.BASE) + ", workers=1).run()`.", "",
+          matrix_md(rows, rig), "",
           f"single effect named correctly: {pct(single)}; nothing hidden -> none: "
           f"{pct(none)}; pairs both found: {pct(pairs)}; gap halved: "
           f"{sum(r['gap_after'] <= 0.5 * r['gap_before'] for r in hid)}/{len(hid)}; "
@@ -123,7 +135,9 @@ def summary_md(rows: list[dict], cmd: str) -> str:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m hapticgym.calibration.independent",
                                  description=__doc__.splitlines()[0])
-    ap.add_argument("--out", default="results/independent")
+    ap.add_argument("--rig", choices=tuple(GENERATORS), default="brake")
+    ap.add_argument("--out", default=None, help="default results/independent (brake rig), "
+                    "results/independent_device (device rig)")
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--workers", type=int, default=2, help="cases run in parallel processes")
@@ -141,12 +155,17 @@ def main(argv=None) -> int:
         print(f"--diagnose: unknown {', '.join(bad)}; known: {', '.join(DIAGNOSES)}",
               file=sys.stderr)
         return 2
+    if diagnose and a.rig != "brake":
+        print("--diagnose: only for --rig brake", file=sys.stderr)
+        return 2
+    if a.out is None:
+        a.out = "results/independent" + ("" if a.rig == "brake" else f"_{a.rig}")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     path = out / "cases.csv"
     done = read_rows(path)
     key = {(r["hidden"], r["seed"]) for r in done}
-    todo = [(h, s) for h, s in cases(a.seeds) if ("+".join(h) or "none", s) not in key]
+    todo = [(h, s) for h, s in cases(a.seeds, a.rig) if ("+".join(h) or "none", s) not in key]
     if a.only:
         keep = set(a.only.split(","))
         todo = [(h, s) for h, s in todo if ("+".join(h) or "none") in keep]
@@ -155,7 +174,7 @@ def main(argv=None) -> int:
         wr = csv.DictWriter(fh, fieldnames=FIELDS)
         if new:
             wr.writeheader()
-        futs = {ex.submit(run_case, h, s, a.duration, PRESET, str(out), diagnose): (h, s)
+        futs = {ex.submit(run_case, h, s, a.duration, PRESET, str(out), diagnose, a.rig): (h, s)
                 for h, s in todo}
         for k, f in enumerate(as_completed(futs), 1):
             row = f.result()
@@ -164,11 +183,12 @@ def main(argv=None) -> int:
             done.append(row)
             print(f"[{k}/{len(todo)}] {row['hidden']} seed {row['seed']}: named {row['named']} "
                   f"({row['seconds']:.0f} s)", file=sys.stderr, flush=True)
-    rows = [r for r in done if r["seed"] < a.seeds]
-    cmd = (f"python -m hapticgym.calibration.independent --out {a.out} --seeds {a.seeds} "
+    rows = [r for r in done if r["seed"] < a.seeds and r["rig"] == a.rig]
+    cmd = (f"python -m hapticgym.calibration.independent --rig {a.rig} --out {a.out} "
+           f"--seeds {a.seeds} "
            f"--duration {a.duration:g} --workers {a.workers}"
            + (f" --diagnose {','.join(diagnose)}" if diagnose else ""))
-    md = summary_md(rows, cmd)
+    md = summary_md(rows, cmd, a.rig)
     (out / "independent.md").write_text(md)
     print(md)
     return 0

@@ -141,7 +141,7 @@ def initial_quasistatic(model, base: set, T: float) -> dict[str, float]:
     y = model.measured
     if model.rig == "device":
         ok &= model.valid
-        y = y + model.rec["motor_cmd"]  # tau_ext + tau_motor = J alpha + b omega + f
+        y = y + model.motor_cmd  # tau_ext + tau_motor = J alpha + b omega + f
     if ok.sum() < 20:
         return {}
     s = np.sign(w[ok])

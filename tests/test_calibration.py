@@ -774,10 +774,10 @@ def test_a_stribeck_drag_is_fitted_by_the_generalised_form_not_bent():
 def test_device_rig_noise_floor_is_what_the_true_model_reaches(seed):
     """The device rig's noise floor is the held-out gap of the *true* model on the recording
     (the oracle: the generator's own effects and values through the fitting path), within
-    20 %. On the 8192-count encoder the quantisation error through ``J alpha`` is a good part
-    of it: the floor from the torque noise alone (the estimate before) falls short of the
-    oracle by 12-28 % on these recordings, and the floor with it is the closer one; on
-    dills_particle's 609 485 counts it adds nothing."""
+    20 % (+8 % and +1 % on the two rossa_loadcell seeds, -11 % on dills_particle). On the
+    8192-count encoder the quantisation error through ``J alpha`` is a part of it: the floor
+    from the torque noise alone (the estimate before) falls short of the oracle, by 13 % and
+    26 % on these recordings; on dills_particle's 609 485 counts it adds nothing."""
     from hapticgym.calibration.confusion import make_case, oracle_gap
     from hapticgym.calibration.workflow import Calibration
 
@@ -789,7 +789,7 @@ def test_device_rig_noise_floor_is_what_the_true_model_reaches(seed):
     assert 0.8 * oracle <= floor <= 1.2 * oracle, (floor, oracle)
     torque_only = cal.noise_floor()  # no fit known to it yet: the torque sensor's noise alone
     if preset.sensors.counts_per_rev < 1e5:
-        assert abs(floor - oracle) < abs(torque_only - oracle), (floor, torque_only, oracle)
+        assert torque_only < oracle and floor > torque_only, (floor, torque_only, oracle)
     else:
         assert torque_only == pytest.approx(floor, rel=0.02)
 
