@@ -527,12 +527,12 @@ class DeviceRigModel(_RigModel):
         self.raw_measured = rec["tau_ext"]
         self.measured = self.smooth(rec["tau_ext"])
         self.rated_current = max(preset.brake.rated_current, float(np.max(self.i_cmd)))
-        # the recorded angle and external torque are read at the sample instants and the motor
-        # command acts from its sample to the next: the motor's torque is compared about the
-        # sample instants (about_sample), not half a sample early. The brake's current command
-        # is used as recorded: centring it too was measured worse on the independent device
-        # generator (nothing hidden: 1 of 2 cases right against 2 of 2, docs/calibration.md)
+        # the recorded angle and external torque are read at the sample instants, and each
+        # command (brake current, motor torque) acts from its sample to the next: the
+        # actuators' torques are compared about the sample instants (about_sample), not half a
+        # sample early
         self.motor_cmd = about_sample(rec["motor_cmd"])
+        self.i_cmd = about_sample(self.i_cmd)
         cpr = preset.sensors.counts_per_rev
         # [rad] uncertainty of a resting angle: half a count measured, half a count in the
         # dead band's position tracked through earlier reversals

@@ -774,10 +774,10 @@ def test_a_stribeck_drag_is_fitted_by_the_generalised_form_not_bent():
 def test_device_rig_noise_floor_is_what_the_true_model_reaches(seed):
     """The device rig's noise floor is the held-out gap of the *true* model on the recording
     (the oracle: the generator's own effects and values through the fitting path), within
-    20 % (+8 % and +1 % on the two rossa_loadcell seeds, -11 % on dills_particle). On the
+    20 % (+10 % and -0.3 % on the two rossa_loadcell seeds, +2 % on dills_particle). On the
     8192-count encoder the quantisation error through ``J alpha`` is a part of it: the floor
-    from the torque noise alone (the estimate before) falls short of the oracle, by 13 % and
-    26 % on these recordings; on dills_particle's 609 485 counts it adds nothing."""
+    from the torque noise alone (the estimate before) falls short of the oracle, by 8 % and
+    25 % on these recordings; on dills_particle's 609 485 counts it adds nothing."""
     from hapticgym.calibration.confusion import make_case, oracle_gap
     from hapticgym.calibration.workflow import Calibration
 
