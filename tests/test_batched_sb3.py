@@ -66,7 +66,7 @@ def test_batched_training_env_equals_the_dummy_vec_env(path):
 
 
 def test_batched_config_key_checks():
-    cfg = load_config(CONFIGS[0])
+    cfg = load_config(CONFIGS[0].parent / "ppo_wall_fast.yaml")
     with pytest.raises(ConfigError, match="n_envs: at most 64"):
         _with_env(cfg, n_envs=100).check("cfg")
     _with_env(cfg, n_envs=100, batched=True).check("cfg")
