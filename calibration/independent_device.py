@@ -4,7 +4,8 @@ did not produce (scored by :mod:`hapticgym.calibration.independent` with ``--rig
 Nothing here imports ``hapticgym.envs`` physics: no pymunk, no ``HybridDevice``; the shaft is
 integrated by its own implicit scheme with functional forms deliberately different from the
 project's (``envs/device/``, ``calibration/excitation.py``); the coil, the delayed command and
-the magnetic hysteresis are the brake generator's (:mod:`.independent_models`). numpy/scipy only.
+the magnetic hysteresis are the brake generator's (``independent_models.brake_capacity``).
+numpy/scipy only.
 
 Generator (a handle driven by a known external torque, simulated at ``FINE`` = 10 substeps per
 1 kHz sample; the motor renders a spring from the encoder reading, as a user's rig does):
@@ -54,14 +55,7 @@ from hapticgym.envs.presets import load_preset  # start values only, no physics
 from scipy.signal import butter, lfilter
 
 from .draws import log_uniform
-from .independent_models import (
-    FINE,
-    RATE,
-    coil_current,
-    delayed_command,
-    play_hysteresis,
-    torque_level,
-)
+from .independent_models import FINE, RATE, brake_capacity, check_hidden, draw_coil
 
 EFFECTS = ("coulomb_drag", "viscous_damping", "dahl_hysteresis", "electrical_lag",
            "magnetic_hysteresis", "backlash", "transport_delay", "external_torque_offset",
@@ -80,12 +74,7 @@ STREAM_TAG = 7927
 def draw_truth(hidden, rng: np.random.Generator, preset) -> dict:
     """Drawn parameters of one case (SI). Every size is an ASSUMPTION chosen to be visible
     above the drawn noise."""
-    hidden = tuple(hidden)
-    unknown = [h for h in hidden if h not in EFFECTS]
-    if unknown:
-        raise ValueError(f"unknown effect {unknown[0]!r}; allowed: {', '.join(EFFECTS)}")
-    if "backlash" in hidden and "dahl_hysteresis" in hidden:
-        raise ValueError("backlash with dahl_hysteresis is not generated")
+    hidden = check_hidden(hidden, EFFECTS)
     T = preset.brake.rated_torque * log_uniform(rng, 0.5, 2.0)
     J = preset.mechanics.inertia * log_uniform(rng, 0.5, 8.0)
     cpr = int(rng.choice(CPRS))
@@ -115,12 +104,7 @@ def draw_truth(hidden, rng: np.random.Generator, preset) -> dict:
         v["bw_n"] = float(rng.uniform(1.5, 3.0))
         v["bw_gamma"] = float(rng.uniform(0.1, 0.4))
     if "electrical_lag" in hidden:
-        R = 24.0 / v["i_r"] * float(rng.uniform(0.6, 0.9))
-        L = R * log_uniform(rng, 0.005, 0.02)
-        wn = 2 * math.pi * log_uniform(rng, 3.0, 10.0)
-        zeta = float(rng.uniform(0.6, 1.0))
-        v.update(R=R, L=L, kp=max(2 * zeta * wn * L - R, 0.1 * R), ki=wn * wn * L, vmax=30.0,
-                 tau_eddy=log_uniform(rng, 0.004, 0.02))
+        v.update(draw_coil(rng, v["i_r"]))
     if "magnetic_hysteresis" in hidden:
         v["mh_h"] = float(rng.uniform(0.025, 0.05))
         v["mh_rho"] = float(rng.uniform(0.03, 0.1))
@@ -252,20 +236,6 @@ def _play(x: np.ndarray, gap: float) -> np.ndarray:
     return out
 
 
-def brake_capacity(i_cmd: np.ndarray, v: dict) -> np.ndarray:
-    """The brake's torque capacity on the fine grid [N·m] from the 1 kHz current command."""
-    hidden = set(v["hidden"])
-    i_in = delayed_command(i_cmd, v["delay"]) if "transport_delay" in hidden \
-        else np.repeat(i_cmd, FINE)
-    cur = coil_current(i_in, v) if "electrical_lag" in hidden else i_in
-    x = cur / v["i_r"]
-    level = v["T"] * torque_level(x, v["c"])
-    if "magnetic_hysteresis" in hidden:
-        m = play_hysteresis(x, v["mh_rho"])
-        level = level + v["T"] * v["mh_h"] * np.sin(np.pi * np.clip(x, 0.0, 1.0)) * m
-    return np.clip(level, 0.0, None)
-
-
 def simulate(v: dict, duration: float, rng: np.random.Generator, trace: bool = False):
     """One recording with the drawn truth ``v``: the logged columns (t, tau_ext, motor_cmd,
     brake_current_cmd, theta) and, with ``trace``, the fine-grid internals (angle, speed, the
@@ -275,7 +245,7 @@ def simulate(v: dict, duration: float, rng: np.random.Generator, trace: bool = F
     hidden = set(v["hidden"])
     h = 1.0 / (RATE * FINE)
     tau_f, i_cmd = excitation(duration, rng, v["T"], v["i_r"], v["f_chirp"])
-    cap = brake_capacity(i_cmd, v).tolist()
+    cap = brake_capacity(i_cmd, v)[0].tolist()
     n = len(i_cmd)
     J, T = v["J"], v["T"]
     if "dahl_hysteresis" in hidden:

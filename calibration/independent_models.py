@@ -64,16 +64,34 @@ STREAM_TAG = 104729
 
 
 # ---------------------------------------------------------------------------- truth
+def check_hidden(hidden, effects) -> tuple:
+    """``hidden`` as a tuple; an unknown name, or backlash with Dahl (not generated: a rotor
+    with Bouc-Wen presliding), -> ValueError."""
+    hidden = tuple(hidden)
+    unknown = [h for h in hidden if h not in effects]
+    if unknown:
+        raise ValueError(f"unknown effect {unknown[0]!r}; allowed: {', '.join(effects)}")
+    if "backlash" in hidden and "dahl_hysteresis" in hidden:
+        raise ValueError("backlash with dahl_hysteresis is not generated (rotor + Bouc-Wen)")
+    return hidden
+
+
+def draw_coil(rng: np.random.Generator, i_r: float) -> dict:
+    """A PI-driven RL coil with an eddy lag (``electrical_lag``): R, L, PI gains placing the
+    closed loop at 3-10 Hz with damping 0.6-1, a 30 V limit, an eddy time constant of 4-20 ms."""
+    R = 24.0 / i_r * float(rng.uniform(0.6, 0.9))   # ASSUMPTION: 24 V class coil
+    L = R * log_uniform(rng, 0.005, 0.02)           # L/R 5-20 ms
+    wn = 2 * math.pi * log_uniform(rng, 3.0, 10.0)  # closed-loop natural frequency
+    zeta = float(rng.uniform(0.6, 1.0))
+    return {"R": R, "L": L, "kp": max(2 * zeta * wn * L - R, 0.1 * R), "ki": wn * wn * L,
+            "vmax": 30.0, "tau_eddy": log_uniform(rng, 0.004, 0.02)}
+
+
 def draw_truth(hidden, rng: np.random.Generator, preset_torque: float = 0.11,
                preset_current: float = 0.29) -> dict:
     """Drawn parameters of one generator case (SI). Every size is an ASSUMPTION chosen to be
     visible above the drawn noise (0.5-1.5 % of rated torque)."""
-    hidden = tuple(hidden)
-    unknown = [h for h in hidden if h not in EFFECTS]
-    if unknown:
-        raise ValueError(f"unknown effect {unknown[0]!r}; allowed: {', '.join(EFFECTS)}")
-    if "backlash" in hidden and "dahl_hysteresis" in hidden:
-        raise ValueError("backlash with dahl_hysteresis is not generated (rotor + Bouc-Wen)")
+    hidden = check_hidden(hidden, EFFECTS)
     # ASSUMPTION: rated torque 0.5-2x the preset's, so the preset only gives start values
     T = preset_torque * log_uniform(rng, 0.5, 2.0)
     cpr = int(rng.choice(CPRS))
@@ -101,13 +119,7 @@ def draw_truth(hidden, rng: np.random.Generator, preset_torque: float = 0.11,
         v["bw_gamma"] = float(rng.uniform(0.1, 0.4))
         v["bw_tau1"] = 1e-3 * float(rng.uniform(0.1, 0.5))   # sigma1 / sigma0 [s]
     if "electrical_lag" in hidden:
-        R = 24.0 / v["i_r"] * float(rng.uniform(0.6, 0.9))   # ASSUMPTION: 24 V class coil
-        L = R * log_uniform(rng, 0.005, 0.02)                        # L/R 5-20 ms
-        wn = 2 * math.pi * log_uniform(rng, 3.0, 10.0)              # closed-loop natural freq.
-        zeta = float(rng.uniform(0.6, 1.0))
-        kp = max(2 * zeta * wn * L - R, 0.1 * R)
-        ki = wn * wn * L
-        v.update(R=R, L=L, kp=kp, ki=ki, vmax=30.0, tau_eddy=log_uniform(rng, 0.004, 0.02))
+        v.update(draw_coil(rng, v["i_r"]))
     if "magnetic_hysteresis" in hidden:
         v["mh_h"] = float(rng.uniform(0.025, 0.05))   # half-gap: gap 5-10 % of rated at peak
         v["mh_rho"] = float(rng.uniform(0.03, 0.1))   # play radius scale (fraction of i_r)
@@ -245,6 +257,22 @@ def delayed_command(i_cmd: np.ndarray, delay: float) -> np.ndarray:
         return cum[k] + i_cmd[k] * (t - k * dt)
 
     return np.diff(integral(edges)) / h
+
+
+def brake_capacity(i_cmd: np.ndarray, v: dict):
+    """The brake's torque capacity on the fine grid [N·m] from the 1 kHz current command
+    (delayed, through the coil, on the tanh curve, with the play-operator hysteresis, as
+    ``v["hidden"]`` says). Returns ``(capacity, coil input, coil current)`` on the fine grid."""
+    hidden = set(v["hidden"])
+    i_in = delayed_command(i_cmd, v.get("delay", 0.0)) if "transport_delay" in hidden \
+        else np.repeat(i_cmd, FINE)
+    cur = coil_current(i_in, v) if "electrical_lag" in hidden else i_in
+    x = cur / v["i_r"]
+    level = v["T"] * torque_level(x, v["c"])
+    if "magnetic_hysteresis" in hidden:
+        m = play_hysteresis(x, v["mh_rho"])
+        level = level + v["T"] * v["mh_h"] * np.sin(np.pi * np.clip(x, 0.0, 1.0)) * m
+    return np.clip(level, 0.0, None), i_in, cur
 
 
 def coil_current(i_in: np.ndarray, v: dict) -> np.ndarray:
@@ -414,20 +442,11 @@ def simulate(v: dict, duration: float, rng: np.random.Generator, trace: bool = F
     if "stiff_bristle" in diagnose:
         v = {**v, "delta0": 1e-7}
     hidden = set(v["hidden"])
-    T, i_r = v["T"], v["i_r"]
+    i_r = v["i_r"]
     i_cmd, w = excitation(duration, rng, i_r, v["q"])
     h = 1.0 / (RATE * FINE)
     theta = np.concatenate([[0.0], np.cumsum(w[:-1]) * h])
-    i_in = delayed_command(i_cmd, v.get("delay", 0.0)) if "transport_delay" in hidden \
-        else np.repeat(i_cmd, FINE)
-    cur = coil_current(i_in, v) if "electrical_lag" in hidden else i_in
-    x = cur / i_r
-    level = T * torque_level(x, v["c"])
-    if "magnetic_hysteresis" in hidden:
-        m = play_hysteresis(x, v["mh_rho"])
-        xs = np.clip(x, 0.0, 1.0)
-        level = level + T * v["mh_h"] * np.sin(np.pi * xs) * m
-    cap = np.clip(level, 0.0, None)
+    cap, i_in, cur = brake_capacity(i_cmd, v)
 
     def extra(om):
         """Smooth torques on the brake rotor: value and slope d/domega."""
