@@ -34,7 +34,7 @@ from hapticgym.envs.device.sensors import DelayLine, Sensors
 from hapticgym.envs.presets import DevicePreset
 
 from .data import Recording, from_arrays
-from .rigs import RIG_HAND, build_preset, simulate_brake_rig
+from .rigs import RIG_HAND, about_sample, build_preset, simulate_brake_rig
 
 
 def brake_excitation(duration: float = 20.0, rate: float = 1000.0, rated_current: float = 0.3,
@@ -234,8 +234,7 @@ def _device_recording(p: DevicePreset, t, tau_ext, motor_cmd, i_cmd, theta,
     force-sensor class; its latency and offset when the preset has them)."""
     dt = 1.0 / p.control_rate
     theta = np.concatenate([[theta0], np.asarray(theta)[:-1]])
-    tau_ext = np.asarray(tau_ext, dtype=float)
-    tau_ext = np.concatenate([tau_ext[:1], 0.5 * (tau_ext[1:] + tau_ext[:-1])])
+    tau_ext = about_sample(np.asarray(tau_ext, dtype=float))
     theta_m = encoder_reading(p, theta, dt)
     tau_m = tau_ext + 0.005 * p.brake.rated_torque * rng.standard_normal(len(t))
     eff = set(p.sensors.effects)

@@ -5,8 +5,8 @@ the workflow exactly as a user would (``from_arrays`` -> ``load_preset`` ->
 ``Calibration(...).run()``).
 
 ``python -m hapticgym.calibration.independent --rig brake|device --out results/independent
---seeds 3 --workers 2`` writes ``cases.csv`` (one row per case; resumable: finished cases are skipped), ``cases/*.json``
-(each case's drawn truth and the workflow's report: regions, candidate table) and
+--seeds 3 --workers 2`` writes ``cases.csv`` (one row per case; resumable: finished cases are
+skipped), ``cases/*.json`` (each case's drawn truth and the workflow's report: regions, candidate table) and
 ``independent.md`` (the confusion matrix, rows hidden, columns named). ``--diagnose
 exact_angle,first_order_sensor,stiff_bristle`` swaps parts of the base model for the fitting
 model's forms (same draws), to measure what each difference costs.

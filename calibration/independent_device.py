@@ -222,20 +222,6 @@ def _delayed(x: np.ndarray, d: float, dt: float) -> np.ndarray:
     return np.interp(t - d, t, x, left=x[0])
 
 
-def _play(x: np.ndarray, gap: float) -> np.ndarray:
-    """A dead band of total width ``gap`` between ``x`` and the returned follower."""
-    half = 0.5 * gap
-    out = np.empty(len(x))
-    y = float(x[0])
-    for k, xk in enumerate(x.tolist()):
-        if xk - y > half:
-            y = xk - half
-        elif y - xk > half:
-            y = xk + half
-        out[k] = y
-    return out
-
-
 def simulate(v: dict, duration: float, rng: np.random.Generator, trace: bool = False):
     """One recording with the drawn truth ``v``: the logged columns (t, tau_ext, motor_cmd,
     brake_current_cmd, theta) and, with ``trace``, the fine-grid internals (angle, speed, the
