@@ -157,6 +157,11 @@ class ActionParams:
                                "baseline released nor makes the motor stronger")
     measured_brake: bool = param(False, src="motor = tau_d - measured brake torque (needs the "
                                  "brake torque sensor in the observation)")
+    brake_gate: str = param("none", choices=("none", "feasible"),
+                            src="brake_fraction: feasible: every tick the brake request is "
+                            "zero unless the measured brake torque has tau_d's sign (or is zero "
+                            "while the user moves against tau_d), Dills et al. §I.B; needs the "
+                            "brake torque sensor")
 
 
 @dataclass(frozen=True)
@@ -263,6 +268,11 @@ class AgentConfig:
             if self.env.id not in ENVS:
                 raise ConfigError(f"{where}: env: batched: only for the hybrid env ids "
                                   f"({', '.join(ENVS)}), got {self.env.id!r}")
+        act = self.wrappers.action
+        if act.mode != "brake_fraction" and (act.measured_brake or act.motor != "complement"
+                                             or act.brake_gate != "none"):
+            raise ConfigError(f"{where}: wrappers: action: motor/measured_brake/brake_gate apply "
+                              f"to mode brake_fraction, not {act.mode}")
         g = self.eval.zwidth_gate
         if g > 0 and not any(k <= g for k in self.eval.zwidth_stiffness):
             raise ConfigError(f"{where}: eval: zwidth_gate: no zwidth_stiffness at or below "
@@ -328,16 +338,22 @@ def config_from_mapping(data: Mapping[str, Any], where: str) -> AgentConfig:
 
 
 def load_config(path: str | Path, overrides: Mapping[str, Any] | None = None) -> AgentConfig:
-    """Load and validate an agent YAML file; ``overrides`` maps 'section.key' to a value."""
+    """Load and validate an agent YAML file; ``overrides`` maps a dotted key ('section.key',
+    'wrappers.action.mode') to a value."""
     path = Path(path)
     if not path.exists():
         raise ConfigError(f"{path}: no such agent config")
     data = load_yaml(path)
     for dotted, value in (overrides or {}).items():
-        sect, key = dotted.split(".")
-        sub = data.setdefault(sect, {})
-        if not isinstance(sub, dict):
-            raise ConfigError(f"{path}: {sect}: expected a mapping, got {sub!r}")
+        *sects, key = dotted.split(".")
+        if not sects or not all(sects) or not key:
+            raise ConfigError(f"{path}: override {dotted!r}: expected SECTION.KEY[.KEY...]")
+        sub = data
+        for i, sect in enumerate(sects):
+            sub = sub.setdefault(sect, {})
+            if not isinstance(sub, dict):
+                raise ConfigError(f"{path}: {'.'.join(sects[:i + 1])}: expected a mapping, "
+                                  f"got {sub!r}")
         sub[key] = value
     return config_from_mapping(data, str(path))
 

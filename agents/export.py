@@ -202,7 +202,7 @@ def extract(agent: AgentPolicy, preset, algo: str, name: str) -> ExportSpec:
         base = _baseline_of(agent.partition, fields)
     if isinstance(agent.partition, Partition):
         p = agent.partition
-        part = {"i_tau": p.i_tau, "i_brake": p.i_brake,
+        part = {"i_tau": p.i_tau, "i_brake": p.i_brake, "i_gate": p.i_gate, "i_omega": p.i_omega,
                 "residual": p.p.motor == "residual", "residual_scale": float(p.p.residual_scale)}
     fed = tuple(f for f in fields if f in FED_BACK)
     if fed and fields[-len(fed):] != fed:
@@ -314,6 +314,9 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
             cuts["g1"] = (1, 2)
         if p["i_brake"] >= 0:
             cuts["gb"] = (p["i_brake"], p["i_brake"] + 1)
+        if p["i_gate"] >= 0:
+            cuts["gg"] = (p["i_gate"], p["i_gate"] + 1)
+            cuts["gw"] = (p["i_omega"], p["i_omega"] + 1)
         for nm, (s, e) in cuts.items():
             const(f"{nm}_s", [s], np.int64)
             const(f"{nm}_e", [e], np.int64)
@@ -322,6 +325,21 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
         tau = node("Slice", [full, "gt_s", "gt_e", "ax0"], "tau_d")
         frac = node("Mul", [node("Add", [a0, "p1"], "a0p1"), "half"], "frac")
         brake = node("Mul", [frac, node("Abs", [tau], "abs_tau")], "brake")
+        if p["i_gate"] >= 0:  # baselines.base.brake_feasible, sign tests only
+            const("zero", 0.0)
+            tb = node("Slice", [full, "gg_s", "gg_e", "ax0"], "gate_brake")
+            om = node("Slice", [full, "gw_s", "gw_e", "ax0"], "gate_omega")
+
+            def sign_and(x, gx, y, gy, nm):  # (x gx 0) & (y gy 0)
+                return node("And", [node(gx, [x, "zero"], f"{nm}_x"),
+                                    node(gy, [y, "zero"], f"{nm}_y")], nm)
+            same = node("Or", [sign_and(tb, "Greater", tau, "Greater", "g_pp"),
+                               sign_and(tb, "Less", tau, "Less", "g_nn")], "g_same")
+            against = node("Or", [sign_and(tau, "Greater", om, "Less", "g_pn"),
+                                  sign_and(tau, "Less", om, "Greater", "g_np")], "g_against")
+            feasible = node("Or", [same, node("And", [node("Equal", [tb, "zero"], "g_tb0"),
+                                                      against], "g_rest")], "feasible")
+            brake = node("Where", [feasible, brake, "zero"], "brake_gated")
         if p["i_brake"] >= 0:
             mb = node("Slice", [full, "gb_s", "gb_e", "ax0"], "meas_brake")
             motor = node("Sub", [tau, mb], "motor0")
@@ -713,12 +731,18 @@ void hapticgym_policy_step(const float *obs, float *action, hapticgym_state *s)
         p = spec.partition
         motor = (f"x[{p['i_tau']}] - x[{p['i_brake']}]" if p["i_brake"] >= 0
                  else f"(1.0f - f) * x[{p['i_tau']}]")
+        tb, td, om = (f"x[{p['i_gate']}]", f"x[{p['i_tau']}]", f"x[{p['i_omega']}]")
+        gate = (f"        /* brake gate: the measured brake torque can render tau_d */\n"
+                f"        if (!(({tb} > 0.0f && {td} > 0.0f) || ({tb} < 0.0f && {td} < 0.0f) ||\n"
+                f"              ({tb} == 0.0f && (({td} > 0.0f && {om} < 0.0f) ||\n"
+                f"                                ({td} < 0.0f && {om} > 0.0f)))))\n"
+                f"            brake = 0.0f;\n" if p["i_gate"] >= 0 else "")
         resid = (f"        motor += s->held[1] * {_cf(p['residual_scale'] * spec.motor_max_output_torque)};\n"
                  if p["residual"] else "")
         parts.append(f"""    {{ /* partition: brake fraction f of |tau_d| to the brake, the motor the rest */
         float f = (s->held[0] + 1.0f) * 0.5f;
         float brake = f * fabsf(x[{p['i_tau']}]);
-        float motor = {motor};
+{gate}        float motor = {motor};
 {resid}        action[0] = clipf(brake * 2.0f / {_cf(spec.brake_rated_torque)} - 1.0f, -1.0f, 1.0f);
         action[1] = clipf(motor / {_cf(spec.motor_max_output_torque)}, -1.0f, 1.0f);
     }}
@@ -1011,8 +1035,11 @@ def readme(spec: ExportSpec, source: str, check: dict | None) -> str:
         if p["residual"]:
             motor += (f" + `a1 * {p['residual_scale']:g} * {spec.motor_max_output_torque:g}` N·m "
                       "(residual motor torque)")
+        gate = (" The brake request is zero on every tick the measured brake torque cannot "
+                "render `tau_d` (it has the other sign, or it is zero while the handle does not "
+                "move against `tau_d`)." if p["i_gate"] >= 0 else "")
         act = (f"Folded in: the brake fraction `f = (a0 + 1)/2` of `|tau_d|` goes to the brake, "
-               f"the motor renders {motor}; both mapped to [-1, 1] as in the table above.")
+               f"the motor renders {motor}; both mapped to [-1, 1] as in the table above.{gate}")
     dt_us = 1e6 / spec.control_rate
     fb = last_row = ""
     if spec.fed_back:

@@ -57,12 +57,13 @@ def parse_seeds(text: str) -> list[int]:
 
 
 def parse_sets(items: list[str] | None) -> dict:
-    """``["train.total_timesteps=2048", "algo_kwargs.gamma=0.99"]`` -> overrides (YAML values)."""
+    """``["train.total_timesteps=2048", "wrappers.action.brake_gate=feasible"]`` -> overrides
+    (YAML values)."""
     out = {}
     for item in items or []:
         key, sep, value = item.partition("=")
-        if not sep or key.count(".") != 1 or not all(key.split(".")):
-            raise UsageError(f"--set: expected section.key=value, got {item!r}")
+        if not sep or key.count(".") < 1 or not all(key.split(".")):
+            raise UsageError(f"--set: expected section.key[.key...]=value, got {item!r}")
         if key == "train.seed":
             raise UsageError("--set: train.seed is set per job by --seeds")
         out[key] = yaml.safe_load(value)

@@ -4,7 +4,7 @@ Applied by :func:`wrap_env` in this fixed order (innermost first), each optional
 
 | wrapper              | config key                | what it does |
 |----------------------|---------------------------|--------------|
-| `PartitionAction`    | `wrappers.action.mode`    | `brake_fraction`: a0 in [-1, 1] -> f = (a0+1)/2; brake request f·abs(tau_d), motor (1-f)·tau_d (+ a1·residual_scale·max motor torque if `motor: residual`; or tau_d - measured brake torque if `measured_brake`). The device physics still decides what the brake does: a stuck brake at release is stiction the agent must learn to avoid. |
+| `PartitionAction`    | `wrappers.action.mode`    | `brake_fraction`: a0 in [-1, 1] -> f = (a0+1)/2; brake request f·abs(tau_d), motor (1-f)·tau_d (+ a1·residual_scale·max motor torque if `motor: residual`; or tau_d - measured brake torque if `measured_brake`); `brake_gate: feasible` zeroes the brake request every tick the measured brake torque cannot render tau_d (`baselines.base.brake_feasible`, Dills et al. §I.B). The device physics still decides what the brake does: a stuck brake at release is stiction the agent must learn to avoid. |
 | `VibrationPenalty`   | `wrappers.vibration_penalty` | training reward only: minus w·((tau_r,t - tau_r,t-1)/rated brake torque)^2 per tick, from the privileged `info` torques; the env's reward has no term for a handle that buzzes against a stiff wall (motor-only scores ~60-130 per episode at K = 15-50 N·m/rad, the load-cell baseline 0.2-40) |
 | `PartitionAction`    | `wrappers.action.mode: baseline_residual` | residual RL on a published partitioner (`action.baseline`, e.g. `loadcell_deltaF`): env action = the baseline's action + `residual_scale`·a, clipped; a = 0 is the baseline. `residual_form: relative`: the baseline's brake request times (1 + `residual_scale`·a₀), its motor command times clip(1 + `residual_motor_scale`·a₁, 0, 1): the agent rescales the baseline's brake, only weakens its motor, never holds a brake the baseline released |
 | `ActionRepeat`       | `wrappers.action_repeat`  | hold each agent action for k control ticks, rewards summed (shorter horizon) |
@@ -26,6 +26,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 from hapticgym.baselines import baseline_class
+from hapticgym.baselines.base import brake_feasible
 from hapticgym.envs.spaces import commands_to_action
 from hapticgym.envs.validation import ConfigError
 
@@ -57,7 +58,12 @@ class Partition:
             raise ConfigError("wrappers: action: measured_brake needs the brake_torque sensor "
                               f"(preset {preset.name}, fields {', '.join(fields)})")
         self.i_tau = fields.index("tau_d")
+        if params.brake_gate == "feasible" and "brake_torque" not in fields:
+            raise ConfigError("wrappers: action: brake_gate feasible needs the brake_torque "
+                              f"sensor (preset {preset.name}, fields {', '.join(fields)})")
         self.i_brake = fields.index("brake_torque") if params.measured_brake else -1
+        self.i_gate = fields.index("brake_torque") if params.brake_gate == "feasible" else -1
+        self.i_omega = fields.index("omega")
         self.p = params
         self.preset = preset
         self.to_action = commands_to_action
@@ -71,6 +77,9 @@ class Partition:
         tau_d = float(raw_obs[self.i_tau])
         f = 0.5 * (a[0] + 1.0)
         brake = f * abs(tau_d)
+        if self.i_gate >= 0 and not brake_feasible(float(raw_obs[self.i_gate]), tau_d,
+                                                   float(raw_obs[self.i_omega])):
+            brake = 0.0
         if self.i_brake >= 0:
             motor = tau_d - float(raw_obs[self.i_brake])
         else:

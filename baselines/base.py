@@ -35,6 +35,17 @@ def power(tau_d: float, omega: float) -> float:
     return -tau_d * omega
 
 
+def brake_feasible(brake_torque, tau_d, omega):
+    """Whether a brake can render ``tau_d`` [N·m] now (Dills et al. §I.B, "physically feasible
+    given the brake's current state"): its torque ``brake_torque`` [N·m, the sign convention of
+    tau_d] has tau_d's sign, or it is zero and the user moves against tau_d (interaction power
+    P > 0, :func:`power`; ``omega`` [rad/s]). Scalars or arrays; sign tests only, so float32
+    and float64 inputs give the same answer."""
+    same = ((brake_torque > 0.0) & (tau_d > 0.0)) | ((brake_torque < 0.0) & (tau_d < 0.0))
+    against = ((tau_d > 0.0) & (omega < 0.0)) | ((tau_d < 0.0) & (omega > 0.0))  # P > 0
+    return same | ((brake_torque == 0.0) & against)
+
+
 class Partitioner(ABC):
     """Base class. Subclasses set ``name``, ``requires``, ``paper`` and implement
     :meth:`partition` (and :meth:`_reset` for internal state)."""

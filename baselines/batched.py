@@ -17,6 +17,7 @@ import numpy as np
 from hapticgym.envs.spaces import observation_fields
 
 from . import baseline_class, make_baseline
+from .base import brake_feasible
 
 _count = np.count_nonzero  # a mask's any() at a sixth of its cost on small arrays
 _ZERO, _ONE, _MINUS_ONE, _TWO = (np.array(v) for v in (0.0, 1.0, -1.0, 2.0))  # 0-d constants
@@ -317,7 +318,7 @@ class BatchedDillsModelBased(BatchedPartitioner):
                 k >= self.k_hi, 1.0, (k - self.k_lo) / (self.k_hi - self.k_lo)))
         # 4. passive partitioning
         if self.feasibility:
-            feasible = (tau_hat * tau_d > 0.0) | ((tau_hat == 0.0) & (-tau_d * o["omega"] > 0.0))
+            feasible = brake_feasible(tau_hat, tau_d, o["omega"])
         else:
             feasible = tau_d != 0.0
         brake = np.where(feasible, w * np.abs(tau_d), 0.0)

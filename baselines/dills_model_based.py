@@ -31,7 +31,7 @@ from collections import deque
 from hapticgym.envs.device.brake import Brake
 from hapticgym.envs.errors import ConfigError
 
-from .base import IDEAL_ENCODER_QUANTUM, Partitioner, power
+from .base import IDEAL_ENCODER_QUANTUM, Partitioner, brake_feasible
 
 
 class StiffnessLS:
@@ -139,8 +139,7 @@ class DillsModelBased(Partitioner):
         self.weight = w
         # 4. passive partitioning: only physically feasible brake commands
         if self.feasibility:
-            th = self.tau_hat
-            feasible = th * tau_d > 0.0 or (th == 0.0 and power(tau_d, o["omega"]) > 0.0)
+            feasible = bool(brake_feasible(self.tau_hat, tau_d, o["omega"]))
         else:
             feasible = tau_d != 0.0
         self.feasible = feasible

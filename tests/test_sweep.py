@@ -25,9 +25,19 @@ def test_seed_and_override_parsing():
     for bad in ("4-1", "a", "", "-3"):
         with pytest.raises(UsageError):
             parse_seeds(bad)
-    for bad in (["train.total_timesteps"], ["gamma=0.9"], ["train.seed=3"]):
+    for bad in (["train.total_timesteps"], ["gamma=0.9"], ["train.seed=3"],
+                ["wrappers..history=2"]):
         with pytest.raises(UsageError):
             parse_sets(bad)
+    # a nested key reaches the nested section of the config
+    from hapticgym.agents.config import load_config
+
+    sets = parse_sets(["wrappers.action.brake_gate=feasible", "wrappers.history=2"])
+    cfg = load_config("configs/agents/ppo_dills_full.yaml", sets)
+    assert cfg.wrappers.action.brake_gate == "feasible" and cfg.wrappers.history == 2
+    cfg = load_config("configs/agents/ppo_dills_full.yaml",
+                      parse_sets(["wrappers.action.brake_gate=none"]))
+    assert cfg.wrappers.action.brake_gate == "none" and cfg.wrappers.action.measured_brake
 
 
 def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys):

@@ -34,6 +34,8 @@ class _Record(gym.Wrapper):
      "history": 4},
     {"action": {"mode": "raw"}, "history": 3},
     {"action": {"mode": "brake_fraction", "measured_brake": True}, "action_repeat": 2},
+    {"action": {"mode": "brake_fraction", "measured_brake": True, "brake_gate": "feasible"},
+     "action_repeat": 2},
     {"action": {"mode": "baseline_residual", "baseline": "loadcell_deltaF"}, "history": 2,
      "action_repeat": 3, "vibration_penalty": 0.01},
     {"action": {"mode": "baseline_residual", "residual_form": "relative"}, "history": 2,
@@ -91,6 +93,37 @@ def test_brake_fraction_partition():
     with pytest.raises(ConfigError, match="measured_brake"):
         Partition(light.obs_fields, light.preset, ActionParams(mode="brake_fraction",
                                                                measured_brake=True))
+
+
+def test_brake_gate_passes_only_a_brake_that_can_render_tau_d():
+    """Dills et al. §I.B: a brake can render tau_d only while its torque has tau_d's sign, or,
+    at zero brake torque, while the user moves against tau_d (P = -tau_d omega > 0)."""
+    env = gym.make("hapticgym/HybridWall-v0")
+    u = env.unwrapped
+    fields, preset = u.obs_fields, u.preset
+    p = Partition(fields, preset, ActionParams(mode="brake_fraction", measured_brake=True,
+                                               brake_gate="feasible"))
+    a = np.array([0.0, 0.0])  # f = 0.5
+    for brake_torque, omega, passed in ((-0.02, 0.0, True),   # holds against the press
+                                        (0.02, 0.0, False),   # the brake resists the exit
+                                        (0.0, 1.0, True),     # the user presses in: P > 0
+                                        (0.0, -1.0, False),   # the wall pushes out: P < 0
+                                        (0.0, 0.0, False)):   # at rest, no brake torque
+        obs = np.zeros(len(fields))
+        obs[fields.index("tau_d")] = -0.06
+        obs[fields.index("brake_torque")] = brake_torque
+        obs[fields.index("omega")] = omega
+        brake, motor = action_to_commands(*p(a, obs), preset)
+        assert brake == pytest.approx(0.03 if passed else 0.0, abs=1e-6), (brake_torque, omega)
+        assert motor == pytest.approx(-0.06 - brake_torque, abs=1e-6)  # measured_brake
+    light = gym.make("hapticgym/HybridWall-v0", sensors="light").unwrapped
+    with pytest.raises(ConfigError, match="brake_gate feasible needs the brake_torque"):
+        Partition(light.obs_fields, light.preset, ActionParams(mode="brake_fraction",
+                                                               brake_gate="feasible"))
+    with pytest.raises(ConfigError, match="apply to mode brake_fraction"):
+        config_from_mapping({"algo": "ppo", "env": {"id": "hapticgym/HybridWall-v0"},
+                             "wrappers": {"action": {"mode": "raw", "brake_gate": "feasible"}}},
+                            "test")
 
 
 def test_curriculum_widens_the_stiffness_range():

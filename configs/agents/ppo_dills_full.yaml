@@ -17,6 +17,15 @@
 # which is what makes Dills et al.'s partitioner render well (leaderboard: rendering 0.48,
 # the best on this device). The agent only learns the share, the part Dills et al. set by a
 # stiffness threshold.
+# brake_gate feasible: every tick, the brake request is zero unless the measured brake torque
+# has tau_d's sign (or is zero while the user moves against tau_d) -- Dills et al.'s passive
+# partitioning (§I.B), with the sensor in place of their brake model. Why: without it the five
+# seeds held the brake into the pull-out (held-out stiction impulse 12.6 +- 0.5 mN·m·s, peaks of
+# 250 mN·m, five times the hybrid baselines'); weighting stiction ten times in the reward only
+# brought it to 10.7. With the gate: 2.35 +- 0.03 mN·m·s, and the return rose from -0.529 +-
+# 0.044 to -0.492 +- 0.031 (docs/results.md). The gate acts every tick, between the agent's 5 ms
+# decisions: put in front of the ungated seed-4 model unchanged, it alone cut that model's
+# stiction from 12.6 to 2.2 mN·m·s.
 # Hyperparameters, and why:
 #  - action_repeat 25 (5 ms decisions at 5 kHz): the same decision period and horizon as the
 #    rossa_loadcell configs (gamma 0.99: ~0.5 s); the motor still closes the torque loop every
@@ -49,7 +58,7 @@ algo_kwargs:
   ent_coef: 0.0
 policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -1.0}
 wrappers:
-  action: {mode: brake_fraction, measured_brake: true}
+  action: {mode: brake_fraction, measured_brake: true, brake_gate: feasible}
   action_repeat: 25
   scale_obs: true
   history: 4

@@ -56,6 +56,9 @@ class BatchedSB3VecEnv(VecEnv):
             Partition(fields, preset, wp.action)  # its checks
             self.i_tau = fields.index("tau_d")
             self.i_brake = fields.index("brake_torque") if wp.action.measured_brake else -1
+            self.i_gate = fields.index("brake_torque") if wp.action.brake_gate == "feasible" \
+                else -1
+            self.i_omega = fields.index("omega")
             self.tm = preset.motor.max_output_torque
         elif self.mode == "baseline_residual":
             from hapticgym.agents.wrappers import residual_on_baseline
@@ -109,6 +112,10 @@ class BatchedSB3VecEnv(VecEnv):
             tau_d = raw[:, self.i_tau]
             f = 0.5 * (a[:, 0] + 1.0)
             brake = f * np.abs(tau_d)
+            if self.i_gate >= 0:
+                from hapticgym.baselines.base import brake_feasible
+                brake = np.where(brake_feasible(raw[:, self.i_gate], tau_d,
+                                                raw[:, self.i_omega]), brake, 0.0)
             motor = tau_d - raw[:, self.i_brake] if self.i_brake >= 0 else (1.0 - f) * tau_d
             if self.wp.action.motor == "residual":
                 motor = motor + a[:, 1] * self.wp.action.residual_scale * self.tm

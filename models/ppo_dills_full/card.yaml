@@ -3,12 +3,14 @@
 name: ppo_dills_full
 note: 'The designated dills_particle config ppo_dills_full.yaml at its full budget (300 000 steps, batched
   engine, Z-width-gated model selection): PPO sets the brake''s share of the desired torque, the motor
-  renders what the measured brake torque leaves missing. Seed 4: the best of the five seeds of its 5-seed
-  sweep on the held-out return (so selected on the held-out set; the five seeds'' mean and spread are
-  on the Results page). It is not one of the robust winners the project''s criterion asks for: all five
-  seeds beat every baseline on the held-out return (-0.529 +- 0.044 against energy_stiffness_bounding''s
-  -0.801 and dills_model_based''s -0.886) and render as well as dills_model_based, but with six times
-  its stiction impulse (12.6 against 2.2 mN.m.s): the wall is sticky when the user pulls out.'
+  renders what the measured brake torque leaves missing, and the brake request is zero on every tick the
+  measured brake torque cannot render the desired torque (Dills et al.''s passive partitioning). Seed
+  3: the best of the five seeds of its 5-seed sweep on the held-out return (so selected on the held-out
+  set; seeds 0 and 4 are within 3e-5 of it; the five seeds'' mean and spread are on the Results page).
+  It is not one of the robust winners the project''s criterion asks for: all five seeds beat every baseline
+  on the held-out return (-0.492 +- 0.031 against energy_stiffness_bounding''s -0.801 and dills_model_based''s
+  -0.886) and render as well as dills_model_based, but stick 1.3 times energy_stiffness_bounding''s impulse
+  (2.35 against 1.78 mN.m.s) and switch the brake 8 times as often (4.6 against 0.55 per s).'
 config: configs/agents/ppo_dills_full.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
@@ -26,6 +28,7 @@ obs_fields:
 wrappers:
   action:
     baseline: loadcell_deltaF
+    brake_gate: feasible
     measured_brake: true
     mode: brake_fraction
     motor: complement
@@ -39,12 +42,12 @@ wrappers:
   history: 4
   scale_obs: true
   vibration_penalty: 0.0
-seed: 4
+seed: 3
 training:
   total_timesteps: 301056
   config_total_timesteps: 300000
-  best_model_at_timesteps: 301056
-  best_eval_score: -0.362452898849692
+  best_model_at_timesteps: 251904
+  best_eval_score: -0.3401654805258655
   cpu_seconds: null
 heldout:
   env_kwargs:
@@ -64,36 +67,36 @@ heldout:
   episodes: 30
   seed: 900000
   metrics:
-    energy: 10.85306417423312
+    energy: 10.284528533013434
     breakthrough: 0.0
     diverged: 0.0
-    rendering_error: 0.0043759372589142085
-    stiction_impulse: 0.01260826369238544
-    stiction_peak: 0.2680749649699078
-    chatter_rate: 3.486797290726143
-    hf_share: 0.00036612272904086335
-    motor_dissipation: 0.0679046082225472
-    release_delay: 0.0084733333333324
+    rendering_error: 0.004096586601140176
+    stiction_impulse: 0.0023702809474884655
+    stiction_peak: 0.07644085546159572
+    chatter_rate: 4.37799075013678
+    hf_share: 0.00037019971092033403
+    motor_dissipation: 0.0706332176314323
+    release_delay: 0.008479999999999066
     stuck: 0.0
-    vibration: 0.058984662862107774
-    return: -0.44813152405242473
+    vibration: 0.0640315507107989
+    return: -0.47427202684216907
     max_stable_k: 320.0
 check:
   episodes: 3
   seed: 900000
   metrics:
-    return: -0.423578264661663
-    rendering_error: 0.004012601324625292
-    stiction_impulse: 0.014598504236532533
+    return: -0.3977415972532736
+    rendering_error: 0.0036942610753599725
+    stiction_impulse: 0.0025319344174678884
     release_delay: 0.008599999999999053
-    chatter_rate: 2.9076530676071783
-    energy: 10.867942410076212
+    chatter_rate: 2.906860352421923
+    energy: 10.107421578450628
 reproduce:
-- hapticgym train --config configs/agents/ppo_dills_full.yaml --seed 4 --run-dir runs/ppo_dills_full_s4
-- hapticgym train --score-heldout runs/ppo_dills_full_s4
+- hapticgym train --config configs/agents/ppo_dills_full.yaml --seed 3 --run-dir runs/ppo_dills_full_s3
+- hapticgym train --score-heldout runs/ppo_dills_full_s3
 - '(or all five seeds: hapticgym sweep --config configs/agents/ppo_dills_full.yaml --seeds 0-4 --num-cpus
   2)'
 files:
   best_model.zip:
-    bytes: 547455
-    sha256: 623905c073e5db94f2017b0ababb9f4737a56da546dd1d06b4256521a44d55f5
+    bytes: 547456
+    sha256: e7db16eb6d212aecdae9563cdb16e371f1e4a25ce6437b18dd6f8713fe688a1c

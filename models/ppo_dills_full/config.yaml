@@ -60,6 +60,7 @@ wrappers:
     residual_motor_scale: null
     residual_form: absolute
     measured_brake: true
+    brake_gate: feasible
   vibration_penalty: 0.0
   action_repeat: 25
   scale_obs: true
@@ -69,7 +70,7 @@ wrappers:
     start_fraction: 0.3
 train:
   total_timesteps: 300000
-  seed: 4
+  seed: 3
   checkpoint_freq: 50000
   keep_checkpoints: 2
   torch_threads: 1
