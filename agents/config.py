@@ -157,11 +157,15 @@ class ActionParams:
                                "baseline released nor makes the motor stronger")
     measured_brake: bool = param(False, src="motor = tau_d - measured brake torque (needs the "
                                  "brake torque sensor in the observation)")
-    brake_gate: str = param("none", choices=("none", "feasible"),
+    brake_gate: str = param("none", choices=("none", "feasible", "outward"),
                             src="brake_fraction: feasible: every tick the brake request is "
                             "zero unless the measured brake torque has tau_d's sign (or is zero "
                             "while the user moves against tau_d), Dills et al. §I.B; needs the "
-                            "brake torque sensor")
+                            "brake torque sensor. outward: zero once the encoder says the handle "
+                            "has moved out of the object by more than release_distance since it "
+                            "last moved in")
+    release_distance: float = param(1e-3, "rad", 0.0, 0.1, "brake_gate outward: the outward "
+                                    "travel that releases the brake")
 
 
 @dataclass(frozen=True)

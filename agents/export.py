@@ -203,6 +203,8 @@ def extract(agent: AgentPolicy, preset, algo: str, name: str) -> ExportSpec:
     if isinstance(agent.partition, Partition):
         p = agent.partition
         part = {"i_tau": p.i_tau, "i_brake": p.i_brake, "i_gate": p.i_gate, "i_omega": p.i_omega,
+                "i_theta": p.i_theta, "outward": p.outward is not None,
+                "release_distance": float(p.p.release_distance),
                 "residual": p.p.motor == "residual", "residual_scale": float(p.p.residual_scale)}
     fed = tuple(f for f in fields if f in FED_BACK)
     if fed and fields[-len(fed):] != fed:
@@ -309,6 +311,8 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
         const("two", 2.0)
         const("rated", spec.brake_rated_torque)
         const("tm", spec.motor_max_output_torque)
+        if p["i_gate"] >= 0 or p["outward"]:
+            const("zero", 0.0)
         cuts = {"g0": (0, 1), "gt": (p["i_tau"], p["i_tau"] + 1)}
         if p["residual"]:
             cuts["g1"] = (1, 2)
@@ -317,6 +321,8 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
         if p["i_gate"] >= 0:
             cuts["gg"] = (p["i_gate"], p["i_gate"] + 1)
             cuts["gw"] = (p["i_omega"], p["i_omega"] + 1)
+        if p["outward"]:
+            cuts["gx"] = (p["i_theta"], p["i_theta"] + 1)
         for nm, (s, e) in cuts.items():
             const(f"{nm}_s", [s], np.int64)
             const(f"{nm}_e", [e], np.int64)
@@ -326,7 +332,6 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
         frac = node("Mul", [node("Add", [a0, "p1"], "a0p1"), "half"], "frac")
         brake = node("Mul", [frac, node("Abs", [tau], "abs_tau")], "brake")
         if p["i_gate"] >= 0:  # baselines.base.brake_feasible, sign tests only
-            const("zero", 0.0)
             tb = node("Slice", [full, "gg_s", "gg_e", "ax0"], "gate_brake")
             om = node("Slice", [full, "gw_s", "gw_e", "ax0"], "gate_omega")
 
@@ -340,6 +345,31 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
             feasible = node("Or", [same, node("And", [node("Equal", [tb, "zero"], "g_tb0"),
                                                       against], "g_rest")], "feasible")
             brake = node("Where", [feasible, brake, "zero"], "brake_gated")
+        if p["outward"]:  # wrappers.OutwardGate, in float64 as the Python computes it
+            f64 = TensorProto.DOUBLE
+            const("zero_d", 0.0, np.float64)
+            const("dist_d", p["release_distance"], np.float64)
+            th = node("Cast", [node("Slice", [full, "gx_s", "gx_e", "ax0"], "og_th32")], "og_th",
+                      to=f64)
+            td = node("Cast", [tau], "og_td", to=f64)
+            sg = node("Sign", [td], "og_sgn_out")
+            x = node("Mul", [node("Neg", [sg], "og_msgn"), th], "og_x")
+            new = node("Not", [node("Equal", [sg, "og_sgn"], "og_same")], "og_new")
+            p0 = node("Where", [new, x, "og_p"], "og_p0")
+            in0 = node("Or", [node("Cast", ["og_in"], "og_in_b", to=TensorProto.BOOL), new],
+                       "og_in0")
+            deeper = node("Greater", [x, p0], "og_deeper")
+            out = node("Less", [x, node("Sub", [p0, "dist_d"], "og_edge")], "og_outside")
+            node("Where", [deeper, x, node("Where", [out, node("Add", [x, "dist_d"], "og_xd"),
+                                                     p0], "og_p1")], "og_p_out")
+            in1 = node("Or", [deeper, node("And", [in0, node("Not", [out], "og_nout")],
+                                           "og_kept")], "og_in1")
+            node("Cast", [in1], "og_in_out", to=TensorProto.INT64)
+            hold = node("Or", [in1, node("Equal", [sg, "zero_d"], "og_free")], "og_hold")
+            brake = node("Where", [hold, brake, "zero"], "brake_outward")
+            extra_in += [("og_sgn", f64, [1]), ("og_p", f64, [1]), ("og_in", TensorProto.INT64, [1])]
+            extra_out += [("og_sgn_out", f64, [1]), ("og_p_out", f64, [1]),
+                          ("og_in_out", TensorProto.INT64, [1])]
         if p["i_brake"] >= 0:
             mb = node("Slice", [full, "gb_s", "gb_e", "ax0"], "meas_brake")
             motor = node("Sub", [tau, mb], "motor0")
@@ -585,6 +615,12 @@ def write_c(spec: ExportSpec, out: Path) -> None:
     int released;                   /* the dF release latch */
     int brake_on;                   /* 1 while in the brake branch */
 """
+    if spec.partition is not None and spec.partition["outward"]:
+        bl_fields += """    /* the outward brake gate (wrappers.OutwardGate, double as in Python) */
+    double og_sgn;                  /* sgn(tau_d) of the previous tick (0: no contact) */
+    double og_p;                    /* the play operator's upper edge on the depth [rad] */
+    int og_in;                      /* 1 while the brake may hold (last pushed in) */
+"""
     hdr = f"""/* hapticgym partitioner {spec.name}: {spec.algo} on preset {spec.preset},
  * {spec.control_rate:g} Hz control loop. Generated by `hapticgym export`; see README.md.
  *
@@ -737,6 +773,23 @@ void hapticgym_policy_step(const float *obs, float *action, hapticgym_state *s)
                 f"              ({tb} == 0.0f && (({td} > 0.0f && {om} < 0.0f) ||\n"
                 f"                                ({td} < 0.0f && {om} > 0.0f)))))\n"
                 f"            brake = 0.0f;\n" if p["i_gate"] >= 0 else "")
+        if p["outward"]:
+            gate += f"""        {{ /* outward gate (wrappers.OutwardGate), in double */
+            const double td = (double)x[{p['i_tau']}], th = (double)x[{p['i_theta']}];
+            const double sg = (double)((td > 0.0) - (td < 0.0));
+            const double xx = -sg * th;
+            const int nw = sg != s->og_sgn;
+            const double p0 = nw ? xx : s->og_p;
+            const int in0 = s->og_in || nw;
+            const int deeper = xx > p0;
+            const int outside = xx < p0 - {_cd(p['release_distance'])};
+            s->og_p = deeper ? xx : (outside ? xx + {_cd(p['release_distance'])} : p0);
+            s->og_in = deeper || (in0 && !outside);
+            s->og_sgn = sg;
+            if (!(s->og_in || sg == 0.0))
+                brake = 0.0f;
+        }}
+"""
         resid = (f"        motor += s->held[1] * {_cf(p['residual_scale'] * spec.motor_max_output_torque)};\n"
                  if p["residual"] else "")
         parts.append(f"""    {{ /* partition: brake fraction f of |tau_d| to the brake, the motor the rest */
@@ -1038,6 +1091,11 @@ def readme(spec: ExportSpec, source: str, check: dict | None) -> str:
         gate = (" The brake request is zero on every tick the measured brake torque cannot "
                 "render `tau_d` (it has the other sign, or it is zero while the handle does not "
                 "move against `tau_d`)." if p["i_gate"] >= 0 else "")
+        if p["outward"]:
+            gate += (" The brake request is zero while the handle has moved out of the object by "
+                     f"more than {p['release_distance']:g} rad since it last moved in (a play "
+                     "operator on the depth -sgn(tau_d) theta, restarted when sgn(tau_d) "
+                     "changes; state `og_sgn`, `og_p`, `og_in`, all zero at the reset).")
         act = (f"Folded in: the brake fraction `f = (a0 + 1)/2` of `|tau_d|` goes to the brake, "
                f"the motor renders {motor}; both mapped to [-1, 1] as in the table above.{gate}")
     dt_us = 1e6 / spec.control_rate

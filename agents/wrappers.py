@@ -4,7 +4,7 @@ Applied by :func:`wrap_env` in this fixed order (innermost first), each optional
 
 | wrapper              | config key                | what it does |
 |----------------------|---------------------------|--------------|
-| `PartitionAction`    | `wrappers.action.mode`    | `brake_fraction`: a0 in [-1, 1] -> f = (a0+1)/2; brake request f·abs(tau_d), motor (1-f)·tau_d (+ a1·residual_scale·max motor torque if `motor: residual`; or tau_d - measured brake torque if `measured_brake`); `brake_gate: feasible` zeroes the brake request every tick the measured brake torque cannot render tau_d (`baselines.base.brake_feasible`, Dills et al. §I.B). The device physics still decides what the brake does: a stuck brake at release is stiction the agent must learn to avoid. |
+| `PartitionAction`    | `wrappers.action.mode`    | `brake_fraction`: a0 in [-1, 1] -> f = (a0+1)/2; brake request f·abs(tau_d), motor (1-f)·tau_d (+ a1·residual_scale·max motor torque if `motor: residual`; or tau_d - measured brake torque if `measured_brake`); `brake_gate: feasible` zeroes the brake request every tick the measured brake torque cannot render tau_d (`baselines.base.brake_feasible`, Dills et al. §I.B); `brake_gate: outward` once the encoder says the handle has moved out by `release_distance` (`OutwardGate`). The device physics still decides what the brake does: a stuck brake at release is stiction the agent must learn to avoid. |
 | `VibrationPenalty`   | `wrappers.vibration_penalty` | training reward only: minus w·((tau_r,t - tau_r,t-1)/rated brake torque)^2 per tick, from the privileged `info` torques; the env's reward has no term for a handle that buzzes against a stiff wall (motor-only scores ~60-130 per episode at K = 15-50 N·m/rad, the load-cell baseline 0.2-40) |
 | `PartitionAction`    | `wrappers.action.mode: baseline_residual` | residual RL on a published partitioner (`action.baseline`, e.g. `loadcell_deltaF`): env action = the baseline's action + `residual_scale`·a, clipped; a = 0 is the baseline. `residual_form: relative`: the baseline's brake request times (1 + `residual_scale`·a₀), its motor command times clip(1 + `residual_motor_scale`·a₁, 0, 1): the agent rescales the baseline's brake, only weakens its motor, never holds a brake the baseline released |
 | `ActionRepeat`       | `wrappers.action_repeat`  | hold each agent action for k control ticks, rewards summed (shorter horizon) |
@@ -45,6 +45,45 @@ def _unwrapped_contract(env: gym.Env, what: str):
 
 
 # --------------------------------------------------------------------------------- transforms
+class OutwardGate:
+    """Brake release from the encoder alone, for n devices (arrays [n], float64).
+
+    In contact the handle's depth is x = -sgn(tau_d) theta [rad] (tau_d pushes it out). A play
+    operator of width ``distance`` [rad] follows x: pushed in (x above its upper edge), the
+    brake may hold; pulled out by more than ``distance`` below that edge, the gate closes until
+    the handle has moved in by ``distance`` again. A held brake's presliding lets the handle
+    move out before the brake slips, so the pull that ends a hold shows in the angle. A new
+    contact (sgn(tau_d) changes) restarts the operator at the handle; out of contact the gate is
+    open (the request f |tau_d| is zero there anyway). Every operation is exact or a single
+    float64 rounding, so the exports give the same decisions."""
+
+    def __init__(self, n: int, distance: float):
+        self.d = float(distance)
+        self.sgn = np.zeros(n)
+        self.p = np.zeros(n)
+        self.inward = np.zeros(n, dtype=bool)
+
+    def reset(self, mask=None) -> None:
+        m = slice(None) if mask is None else mask
+        self.sgn[m] = 0.0
+        self.p[m] = 0.0
+        self.inward[m] = False
+
+    def __call__(self, theta, tau_d) -> np.ndarray:
+        """Whether the brake may hold now (bool [n])."""
+        s = np.sign(tau_d)
+        x = -s * theta
+        new = s != self.sgn
+        p = np.where(new, x, self.p)
+        inward = self.inward | new
+        deeper = x > p
+        out = x < p - self.d
+        self.p = np.where(deeper, x, np.where(out, x + self.d, p))
+        self.inward = deeper | (inward & ~out)
+        self.sgn = s
+        return self.inward | (s == 0.0)
+
+
 class Partition:
     """Agent action -> env action for the brake-fraction parameterization."""
 
@@ -64,13 +103,17 @@ class Partition:
         self.i_brake = fields.index("brake_torque") if params.measured_brake else -1
         self.i_gate = fields.index("brake_torque") if params.brake_gate == "feasible" else -1
         self.i_omega = fields.index("omega")
+        self.i_theta = fields.index("theta")
+        self.outward = (OutwardGate(1, params.release_distance)
+                        if params.brake_gate == "outward" else None)
         self.p = params
         self.preset = preset
         self.to_action = commands_to_action
         self.tm = preset.motor.max_output_torque
 
     def reset(self) -> None:
-        pass
+        if self.outward is not None:
+            self.outward.reset()
 
     def __call__(self, a: np.ndarray, raw_obs: np.ndarray) -> np.ndarray:
         a = np.clip(np.asarray(a, dtype=np.float64).reshape(-1), -1.0, 1.0)
@@ -79,6 +122,9 @@ class Partition:
         brake = f * abs(tau_d)
         if self.i_gate >= 0 and not brake_feasible(float(raw_obs[self.i_gate]), tau_d,
                                                    float(raw_obs[self.i_omega])):
+            brake = 0.0
+        if self.outward is not None and not self.outward(
+                np.array([float(raw_obs[self.i_theta])]), np.array([tau_d]))[0]:
             brake = 0.0
         if self.i_brake >= 0:
             motor = tau_d - float(raw_obs[self.i_brake])

@@ -159,8 +159,10 @@ def _synthetic_run(tmp_path: Path, wrappers: dict, activation: str, algo: str = 
     ({"action": {"mode": "brake_fraction"}, "action_repeat": 3}, "relu", "td3"),
     ({"action": {"mode": "brake_fraction", "measured_brake": True, "brake_gate": "feasible"},
       "action_repeat": 2}, "tanh", "ppo"),
+    ({"action": {"mode": "brake_fraction", "motor": "residual", "brake_gate": "outward",
+                 "release_distance": 2e-3}, "action_repeat": 3}, "tanh", "ppo"),
 ], ids=["ppo-measured_brake-history3-relu", "ppo-raw-unscaled-elu", "sac-residual-history2",
-        "td3-repeat3", "ppo-brake_gate"])
+        "td3-repeat3", "ppo-brake_gate", "ppo-outward_gate"])
 def test_other_parameterizations_export_exactly(tmp_path, wrappers, activation, algo):
     """Untrained models (no training): the folding, not the learning, is under test."""
     run = _synthetic_run(tmp_path, wrappers, activation, algo)

@@ -36,6 +36,8 @@ class _Record(gym.Wrapper):
     {"action": {"mode": "brake_fraction", "measured_brake": True}, "action_repeat": 2},
     {"action": {"mode": "brake_fraction", "measured_brake": True, "brake_gate": "feasible"},
      "action_repeat": 2},
+    {"action": {"mode": "brake_fraction", "motor": "residual", "brake_gate": "outward",
+                "release_distance": 2e-3}, "action_repeat": 2},
     {"action": {"mode": "baseline_residual", "baseline": "loadcell_deltaF"}, "history": 2,
      "action_repeat": 3, "vibration_penalty": 0.01},
     {"action": {"mode": "baseline_residual", "residual_form": "relative"}, "history": 2,
@@ -124,6 +126,29 @@ def test_brake_gate_passes_only_a_brake_that_can_render_tau_d():
         config_from_mapping({"algo": "ppo", "env": {"id": "hapticgym/HybridWall-v0"},
                              "wrappers": {"action": {"mode": "raw", "brake_gate": "feasible"}}},
                             "test")
+
+
+def test_outward_gate_is_a_play_operator_on_the_depth():
+    """The brake may hold while the handle last moved in; pulled out by more than the release
+    distance it may not, until it has moved in by that distance again (here tau_d < 0, so
+    the depth is theta)."""
+    from hapticgym.agents.wrappers import OutwardGate
+
+    g = OutwardGate(1, 1e-3)
+    steps = [(0.0, -0.1, True),       # contact starts
+             (0.5e-3, -0.1, True),    # deeper
+             (0.0, -0.1, True),       # out by 0.5 mrad: within the distance
+             (-0.6e-3, -0.1, False),  # out by 1.1 mrad from the deepest point
+             (-0.2e-3, -0.1, False),  # in by 0.4 mrad
+             (0.5e-3, -0.1, True),    # in by 1.1 mrad
+             (0.5e-3, 0.0, True),     # no contact: open
+             (-5e-3, 0.1, True),      # a new contact on the other side restarts the operator
+             (-4.5e-3, 0.1, True),    # tau_d > 0: the depth is -theta, this is 0.5 mrad out
+             (-3.9e-3, 0.1, False)]   # 1.1 mrad out
+    for theta, tau_d, hold in steps:
+        assert bool(g(np.array([theta]), np.array([tau_d]))[0]) is hold, (theta, tau_d)
+    g.reset()
+    assert bool(g(np.array([-3.9e-3]), np.array([0.1]))[0])  # a fresh contact after reset
 
 
 def test_curriculum_widens_the_stiffness_range():

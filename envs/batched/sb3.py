@@ -51,6 +51,7 @@ class BatchedSB3VecEnv(VecEnv):
         # action parameterization (PartitionAction)
         self.mode = wp.action.mode
         self.base = None
+        self.outward = None
         if self.mode == "brake_fraction":
             from hapticgym.agents.wrappers import Partition
             Partition(fields, preset, wp.action)  # its checks
@@ -59,6 +60,10 @@ class BatchedSB3VecEnv(VecEnv):
             self.i_gate = fields.index("brake_torque") if wp.action.brake_gate == "feasible" \
                 else -1
             self.i_omega = fields.index("omega")
+            self.i_theta = fields.index("theta")
+            from hapticgym.agents.wrappers import OutwardGate
+            self.outward = (OutwardGate(n, wp.action.release_distance)
+                            if wp.action.brake_gate == "outward" else None)
             self.tm = preset.motor.max_output_torque
         elif self.mode == "baseline_residual":
             from hapticgym.agents.wrappers import residual_on_baseline
@@ -116,6 +121,8 @@ class BatchedSB3VecEnv(VecEnv):
                 from hapticgym.baselines.base import brake_feasible
                 brake = np.where(brake_feasible(raw[:, self.i_gate], tau_d,
                                                 raw[:, self.i_omega]), brake, 0.0)
+            if self.outward is not None:
+                brake = np.where(self.outward(raw[:, self.i_theta], tau_d), brake, 0.0)
             motor = tau_d - raw[:, self.i_brake] if self.i_brake >= 0 else (1.0 - f) * tau_d
             if self.wp.action.motor == "residual":
                 motor = motor + a[:, 1] * self.wp.action.residual_scale * self.tm
@@ -162,6 +169,8 @@ class BatchedSB3VecEnv(VecEnv):
         self._raw[mask] = raw[mask]
         if self.base is not None:
             self.base.reset(mask)
+        if self.outward is not None:
+            self.outward.reset(mask)
         self._prev[mask] = 0.0
         self._ep_l[mask] = 0
         for i in np.flatnonzero(mask).tolist():
