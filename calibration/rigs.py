@@ -602,9 +602,14 @@ class DeviceRigModel(_RigModel):
         def held(cap):  # Karnopp stick: the brake balances the rest, within its capacity
             return np.minimum(np.maximum(bal, -cap), cap)
 
+        # a late encoder shows the shaft's stops late: the model's shaft stops and turns that
+        # much earlier (the scored samples stay those of the recording)
+        stuck, arrived = self.stuck, self.arrived
+        if ekey[0]:
+            stuck, arrived = shift(stuck, -ekey[0]), shift(arrived, -ekey[0])
         f = self._cache.get((p.brake, p.motor, p.substeps, ekey, b, off, lag), lambda: brake_friction(
-            p.brake, theta, self.i_cmd, self.dt, self.stuck, held, self.angle_tolerance,
-            self.arrived, self._cache, ekey))
+            p.brake, theta, self.i_cmd, self.dt, stuck, held, self.angle_tolerance,
+            arrived, self._cache, ekey))
         y = J * alpha + self.smooth(b * omega + f - tm)
         if lag:
             y = shift(y, lag)

@@ -794,6 +794,25 @@ def test_device_rig_noise_floor_is_what_the_true_model_reaches(seed):
         assert torque_only == pytest.approx(floor, rel=0.02)
 
 
+@pytest.mark.parametrize("seed", [2, 3])  # rossa_loadcell, dills_particle
+def test_device_rig_true_model_with_an_encoder_delay_reaches_the_noise_floor(seed):
+    """A late encoder shows the shaft's stops late; the fitting path must stop the model's
+    shaft that much earlier too. With the stops left where the encoder shows them, the true
+    model of a 14 ms encoder delay stayed at 8.7 (seed 2) and 4.8 (seed 3) times the noise
+    floor on these 20 s recordings, and a Dahl brake with a coil lag was named in its place;
+    now 1.35 and 0.93 times. (The 8 s recordings of the short proofs have too few slow stops
+    to show it: 1.47 and 1.25 times before.)"""
+    from hapticgym.calibration.confusion import make_case, oracle_gap
+    from hapticgym.calibration.workflow import Calibration
+
+    rec, preset, base, vals, gen = make_case("device", ("encoder_delay",), seed, 20.0)
+    assert vals["sensors.encoder_delay"] == pytest.approx(14 * preset.dt)
+    cal = Calibration(rec, preset, base_effects=base, workers=1, progress=False)
+    oracle = oracle_gap(cal, gen, tuple(base) + ("encoder_delay",), vals)
+    floor = cal.noise_floor(cal.fit_base())
+    assert oracle <= 1.5 * floor, (oracle, floor)
+
+
 def test_presliding_scaling_and_backlash_release_are_nested_in_the_model_they_extend():
     """The generalised Dahl form (presliding stiffness ~ (capacity/rated)^beta) reproduces the
     Dahl brake at beta = 0 bit for bit and moves negligibly at a tiny beta; it is tried only
