@@ -1092,6 +1092,11 @@ def readme(spec: ExportSpec, source: str, check: dict | None) -> str:
                 "render `tau_d` (it has the other sign, or it is zero while the handle does not "
                 "move against `tau_d`)." if p["i_gate"] >= 0 else "")
         if p["outward"]:
+            bl_rows = ("\n| outward gate: sgn(tau_d) of the previous tick | `og_sgn` | `og_sgn` -> "
+                       "`og_sgn_out` | float64[1] |\n| outward gate: the play operator's edge on "
+                       "the depth [rad] | `og_p` | `og_p` -> `og_p_out` | float64[1] |\n"
+                       "| outward gate: 1 while the brake may hold | `og_in` | `og_in` -> "
+                       "`og_in_out` | int64[1] |")
             gate += (" The brake request is zero while the handle has moved out of the object by "
                      f"more than {p['release_distance']:g} rad since it last moved in (a play "
                      "operator on the depth -sgn(tau_d) theta, restarted when sgn(tau_d) "
