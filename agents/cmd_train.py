@@ -23,7 +23,8 @@ from hapticgym.envs.errors import UsageError
 
 from .atomic import atomic_write_text
 from .config import load_config
-from .heldout import HELDOUT_METRICS, heldout_table, score_heldout
+from .heldout import (HELDOUT_METRICS, device_table, heldout_table, score_heldout,
+                      score_heldout_devices)
 from .rundir import load_run_config, read_state
 
 
@@ -43,10 +44,17 @@ def add_parser(sub) -> argparse.ArgumentParser:
                         "RUN_DIR/heldout.md, .csv")
     p.add_argument("--episodes", type=int, default=None,
                    help="with --score-heldout: episodes (default heldout.episodes)")
+    p.add_argument("--devices", type=int, default=None, metavar="N",
+                   help="with --score-heldout: score on N held-out devices (every randomized "
+                        "factor outside the first run's training ranges, "
+                        "agents.heldout.heldout_devices) instead of the nominal preset, and "
+                        "write RUN_DIR/heldout_devices.md, .csv (mean +- std over the devices)")
     return p
 
 
 def run(args) -> int:
+    if args.devices is not None and not args.score_heldout:
+        raise UsageError("--devices: only with --score-heldout")
     if args.score_heldout:
         return _score(args)
     if args.total_timesteps is not None and args.total_timesteps < 1:
@@ -98,6 +106,8 @@ def _score(args) -> int:
     for r in runs:
         if not (r / "best_model.zip").exists():
             raise UsageError(f"--score-heldout: {r}: no best_model.zip (not a finished run)")
+    if args.devices is not None:
+        return _score_devices(args, runs)
     cfg = load_run_config(runs[0])
     n = args.episodes or cfg.heldout.episodes
     print(f"held-out set of {runs[0]}: {cfg.env.id} kwargs {cfg.env.kwargs} overridden by "
@@ -116,4 +126,31 @@ def _score(args) -> int:
     atomic_write_text(out / "heldout.csv", buf.getvalue())
     print(table)
     print(f"wrote {out / 'heldout.md'} and {out / 'heldout.csv'}")
+    return 0
+
+
+def _score_devices(args, runs: list[Path]) -> int:
+    """``--score-heldout RUN... --devices N``: every run and baseline on N held-out devices."""
+    if not 1 <= args.devices <= 64:
+        raise UsageError(f"--devices: must be in [1, 64], got {args.devices}")
+    cfg = load_run_config(runs[0])
+    n = args.episodes or cfg.heldout.episodes
+    print(f"held-out devices of {runs[0]}: {args.devices} devices, every factor outside the "
+          f"training ranges; {n} held-out episodes each from seed {cfg.heldout.seed}", flush=True)
+    rows = score_heldout_devices(runs, args.devices, n)
+    table, agg = device_table(rows)
+    out = runs[0]
+    cmd = ("hapticgym train --score-heldout " + " ".join(str(r) for r in runs)
+           + f" --devices {args.devices}" + (f" --episodes {args.episodes}" if args.episodes else ""))
+    atomic_write_text(out / "heldout_devices.md",
+                      f"Held-out devices (`{cmd}`): mean ± std over the {args.devices} "
+                      "devices of each policy's episode means\n\n" + table)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=["policy", "device", *HELDOUT_METRICS],
+                       extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+    atomic_write_text(out / "heldout_devices.csv", buf.getvalue())
+    print(table)
+    print(f"wrote {out / 'heldout_devices.md'} and {out / 'heldout_devices.csv'}")
     return 0

@@ -111,6 +111,37 @@ def score_heldout_devices(run_dirs: list[Path], n_devices: int = 8, episodes: in
     return rows
 
 
+def device_table(rows: list[dict]) -> tuple[str, list[dict]]:
+    """Markdown table of :func:`score_heldout_devices` rows: per policy, the mean ± std over
+    the devices of each metric, and the device where its return is lowest. Returns the table
+    and the aggregated rows (``<metric>`` the mean, ``<metric>_std``)."""
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    cols = [c for c in HELDOUT_METRICS if c != "max_stable_k" and any(c in r for r in rows)]
+    agg = []
+    for p in policies:
+        mine = [r for r in rows if r["policy"] == p]
+        a = {"policy": p, "devices": len(mine)}
+        for c in cols:
+            v = np.array([r.get(c, np.nan) for r in mine], dtype=float)
+            a[c], a[c + "_std"] = float(np.nanmean(v)), float(np.nanstd(v))
+        worst = min(mine, key=lambda r: r.get("return", np.inf))
+        a["worst_device"], a["worst_return"] = worst["device"], worst.get("return", np.nan)
+        agg.append(a)
+    scale = {"stiction_impulse": 1e3, "stiction_peak": 1e3, "release_delay": 1e3,
+             "hf_share": 100.0}
+    units = {"stiction_impulse": "mN·m·s", "stiction_peak": "mN·m", "release_delay": "ms",
+             "hf_share": "%", "energy": "J"}
+    head = ("| policy | " + " | ".join(c + (f" [{units[c]}]" if c in units else "")
+                                       for c in cols) + " | worst device (return) |")
+    lines = [head, "|" + "---|" * (len(cols) + 2)]
+    for a in agg:
+        cells = [f"{a[c] * scale.get(c, 1.0):.4g} ± {a[c + '_std'] * scale.get(c, 1.0):.2g}"
+                 for c in cols]
+        lines.append(f"| {a['policy']} | " + " | ".join(cells)
+                     + f" | {a['worst_device']} ({a['worst_return']:.4g}) |")
+    return "\n".join(lines) + "\n", agg
+
+
 def heldout_table(rows: list[dict]) -> str:
     """Markdown table, best value per column in bold (higher is better for return and
     max_stable_k, lower otherwise)."""

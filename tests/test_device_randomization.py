@@ -108,3 +108,31 @@ def test_the_randomized_config_builds_its_envs():
     assert env.device_randomization == DEFAULT_RANGES
     ev = gym.make(cfg.env.id, **{**cfg.env.kwargs, **cfg.eval.env_kwargs}).unwrapped
     assert ev.device_randomization is None
+
+
+def test_score_heldout_on_devices_cli(tmp_path, capsys):
+    """``hapticgym train --score-heldout RUN --devices N``: every policy on each held-out
+    device (rows per policy and device in the CSV, mean ± std over the devices in the table);
+    bad input is one line, exit 2."""
+    import csv
+    import shutil
+
+    from hapticgym.agents import zoo
+    from hapticgym.agents.cli import main
+
+    run = tmp_path / "run"
+    shutil.copytree(zoo.zoo_dir("ppo_wall_full_short"), run)
+    assert main(["train", "--score-heldout", str(run), "--devices", "2", "--episodes", "1"]) == 0
+    rows = list(csv.DictReader((run / "heldout_devices.csv").open()))
+    policies = {r["policy"] for r in rows}
+    assert "agent:run" in policies and "loadcell_deltaF" in policies
+    assert {r["device"] for r in rows} == {"rossa_loadcell_heldout0", "rossa_loadcell_heldout1"}
+    assert len(rows) == 2 * len(policies)
+    table = (run / "heldout_devices.md").read_text()
+    assert "| agent:run |" in table and "±" in table
+    capsys.readouterr()
+    for argv, needle in ((["train", "--devices", "2"], "only with --score-heldout"),
+                         (["train", "--score-heldout", str(run), "--devices", "0"], "[1, 64]")):
+        assert main(argv) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and needle in err[0], err
