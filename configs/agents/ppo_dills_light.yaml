@@ -8,17 +8,14 @@
 # agent gets a motor correction of its own, as ppo_wall_light.yaml on rossa_loadcell; 0.2 of
 # the peak (0.18 N·m) covers the Dahl loop's width around the command (Dills et al. Fig. 12:
 # ~6 % of the rated torque) with room.
-# brake_gate outward, release_distance 1 mrad: every tick, the brake request is zero once the
-# encoder says the handle has moved out of the wall by more than 1 mrad since it last moved in
-# (wrappers.OutwardGate). Why: without it the five seeds held the brake into the pull-out
-# (held-out stiction impulse 15.3 +- 7.9 mN·m·s), and the light agent has no brake-torque
-# sensor for the feasibility gate of ppo_dills_full.yaml. A held particle brake presliding
-# (Dahl, dahl_stiffness 350 N·m/rad) lets the handle move out under the user's pull before the
-# brake slips: its friction changes sign after ln 2 x 1.05/350 = 2.1 mrad of outward travel at
-# full load, so a gate at about half that releases it before it resists the exit. The distance
-# was chosen on the TRAINING users (eval seeds): the gate put in front of the ungated zoo model
-# scored -0.525 / -0.333 / -0.356 / -0.3722 at 0.31 / 1.03 / 2.06 / 10.3 mrad (30, 100, 200 and
-# 1000 encoder counts) against -0.3724 without it.
+# No brake gate. brake_gate outward (release_distance 1 mrad: the brake request is zero once
+# the encoder says the handle has moved 1 mrad out of the wall since it last moved in,
+# wrappers.OutwardGate) was tried over 5 seeds and is worse: held-out return -0.631 +- 0.144
+# against -0.501 +- 0.052, stuck share 0.35 +- 0.28 against 0 (three seeds hold the handle in
+# the wall in half or more of the episodes), stiction impulse 1.95 +- 0.49 against 15.3 +- 7.9
+# mN·m·s (docs/results.md). Put in front of this config's ungated seed-2 model after training,
+# the same gate cut its stiction from 11.7 to 2.4 mN·m·s at a better return (-0.441 against
+# -0.4625); trained with it, three of five seeds keep the handle in the wall (not traced).
 algo: ppo
 description: sensor-light PPO on dills_particle — brake share + residual motor, encoder and currents only
 env:
@@ -40,8 +37,7 @@ algo_kwargs:
   ent_coef: 0.0
 policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -1.0}
 wrappers:
-  action: {mode: brake_fraction, motor: residual, residual_scale: 0.2, brake_gate: outward,
-           release_distance: 1.0e-3}
+  action: {mode: brake_fraction, motor: residual, residual_scale: 0.2}
   action_repeat: 25
   scale_obs: true
   history: 4
