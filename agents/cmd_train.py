@@ -118,14 +118,21 @@ def _score(args) -> int:
     out = runs[0]
     cmd = "hapticgym train --score-heldout " + " ".join(str(r) for r in runs) + (
         f" --episodes {args.episodes}" if args.episodes else "")
-    atomic_write_text(out / "heldout.md", f"Held-out scores (`{cmd}`)\n\n" + table)
+    return _write_tables(out, "heldout", f"Held-out scores (`{cmd}`)\n\n" + table, rows,
+                         ["policy", *HELDOUT_METRICS], table)
+
+
+def _write_tables(out: Path, stem: str, md: str, rows: list[dict], fields: list[str],
+                  table: str) -> int:
+    """``out/stem.md`` and ``out/stem.csv`` (one row per entry of ``rows``), then print."""
+    atomic_write_text(out / f"{stem}.md", md)
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=["policy", *HELDOUT_METRICS], extrasaction="ignore")
+    w = csv.DictWriter(buf, fieldnames=fields, extrasaction="ignore")
     w.writeheader()
     w.writerows(rows)
-    atomic_write_text(out / "heldout.csv", buf.getvalue())
+    atomic_write_text(out / f"{stem}.csv", buf.getvalue())
     print(table)
-    print(f"wrote {out / 'heldout.md'} and {out / 'heldout.csv'}")
+    print(f"wrote {out / (stem + '.md')} and {out / (stem + '.csv')}")
     return 0
 
 
@@ -138,19 +145,11 @@ def _score_devices(args, runs: list[Path]) -> int:
     print(f"held-out devices of {runs[0]}: {args.devices} devices, every factor outside the "
           f"training ranges; {n} held-out episodes each from seed {cfg.heldout.seed}", flush=True)
     rows = score_heldout_devices(runs, args.devices, n)
-    table, agg = device_table(rows)
+    table, _ = device_table(rows)
     out = runs[0]
     cmd = ("hapticgym train --score-heldout " + " ".join(str(r) for r in runs)
            + f" --devices {args.devices}" + (f" --episodes {args.episodes}" if args.episodes else ""))
-    atomic_write_text(out / "heldout_devices.md",
-                      f"Held-out devices (`{cmd}`): mean ± std over the {args.devices} "
-                      "devices of each policy's episode means\n\n" + table)
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=["policy", "device", *HELDOUT_METRICS],
-                       extrasaction="ignore")
-    w.writeheader()
-    w.writerows(rows)
-    atomic_write_text(out / "heldout_devices.csv", buf.getvalue())
-    print(table)
-    print(f"wrote {out / 'heldout_devices.md'} and {out / 'heldout_devices.csv'}")
-    return 0
+    md = (f"Held-out devices (`{cmd}`): mean ± std over the {args.devices} devices of each "
+          "policy's episode means\n\n" + table)
+    return _write_tables(out, "heldout_devices", md, rows, ["policy", "device", *HELDOUT_METRICS],
+                         table)
