@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from hapticgym.envs.errors import UsageError
+from hapticgym.envs.errors import ConfigError, UsageError
 
 from .atomic import atomic_write_text
 
@@ -70,11 +70,27 @@ def parse_sets(items: list[str] | None) -> dict:
     return out
 
 
+def check_wrappers_on_env(cfg) -> None:
+    """The action wrapper of ``cfg`` built on one env of ``cfg.env`` (its checks: the sensors
+    it needs, the motor drive), so a config the device cannot run fails before Ray starts."""
+    from .factories import env_contract, make_bare_env
+    from .wrappers import make_partition
+
+    env = make_bare_env(cfg.env.id, cfg.env.kwargs)
+    try:
+        fields, preset = env_contract(env)
+        if fields is not None and preset is not None:
+            make_partition(fields, preset, cfg.wrappers.action)
+    finally:
+        env.close()
+
+
 def make_jobs(config: str, seeds: list[int], out: Path, overrides: dict) -> list[SweepJob]:
     """The jobs of a sweep (the config is validated here, before anything runs)."""
     from .config import load_config
 
-    load_config(config, overrides)  # a bad config or --set fails before Ray starts
+    cfg = load_config(config, overrides)  # a bad config or --set fails before Ray starts
+    check_wrappers_on_env(cfg)
     name = Path(config).stem
     return [SweepJob(str(config), s, str(out / f"{name}_s{s}"), dict(overrides)) for s in seeds]
 
@@ -117,7 +133,13 @@ def run_sweep(jobs: list[SweepJob], address: str | None = None, num_cpus: int | 
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
             for ref in done:
-                results[refs.index(ref)] = ray.get(ref)
+                try:
+                    results[refs.index(ref)] = ray.get(ref)
+                except ray.exceptions.RayTaskError as exc:  # the job's own one-line error
+                    cause = getattr(exc, "cause", None)
+                    if isinstance(cause, (ConfigError, UsageError)):
+                        raise cause from None
+                    raise
                 if progress:
                     progress(results[refs.index(ref)])
         return [results[i] for i in range(len(refs))]

@@ -49,6 +49,12 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "nosuch" in err[0]
     assert not any(tmp_path.iterdir())  # nothing written, Ray never started
+    # a config the device cannot run (the gate needs a brake-torque sensor the light env lacks)
+    assert main(["sweep", "--config", "configs/agents/ppo_dills_light.yaml", "--seeds", "0",
+                 "--set", "wrappers.action.brake_gate=feasible", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "needs the brake_torque sensor" in err[0], err
+    assert not any(tmp_path.iterdir())
 
 
 # the first sweep's budget, then twice it on resume: one PPO rollout of the FAST config (512
