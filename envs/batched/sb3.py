@@ -62,6 +62,8 @@ class BatchedSB3VecEnv(VecEnv):
             self.i_omega = fields.index("omega")
             self.i_theta = fields.index("theta")
             from hapticgym.agents.wrappers import OutwardGate
+            from hapticgym.baselines.base import brake_feasible
+            self._feasible = brake_feasible
             self.outward = (OutwardGate(n, wp.action.release_distance)
                             if wp.action.brake_gate == "outward" else None)
             self.tm = preset.motor.max_output_torque
@@ -118,8 +120,7 @@ class BatchedSB3VecEnv(VecEnv):
             f = 0.5 * (a[:, 0] + 1.0)
             brake = f * np.abs(tau_d)
             if self.i_gate >= 0:
-                from hapticgym.baselines.base import brake_feasible
-                brake = np.where(brake_feasible(raw[:, self.i_gate], tau_d,
+                brake = np.where(self._feasible(raw[:, self.i_gate], tau_d,
                                                 raw[:, self.i_omega]), brake, 0.0)
             if self.outward is not None:
                 brake = np.where(self.outward(raw[:, self.i_theta], tau_d), brake, 0.0)
