@@ -33,6 +33,10 @@ class BatchedPartitioner:
     :meth:`_reset` for the envs in a mask."""
 
     name = "partitioner"
+    # the batch size from which this array version outruns n scalar policies (Looped): an
+    # array version's step has a fixed cost of its numpy calls, a scalar policy a cost per env
+    # (measured on dills_particle and rossa_loadcell, docs/batched.md)
+    min_envs = 1
 
     def __init__(self, preset, obs_fields, n: int):
         self.preset, self.n = preset, n
@@ -159,6 +163,7 @@ class BatchedEnergyStiffnessBounding(BatchedPartitioner):
     order, elementwise)."""
 
     name = "energy_stiffness_bounding"
+    min_envs = 8
 
     def __init__(self, preset, obs_fields, n: int, **params):
         ref = baseline_class(self.name)(preset, obs_fields, **params)
@@ -265,6 +270,7 @@ class BatchedDillsModelBased(BatchedPartitioner):
     :class:`~hapticgym.envs.batched.device.BatchedDevice`'s brake (the engine's brake laws)."""
 
     name = "dills_model_based"
+    min_envs = 12
 
     def __init__(self, preset, obs_fields, n: int, **params):
         from hapticgym.envs.batched.device import BatchedDevice
@@ -385,6 +391,7 @@ class BatchedLoadCellDeltaF(BatchedPartitioner):
     the brake branch, so the actions equal the scalar baseline's bit for bit."""
 
     name = "loadcell_deltaF"
+    min_envs = 8
 
     def __init__(self, preset, obs_fields, n: int, **params):
         self.ref = ref = baseline_class(self.name)(preset, obs_fields, **params)
@@ -479,12 +486,18 @@ _VECTORISED = {c.name: c for c in (BatchedMotorOnly, BatchedBrakeOnly, BatchedCo
                                    BatchedPowerFlowDetection, BatchedEnergyStiffnessBounding)}
 
 
-def make_batched_baseline(name: str, env, n: int, **params) -> BatchedPartitioner:
+def make_batched_baseline(name: str, env, n: int, *, version: str = "fastest",
+                          **params) -> BatchedPartitioner:
     """A baseline for ``n`` envs of a batched env ``env`` (its preset and observation fields):
-    written over arrays where available, otherwise :class:`Looped`."""
+    written over arrays where available, otherwise :class:`Looped`. Both give the same actions;
+    ``version`` "fastest" takes the array version from its ``min_envs`` envs on (below that,
+    n scalar policies are faster), "array" whenever there is one."""
+    if version not in ("fastest", "array"):
+        raise ValueError(f"make_batched_baseline: version must be 'fastest' or 'array', "
+                         f"got {version!r}")
     cls = _VECTORISED.get(name)
     preset, fields = env.preset, env.obs_fields
-    if cls is not None:
+    if cls is not None and (version == "array" or n >= cls.min_envs):
         try:
             return cls(preset, fields, n, **params)
         except NoArrayVersion:  # this configuration runs as one scalar policy per env

@@ -37,7 +37,7 @@ def test_batched_baseline_equals_scalar_baselines(name, env_id, preset, params):
     venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
                         preset=preset)
     singles = [gym.make(env_id, preset=preset) for _ in range(n)]
-    policy = make_batched_baseline(name, venv, n, **params)
+    policy = make_batched_baseline(name, venv, n, version="array", **params)
     # no array version: the looped scalar policies
     assert not isinstance(policy, Looped)  # every one of these has its array version
     scalars = [make_baseline(name, e, **params) for e in singles]
