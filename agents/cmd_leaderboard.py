@@ -11,7 +11,7 @@ import io
 import json
 import math
 import os
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor, as_completed
 from contextlib import nullcontext
 from dataclasses import dataclass, field
 from importlib import resources
@@ -225,7 +225,7 @@ def batched_groups(jobs: list[BoardJob]) -> list[list[int]]:
     ticks: dict[tuple[str, str], float] = {}  # (preset, scenario) -> longest episode [ticks]
     cells: dict[str, dict[str, list[int]]] = {}  # preset -> scenario -> jobs
     for i, j in enumerate(jobs):
-        if j.partitioner.startswith("agent:"):
+        if j.partitioner not in BASELINES:  # an agent (a run directory or zoo:NAME)
             continue
         key = (j.preset, j.scenario.name)
         if key not in ticks:
@@ -247,6 +247,19 @@ def batched_groups(jobs: list[BoardJob]) -> list[list[int]]:
         return g[0] * (1.0 + sum(len(jobs[i].seeds) for i in g[1]) / 400.0)
 
     return [idx for _, idx in sorted(groups, key=lambda g: -cost(g))]
+
+
+def _run_one(job: BoardJob) -> list[dict]:
+    return [run_board_job(job)]
+
+
+def _submit(ex, fn, *args) -> Future:
+    """``fn(*args)`` in the pool ``ex``, or here and now without one."""
+    if ex is not None:
+        return ex.submit(fn, *args)
+    f: Future = Future()
+    f.set_result(fn(*args))
+    return f
 
 
 def run_board_job(job: BoardJob) -> dict:
@@ -516,45 +529,44 @@ def run(args) -> int:
             if ok:
                 jobs += [BoardJob(label, pr, sc, sset.seeds, tuple(sorted(kw.items())))
                          for sc in sset.scenarios]
-    results: list[dict] = []
-    with tqdm(total=len(jobs), desc="leaderboard", unit="job") as bar:
-        if args.engine == "batched":
-            by_index: dict[int, dict] = {}
-            order = batched_groups(jobs)
-            batches = [[jobs[i] for i in idx] for idx in order]
-            with (ProcessPoolExecutor(max_workers=args.workers) if args.workers > 1
-                  else nullcontext()) as ex:
-                for idx, rs in zip(order, (ex.map if ex else map)(run_board_jobs_batched,
-                                                                   batches)):
-                    for i, r in zip(idx, rs):
-                        by_index[i] = r
-                    bar.update(len(idx))
-            for i, j in enumerate(jobs):
-                if i not in by_index:
-                    by_index[i] = run_board_job(j)
-                    bar.update(1)
-            results = [by_index[i] for i in range(len(jobs))]
-        elif args.workers == 1:
-            for j in jobs:
-                results.append(run_board_job(j))
-                bar.update(1)
-        else:
-            with ProcessPoolExecutor(max_workers=args.workers) as ex:
-                for r in ex.map(run_board_job, jobs):
-                    results.append(r)
-                    bar.update(1)
-    board = aggregate(results)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    md = markdown(board, partitioners, presets, sset, args.quick, supported, notes)
-    atomic_write_text(out / "leaderboard.md", md)
-    write_csv(out / "leaderboard.csv", results)
-    summary = {f"{p}|{pr}": board.get((p, pr)) for p in partitioners for pr in presets
-               if supported.get((p, pr))}
-    atomic_write_text(out / "leaderboard.json", json.dumps(summary, indent=1, default=float))
-    plot_bars(out / "leaderboard_bars.png", board, partitioners, presets, supported)
-    for pr in presets:
-        plot_release(out / f"leaderboard_release_{pr}.png", results, pr)
+    if args.engine == "batched":
+        order = batched_groups(jobs)
+        grouped = {i for idx in order for i in idx}
+        units = [(idx, run_board_jobs_batched, [jobs[i] for i in idx]) for idx in order]
+        units += [([i], _run_one, j) for i, j in enumerate(jobs) if i not in grouped]
+    else:
+        units = [([i], _run_one, j) for i, j in enumerate(jobs)]
+    by_index: dict[int, dict] = {}
+    left = {pr: sum(j.preset == pr for j in jobs) for pr in presets}
+    plots = []  # a preset's release plot starts as soon as its jobs are in, beside the rest
+    with (ProcessPoolExecutor(max_workers=args.workers) if args.workers > 1
+          else nullcontext()) as ex:
+        with tqdm(total=len(jobs), desc="leaderboard", unit="job") as bar:
+            futures = {_submit(ex, fn, arg): idx for idx, fn, arg in units}
+            for fut in as_completed(futures):
+                for i, r in zip(futures[fut], fut.result()):
+                    by_index[i] = r
+                    left[jobs[i].preset] -= 1
+                    if left[jobs[i].preset] == 0:
+                        pr = jobs[i].preset
+                        mine = [by_index[k] for k, j in enumerate(jobs) if j.preset == pr]
+                        plots.append(_submit(ex, plot_release,
+                                             out / f"leaderboard_release_{pr}.png", mine, pr))
+                bar.update(len(futures[fut]))
+        results = [by_index[i] for i in range(len(jobs))]
+        board = aggregate(results)
+        md = markdown(board, partitioners, presets, sset, args.quick, supported, notes)
+        atomic_write_text(out / "leaderboard.md", md)
+        write_csv(out / "leaderboard.csv", results)
+        summary = {f"{p}|{pr}": board.get((p, pr)) for p in partitioners for pr in presets
+                   if supported.get((p, pr))}
+        atomic_write_text(out / "leaderboard.json", json.dumps(summary, indent=1,
+                                                                default=float))
+        plot_bars(out / "leaderboard_bars.png", board, partitioners, presets, supported)
+        for f in plots:
+            f.result()
     print(md)
     print(f"wrote {out / 'leaderboard.md'}, {out / 'leaderboard.csv'}, "
           f"{out / 'leaderboard_bars.png'}, {out}/leaderboard_release_*.png")

@@ -76,6 +76,12 @@ def test_evaluate_zwidth_leaderboard_with_zoo(tmp_path, capsys):
     md = (tmp_path / "lb" / "leaderboard.md").read_text()
     for n in NAMES:
         assert f"zoo:{n}" in md
+    # the batched engine runs the baselines over arrays and the agents as before: the same board
+    assert main(["leaderboard", "--quick", "--scenarios", "standard", "--baselines",
+                 "motor_only", "--presets", "rossa_loadcell", "--include-agents", "zoo",
+                 "--engine", "batched", "--out", str(tmp_path / "lb_batched")]) == 0
+    assert (tmp_path / "lb_batched" / "leaderboard.csv").read_text() == \
+        (tmp_path / "lb" / "leaderboard.csv").read_text()
 
 
 def test_command_line_imports_stay_light():
