@@ -123,7 +123,8 @@ def device_table(rows: list[dict]) -> tuple[str, list[dict]]:
         a = {"policy": p, "devices": len(mine)}
         for c in cols:
             v = np.array([r.get(c, np.nan) for r in mine], dtype=float)
-            a[c], a[c + "_std"] = float(np.nanmean(v)), float(np.nanstd(v))
+            v = v[~np.isnan(v)]  # a metric a device has no episode for (no release) is left out
+            a[c], a[c + "_std"] = (float(v.mean()), float(v.std())) if v.size else (np.nan, np.nan)
         worst = min(mine, key=lambda r: r.get("return", np.inf))
         a["worst_device"], a["worst_return"] = worst["device"], worst.get("return", np.nan)
         agg.append(a)
