@@ -23,8 +23,13 @@ from hapticgym.envs.errors import UsageError
 
 from .atomic import atomic_write_text
 from .config import load_config
-from .heldout import (HELDOUT_METRICS, device_table, heldout_table, score_heldout,
-                      score_heldout_devices)
+from .heldout import (
+    HELDOUT_METRICS,
+    device_table,
+    heldout_table,
+    score_heldout,
+    score_heldout_devices,
+)
 from .rundir import load_run_config, read_state
 
 
