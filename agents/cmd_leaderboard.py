@@ -544,9 +544,13 @@ def run(args) -> int:
     with (ProcessPoolExecutor(max_workers=args.workers) if args.workers > 1
           else nullcontext()) as ex:
         with tqdm(total=len(jobs), desc="leaderboard", unit="job") as bar:
-            futures = {_submit(ex, fn, arg): idx for idx, fn, arg in units}
-            for fut in as_completed(futures):
-                for i, r in zip(futures[fut], fut.result()):
+            if ex is None:  # one after the other, here
+                finished = ((idx, fn(arg)) for idx, fn, arg in units)
+            else:
+                futures = {ex.submit(fn, arg): idx for idx, fn, arg in units}
+                finished = ((futures[f], f.result()) for f in as_completed(futures))
+            for idx, rs in finished:
+                for i, r in zip(idx, rs):
                     by_index[i] = r
                     left[jobs[i].preset] -= 1
                     if left[jobs[i].preset] == 0:
@@ -554,7 +558,7 @@ def run(args) -> int:
                         mine = [by_index[k] for k, j in enumerate(jobs) if j.preset == pr]
                         plots.append(_submit(ex, plot_release,
                                              out / f"leaderboard_release_{pr}.png", mine, pr))
-                bar.update(len(futures[fut]))
+                bar.update(len(idx))
         results = [by_index[i] for i in range(len(jobs))]
         board = aggregate(results)
         md = markdown(board, partitioners, presets, sset, args.quick, supported, notes)
