@@ -80,6 +80,21 @@ def generalized_line(rep: dict) -> str:
             f"{g['gap_over_floor']:.1f}x the noise floor or on a bound): {res or names}")
 
 
+def resolution_lines(rep: dict) -> list[str]:
+    """One line per named effect at the recording's resolution limit."""
+    out = []
+    for r in rep.get("at_resolution_limit", []):
+        name = r["parameter"].split(".", 1)[1]
+        value = f"{r['value']:.4g} {UNITS.get(r['parameter'], '')}".strip()
+        what = f"{r['effect']} ({value})" if name == r["effect"] else \
+            f"{r['effect']} ({name} = {value})"
+        out.append(f"{what} is at this recording's resolution limit (the smallest size it "
+                   f"resolves is {r['floor']:.3g}): it may stand for the sampling phase, the "
+                   "encoder's counts or the base model's misfit; confirm it on a faster or "
+                   "finer recording")
+    return out
+
+
 def summary(rep: dict) -> str:
     found = ", ".join(rep["missing_effects"]) or "no missing effect"
     lines = misfit_lines(rep) + [f"calibrate ({rep['rig']} rig, preset {rep['preset']}, {rep['samples']} samples): "
@@ -96,6 +111,7 @@ def summary(rep: dict) -> str:
             continue
         lines.append(f"  + {s['effect']}: {s['gap_before']:.4f} -> {s['gap_after']:.4f}, "
                      f"dBIC {s['delta_bic']:.0f} (N_eff {s['n_eff']:.0f}), {ps}")
+    lines += ["  " + x for x in resolution_lines(rep)]
     gl = generalized_line(rep)
     if gl:
         lines.append("  " + gl)
@@ -132,6 +148,9 @@ def markdown(rep: dict) -> str:
                        "no longer passes the acceptance test once the later ones are in (its "
                        "dBIC is that of adding it back).")
         out.append("")
+    if rep.get("at_resolution_limit"):
+        out += ["## At the resolution limit", ""] + \
+            [f"- {x}." for x in resolution_lines(rep)] + [""]
     out += ["## Fitted parameters", "", "| parameter | base fit | final fit | unit |",
             "|---|---|---|---|"]
     for k, v in rep["parameters"].items():

@@ -480,11 +480,35 @@ class Calibration:
             "placements": self.placements(rounds),
             "generalized": generalized,
             "structural": self.structural(base, cur, after),
+            "at_resolution_limit": self.at_resolution_limit(cur, found),
             "simulations": self.fitter.nsim + self.child_sims,
             "seconds": time.perf_counter() - t0,
         }
 
     MISFIT_RATIO = 2.0  # ASSUMPTION: a model within 2x the noise floor fits; above, it is bent
+    # ASSUMPTION: a named effect whose fitted size is below twice its significance floor (the
+    # smallest size the recording resolves: one sample of a delay, two encoder counts of a dead
+    # band, the torque noise's sensitivity for a drag) is at the recording's resolution limit
+    RESOLUTION_MARGIN = 2.0
+
+    def at_resolution_limit(self, fit: Fit, found) -> list[dict]:
+        """The named effects whose fitted size is within :attr:`RESOLUTION_MARGIN` of their
+        significance floor. A latency of one sample or a dead band of a count or two passes
+        the tests as readily by standing in for the sampling phase, the encoder's counts or
+        what the base model leaves as by being there; the report says so, and that a faster or
+        finer recording tells the two apart."""
+        out = []
+        for e in found:
+            keys = self.effect_keys(e, fit.effects)
+            if not keys or keys[0] not in fit.values:
+                continue
+            sp = param_spec(keys[0], self.scales)
+            size = sp.magnitude(fit.values[keys[0]], self.T)
+            if sp.floor > 0 and size < self.RESOLUTION_MARGIN * sp.floor:
+                out.append({"effect": e, "parameter": keys[0],
+                            "value": float(fit.values[keys[0]]), "size": float(size),
+                            "floor": float(sp.floor)})
+        return out
 
     def bounds_hit(self, fit: Fit) -> list[dict]:
         """Fitted parameters on (within 0.1 % of the range of) a bound of their search range,

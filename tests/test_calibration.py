@@ -881,3 +881,31 @@ def test_a_calibrated_preset_names_the_brake_rig_only_forms_the_envs_refuse():
     with pytest.raises(ConfigError, match="backlash_release"):
         HybridDevice(q)
     HybridDevice(dataclasses.replace(q, brake=dataclasses.replace(b, backlash_release=1.0)))
+
+
+def test_a_named_size_at_the_recordings_resolution_is_reported_as_such():
+    """A one-sample latency or a dead band of two counts is the smallest size a recording
+    resolves: the report says a named effect that small is at the resolution limit (it may
+    stand for the sampling phase or the counts); three samples and six counts are not."""
+    from types import SimpleNamespace
+
+    from hapticgym.calibration.confusion import make_case
+    from hapticgym.calibration.report import markdown, resolution_lines, summary
+    from hapticgym.calibration.workflow import Calibration
+
+    rec, preset, base, _, _ = make_case("brake", (), 0, 4.0)
+    cal = Calibration(rec, preset, base_effects=base, workers=1, progress=False)
+    dt, q = rec.dt, cal.scales.q
+    names = ["torque_sensor_delay", "encoder_backlash", "transport_delay", "backlash"]
+    fit = SimpleNamespace(effects=tuple(base) + tuple(names), values={
+        "sensors.torque_sensor_delay": dt, "sensors.encoder_backlash": 2 * q,
+        "brake.transport_delay": 3 * dt, "brake.backlash": 6 * q})
+    flagged = cal.at_resolution_limit(fit, names)
+    assert [f["effect"] for f in flagged] == ["torque_sensor_delay", "encoder_backlash"]
+    assert all(f["size"] < 2 * f["floor"] for f in flagged)
+    lines = resolution_lines({"at_resolution_limit": flagged})
+    assert len(lines) == 2 and lines[0].startswith("torque_sensor_delay (0.001 s) is at this "
+                                                   "recording's resolution limit")
+    rep = cal.run()  # a recording with nothing hidden: nothing named, nothing flagged
+    assert rep["missing_effects"] == [] and rep["at_resolution_limit"] == []
+    assert "resolution limit" not in summary(rep) + markdown(rep)
