@@ -11,7 +11,7 @@ import io
 import json
 import math
 import os
-from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from contextlib import nullcontext
 from dataclasses import dataclass, field
 from importlib import resources
@@ -251,15 +251,6 @@ def batched_groups(jobs: list[BoardJob]) -> list[list[int]]:
 
 def _run_one(job: BoardJob) -> list[dict]:
     return [run_board_job(job)]
-
-
-def _submit(ex, fn, *args) -> Future:
-    """``fn(*args)`` in the pool ``ex``, or here and now without one."""
-    if ex is not None:
-        return ex.submit(fn, *args)
-    f: Future = Future()
-    f.set_result(fn(*args))
-    return f
 
 
 def run_board_job(job: BoardJob) -> dict:
@@ -556,8 +547,11 @@ def run(args) -> int:
                     if left[jobs[i].preset] == 0:
                         pr = jobs[i].preset
                         mine = [by_index[k] for k, j in enumerate(jobs) if j.preset == pr]
-                        plots.append(_submit(ex, plot_release,
-                                             out / f"leaderboard_release_{pr}.png", mine, pr))
+                        path = out / f"leaderboard_release_{pr}.png"
+                        if ex is None:
+                            plot_release(path, mine, pr)
+                        else:
+                            plots.append(ex.submit(plot_release, path, mine, pr))
                 bar.update(len(idx))
         results = [by_index[i] for i in range(len(jobs))]
         board = aggregate(results)
