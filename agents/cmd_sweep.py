@@ -81,7 +81,8 @@ def run(args) -> int:
     atomic_write_text(out / "sweep.md", f"# Sweep of {name}\n\n`{cmd}`: {len(seeds)} seeds, "
                       f"trained in {t_train:.0f} s, scored on the held-out set of the config.\n\n"
                       + table)
-    write_csv(out / "sweep.csv", csv_rows, ["policy", *metrics])
+    write_csv(out / "sweep.csv", csv_rows,
+              ["policy", *metrics, "return_vs_best", "return_vs_best_se"])
     plot_curves(run_dirs, out / "curves.png", f"{name}: evaluation curves")
     print(table)
     print(f"wrote {out / 'sweep.md'}, {out / 'sweep.csv'} and {out / 'curves.png'}")

@@ -29,6 +29,7 @@ from .heldout import (
     heldout_table,
     score_heldout,
     score_heldout_devices,
+    with_paired_columns,
 )
 from .rundir import load_run_config, read_state
 
@@ -123,8 +124,10 @@ def _score(args) -> int:
     out = runs[0]
     cmd = "hapticgym train --score-heldout " + " ".join(str(r) for r in runs) + (
         f" --episodes {args.episodes}" if args.episodes else "")
-    return _write_tables(out, "heldout", f"Held-out scores (`{cmd}`)\n\n" + table, rows,
-                         ["policy", *HELDOUT_METRICS], table)
+    return _write_tables(out, "heldout", f"Held-out scores (`{cmd}`)\n\n" + table,
+                         with_paired_columns(rows),
+                         ["policy", *HELDOUT_METRICS, "return_vs_best", "return_vs_best_se"],
+                         table)
 
 
 def _write_tables(out: Path, stem: str, md: str, rows: list[dict], fields: list[str],

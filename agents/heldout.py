@@ -49,7 +49,7 @@ def score_heldout(run_dirs: list[Path], episodes: int | None = None,
             policy = load_agent(r / "best_model.zip", env)
             label, zname, factory = f"agent:{r.name}", str(r / "best_model.zip"), agent_factory
         ep_rows = evaluate_agent(policy, env, n, cfg.heldout.seed)
-        row = {"policy": label, **summarize(ep_rows)}
+        row = {"policy": label, **summarize(ep_rows), "returns": [r["return"] for r in ep_rows]}
         if zwidth_grid:
             # the Z-width env has the device's sensors; a sensor-light agent reads only its own
             jobs = Z.grid_jobs(zname, preset.name, zwidth_grid, (0.0,), factory=factory)
@@ -143,10 +143,54 @@ def device_table(rows: list[dict]) -> tuple[str, list[dict]]:
     return "\n".join(lines) + "\n", agg
 
 
+def is_agent(policy: str) -> bool:
+    """A scored row of a trained run (``agent:<run>``), not a baseline."""
+    return policy.startswith("agent:")
+
+
+def paired_return_difference(rows: list[dict]) -> tuple[str | None, dict[str, tuple]]:
+    """Each agent's return against the best baseline's on the same held-out episodes (rows
+    with ``returns``, one per episode in seed order, as :func:`score_heldout` gives them).
+
+    Returns the best baseline's name (highest mean return; None without baselines) and, per
+    agent row, ``(mean, standard error, episodes)`` of its per-episode return minus the
+    baseline's. The episodes are the same users, so the pairing removes their spread: an
+    agent whose mean is above the baseline's by less than about two standard errors is not
+    distinguishable from it on this set."""
+    bases = [r for r in rows if not is_agent(r["policy"]) and r.get("returns")]
+    if not bases:
+        return None, {}
+    best = max(bases, key=lambda r: float(np.mean(r["returns"])))
+    ref = np.asarray(best["returns"], dtype=float)
+    out = {}
+    for r in rows:
+        if is_agent(r["policy"]) and len(r.get("returns", ())) == ref.size:
+            d = np.asarray(r["returns"], dtype=float) - ref
+            se = float(d.std(ddof=1) / np.sqrt(d.size)) if d.size > 1 else float("nan")
+            out[r["policy"]] = (float(d.mean()), se, int(d.size))
+    return best["policy"], out
+
+
+def paired_summary(best: str | None, diffs: dict[str, tuple]) -> str:
+    """One sentence on :func:`paired_return_difference`: how many agents are above the best
+    baseline, and how many by more than two standard errors."""
+    if best is None or not diffs:
+        return ""
+    n = len(diffs)
+    above = sum(m > 0.0 for m, _, _ in diffs.values())
+    clear = sum(m > 2.0 * se for m, se, _ in diffs.values())
+    eps = next(iter(diffs.values()))[2]
+    return (f"Δ return: an agent's return minus {best}'s on the same {eps} held-out "
+            f"episodes, mean ± standard error. Above {best}: {above} of {n}; by more than two "
+            f"standard errors: {clear} of {n}.\n")
+
+
 def heldout_table(rows: list[dict]) -> str:
     """Markdown table, best value per column in bold (higher is better for return and
-    max_stable_k, lower otherwise)."""
+    max_stable_k, lower otherwise), and each agent's paired return difference to the best
+    baseline (:func:`paired_return_difference`) in a last column."""
     cols = [c for c in HELDOUT_METRICS if any(c in r for r in rows)]
+    best_base, diffs = paired_return_difference(rows)
     units = {"stiction_impulse": "mN·m·s", "stiction_peak": "mN·m", "release_delay": "ms",
              "hf_share": "%", "energy": "J", "max_stable_k": "N·m/rad"}
     best = {}
@@ -155,9 +199,10 @@ def heldout_table(rows: list[dict]) -> str:
         fin = [v for v in vals if not np.isnan(v)]
         if fin:
             best[c] = max(fin) if c in ("return", "max_stable_k") else min(fin)
-    head = "| policy | " + " | ".join(c + (f" [{units[c]}]" if c in units else "")
-                                      for c in cols) + " |"
-    lines = [head, "|" + "---|" * (len(cols) + 1)]
+    extra = [f"Δ return vs {best_base}"] if diffs else []
+    head = "| policy | " + " | ".join([c + (f" [{units[c]}]" if c in units else "")
+                                       for c in cols] + extra) + " |"
+    lines = [head, "|" + "---|" * (len(cols) + len(extra) + 1)]
     for r in rows:
         cells = []
         for c in cols:
@@ -167,5 +212,25 @@ def heldout_table(rows: list[dict]) -> str:
                 continue
             s = f"{v * SCALE.get(c, 1.0):.4g}"
             cells.append(f"**{s}**" if v == best.get(c) else s)
+        if extra:
+            cells.append(diff_cell(diffs.get(r["policy"])))
         lines.append(f"| {r['policy']} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
+    summary = paired_summary(best_base, diffs)
+    return "\n".join(lines) + "\n" + ("\n" + summary if summary else "")
+
+
+def diff_cell(d: tuple | None) -> str:
+    """``+0.0074 ± 0.0031`` for a (mean, standard error, n) difference (no standard error
+    from one episode), ``—`` for none."""
+    if d is None:
+        return "—"
+    return f"{d[0]:+.4f} ± {d[1]:.4f}" if np.isfinite(d[1]) else f"{d[0]:+.4f}"
+
+
+def with_paired_columns(rows: list[dict]) -> list[dict]:
+    """``rows`` with ``return_vs_best`` and ``return_vs_best_se`` on the agent rows (for the
+    CSV files)."""
+    _, diffs = paired_return_difference(rows)
+    return [{**r, **({"return_vs_best": diffs[r["policy"]][0],
+                      "return_vs_best_se": diffs[r["policy"]][1]}
+                     if r["policy"] in diffs else {})} for r in rows]

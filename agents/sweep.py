@@ -152,11 +152,17 @@ def run_sweep(jobs: list[SweepJob], address: str | None = None, num_cpus: int | 
 def seed_table(rows: list[dict], seed_rows: dict[int, str], metrics: tuple[str, ...]
                ) -> tuple[str, list[dict]]:
     """Markdown and CSV rows: mean ± std over the seeds' rows per metric, the per-seed rows, and
-    every other row (the baselines) beside. ``seed_rows`` maps seed -> policy name in ``rows``."""
+    every other row (the baselines) beside; with per-episode ``returns`` in the rows, each
+    seed's return against the best baseline's on the same episodes (paired, ± standard error;
+    :func:`~.heldout.paired_return_difference`) in a last column and a sentence below.
+    ``seed_rows`` maps seed -> policy name in ``rows``."""
     from hapticgym.envs.evaluation import SCALE
+
+    from .heldout import diff_cell, paired_return_difference, paired_summary
 
     by_name = {r["policy"]: r for r in rows}
     agents = [by_name[n] for n in seed_rows.values() if n in by_name]
+    best, diffs = paired_return_difference(rows)
     mean = {"policy": f"mean ± std over {len(agents)} seeds"}
     csv_rows = []
     for m in metrics:
@@ -164,28 +170,37 @@ def seed_table(rows: list[dict], seed_rows: dict[int, str], metrics: tuple[str, 
         v = v[np.isfinite(v)]
         mean[m] = (float(v.mean()), float(v.std())) if v.size else (math.nan, math.nan)
     scale = {m: SCALE.get(m, 1.0) for m in metrics}
+    seed_diffs = [diffs[n][0] for n in seed_rows.values() if n in diffs]
 
     def cell(x: float) -> str:
         return "—" if not math.isfinite(x) else f"{x:.4g}"
 
-    head = "| policy | " + " | ".join(metrics) + " |"
-    lines = [head, "|" + "---|" * (len(metrics) + 1)]
-    lines.append(f"| **{mean['policy']}** | " + " | ".join(
-        f"{cell(mean[m][0] * scale[m])} ± {cell(mean[m][1] * scale[m])}" for m in metrics) + " |")
+    extra = [f"Δ return vs {best}"] if diffs else []
+    head = "| policy | " + " | ".join([*metrics, *extra]) + " |"
+    lines = [head, "|" + "---|" * (len(metrics) + len(extra) + 1)]
+    mean_extra = [f"{np.mean(seed_diffs):+.4f} ± {np.std(seed_diffs):.4f}"] if extra else []
+    lines.append(f"| **{mean['policy']}** | " + " | ".join([
+        f"{cell(mean[m][0] * scale[m])} ± {cell(mean[m][1] * scale[m])}" for m in metrics]
+        + mean_extra) + " |")
     csv_rows.append({"policy": "mean", **{m: mean[m][0] for m in metrics}})
     csv_rows.append({"policy": "std", **{m: mean[m][1] for m in metrics}})
     for seed, name in seed_rows.items():
         r = by_name.get(name, {})
+        d = diffs.get(name)
         lines.append(f"| seed {seed} | " + " | ".join(
-            cell(float(r.get(m, math.nan)) * scale[m]) for m in metrics) + " |")
-        csv_rows.append({"policy": f"seed {seed}", **{m: r.get(m, math.nan) for m in metrics}})
+            [cell(float(r.get(m, math.nan)) * scale[m]) for m in metrics]
+            + ([diff_cell(d)] if extra else [])) + " |")
+        csv_rows.append({"policy": f"seed {seed}", **{m: r.get(m, math.nan) for m in metrics},
+                         **({"return_vs_best": d[0], "return_vs_best_se": d[1]} if d else {})})
     agent_names = set(seed_rows.values())
     for r in rows:
         if r["policy"] not in agent_names:
             lines.append(f"| {r['policy']} | " + " | ".join(
-                cell(float(r.get(m, math.nan)) * scale[m]) for m in metrics) + " |")
+                [cell(float(r.get(m, math.nan)) * scale[m]) for m in metrics]
+                + (["—"] if extra else [])) + " |")
             csv_rows.append({"policy": r["policy"], **{m: r.get(m, math.nan) for m in metrics}})
-    return "\n".join(lines) + "\n", csv_rows
+    summary = paired_summary(best, {n: diffs[n] for n in seed_rows.values() if n in diffs})
+    return "\n".join(lines) + "\n" + ("\n" + summary if summary else ""), csv_rows
 
 
 def write_csv(path: Path, rows: list[dict], fields: list[str]) -> None:

@@ -108,7 +108,7 @@ def write_entry(run_dir: Path, name: str, config: str, note: str, reproduce: lis
     cfg = load_run_config(dest)
     info, state = read_run_info(dest), read_state(run_dir)
     row = score_heldout([dest], baselines=False)[0]
-    metrics = {k: float(v) for k, v in row.items() if k not in ("policy", "seed")}
+    metrics = {k: float(v) for k, v in row.items() if k not in ("policy", "seed", "returns")}
     if metrics.get("diverged", 0.0) > 0:
         note += (f" It diverged (left the valid range) in {100 * metrics['diverged']:.0f} % of "
                  f"the held-out episodes.")
