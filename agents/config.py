@@ -149,6 +149,10 @@ class ActionParams:
     residual_scale: float = param(0.2, "", 0.0, 2.0, "residual share of the action range")
     residual_motor_scale: float | None = param(None, "", 0.0, 2.0, "baseline_residual: the "
                                                "motor residual's scale (None: residual_scale)")
+    residual_brake_max: float | None = param(None, "", 0.0, 3.0, "baseline_residual relative: "
+                                             "the largest factor on the baseline's brake "
+                                             "request (None: 1 + residual_scale; 1: the agent "
+                                             "only weakens the brake)")
     residual_form: str = param("absolute", choices=("absolute", "relative"),
                                src="baseline_residual: absolute: baseline's action + "
                                "residual_scale * a; relative: the baseline's brake request x (1 +"

@@ -177,6 +177,7 @@ def _baseline_of(res: BaselineResidual, fields: tuple[str, ...]) -> dict:
     return {"name": b.name, "form": res.form, "residual_scale": float(res.scale),
             "residual_motor_scale": float(res.scale if res.motor_scale is None
                                           else res.motor_scale),
+            "residual_brake_max": None if res.brake_max is None else float(res.brake_max),
             "i_tau": fields.index("tau_d"), "i_omega": fields.index("omega"),
             "i_force": fields.index("brake_torque"),
             "dt": float(b.dt), "n0": int(b.detector.n0), "nd": int(b.detector.nd),
@@ -531,10 +532,11 @@ def _onnx_baseline(bl: dict, const, node, full: str, held_out: str, first: str):
     sc, sm = d("d_rs", bl["residual_scale"]), d("d_rms", bl["residual_motor_scale"])
     if bl["form"] == "relative":
         half, c0 = d("d_half", 0.5), const("ds_0", 0.0, np.float64)
+        f0 = node("Add", [one, node("Mul", [sc, a0], "bl_sa0")], "bl_f0")
+        if bl.get("residual_brake_max") is not None:  # the largest factor on the brake
+            f0 = node("Min", [f0, d("d_bmax", bl["residual_brake_max"])], "bl_f0m")
         u = node("Clip", [node("Mul", [node("Mul", [half, node("Add", [g0, one], "bl_g0p1")],
-                                            "bl_u0"),
-                                       node("Add", [one, node("Mul", [sc, a0], "bl_sa0")],
-                                            "bl_f0")], "bl_u1"), c0, hi], "bl_u")
+                                            "bl_u0"), f0], "bl_u1"), c0, hi], "bl_u")
         o0 = node("Sub", [node("Mul", [two, u], "bl_2u"), one], "bl_o0")
         f1 = node("Clip", [node("Add", [one, node("Mul", [sm, a1], "bl_sa1")], "bl_f1p"), c0,
                            one], "bl_f1")  # the motor is only weakened
@@ -835,7 +837,10 @@ def _c_baseline(bl: dict) -> str:
     h = (f"exp({_cd(-bl['beta'])} * s->t_on)" if np.isfinite(bl["beta"]) else "0.0")
     sc, sm = _cd(bl["residual_scale"]), _cd(bl["residual_motor_scale"])
     if bl["form"] == "relative":
-        resid = f"""        double u = clipd(0.5 * (g0 + 1.0) * (1.0 + {sc} * a0), 0.0, 1.0);
+        f0 = f"1.0 + {sc} * a0"
+        if bl.get("residual_brake_max") is not None:  # the largest factor on the brake
+            f0 = f"fmin({f0}, {_cd(bl['residual_brake_max'])})"
+        resid = f"""        double u = clipd(0.5 * (g0 + 1.0) * ({f0}), 0.0, 1.0);
         action[0] = (float)clipd(2.0 * u - 1.0, -1.0, 1.0);
         action[1] = (float)clipd(g1 * clipd(1.0 + {sm} * a1, 0.0, 1.0), -1.0, 1.0);
 """
@@ -1059,8 +1064,11 @@ def readme(spec: ExportSpec, source: str, check: dict | None) -> str:
     bl_rows = bl_fold = ""
     if bl is not None:
         if bl["form"] == "relative":
+            f0 = f"1 + {bl['residual_scale']:g} * a0"
+            if bl.get("residual_brake_max") is not None:
+                f0 = f"min({f0}, {bl['residual_brake_max']:g})"
             form = (f"relative: the baseline's brake request `u = (b0 + 1)/2` becomes "
-                    f"`clip(u * (1 + {bl['residual_scale']:g} * a0), 0, 1)`, its motor command "
+                    f"`clip(u * ({f0}), 0, 1)`, its motor command "
                     f"`b1 * clip(1 + {bl['residual_motor_scale']:g} * a1, 0, 1)`")
         else:
             form = (f"absolute: `b + ({bl['residual_scale']:g}, "

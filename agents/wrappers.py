@@ -6,7 +6,7 @@ Applied by :func:`wrap_env` in this fixed order (innermost first), each optional
 |----------------------|---------------------------|--------------|
 | `PartitionAction`    | `wrappers.action.mode`    | `brake_fraction`: a0 in [-1, 1] -> f = (a0+1)/2; brake request f·abs(tau_d), motor (1-f)·tau_d (+ a1·residual_scale·max motor torque if `motor: residual`; or tau_d - measured brake torque if `measured_brake`); `brake_gate: feasible` zeroes the brake request every tick the measured brake torque cannot render tau_d (`baselines.base.brake_feasible`, Dills et al. §I.B); `brake_gate: outward` once the encoder says the handle has moved out by `release_distance` (`OutwardGate`). The device physics still decides what the brake does: a stuck brake at release is stiction the agent must learn to avoid. |
 | `VibrationPenalty`   | `wrappers.vibration_penalty` | training reward only: minus w·((tau_r,t - tau_r,t-1)/rated brake torque)^2 per tick, from the privileged `info` torques; the env's reward has no term for a handle that buzzes against a stiff wall (motor-only scores ~60-130 per episode at K = 15-50 N·m/rad, the load-cell baseline 0.2-40) |
-| `PartitionAction`    | `wrappers.action.mode: baseline_residual` | residual RL on a published partitioner (`action.baseline`, e.g. `loadcell_deltaF`): env action = the baseline's action + `residual_scale`·a, clipped; a = 0 is the baseline. `residual_form: relative`: the baseline's brake request times (1 + `residual_scale`·a₀), its motor command times clip(1 + `residual_motor_scale`·a₁, 0, 1): the agent rescales the baseline's brake, only weakens its motor, never holds a brake the baseline released |
+| `PartitionAction`    | `wrappers.action.mode: baseline_residual` | residual RL on a published partitioner (`action.baseline`, e.g. `loadcell_deltaF`): env action = the baseline's action + `residual_scale`·a, clipped; a = 0 is the baseline. `residual_form: relative`: the baseline's brake request times (1 + `residual_scale`·a₀), its motor command times clip(1 + `residual_motor_scale`·a₁, 0, 1): the agent rescales the baseline's brake (at most by `residual_brake_max`; 1: only weakens it), only weakens its motor, never holds a brake the baseline released |
 | `ActionRepeat`       | `wrappers.action_repeat`  | hold each agent action for k control ticks, rewards summed (shorter horizon) |
 | `CurriculumWrapper`  | `wrappers.curriculum`     | draw the episode's wall stiffness from the soft end of the env's `stiffness_range`, widening (in log K) from `start_fraction` of the range to all of it over `steps` env steps |
 | `ScaleObservation`   | `wrappers.scale_obs`      | divide each SI field by its device scale (torques by the larger actuator rating, currents by their limits, omega by 10 rad/s); clip to ±10 |
@@ -146,20 +146,24 @@ class BaselineResidual:
         self.scale = params.residual_scale
         self.form = params.residual_form
         self.motor_scale = params.residual_motor_scale
+        self.brake_max = params.residual_brake_max
 
     def reset(self) -> None:
         self.base.reset()
 
     def __call__(self, a: np.ndarray, raw_obs: np.ndarray) -> np.ndarray:
         b, _ = self.base.predict(np.asarray(raw_obs))
-        return residual_on_baseline(b, a, self.scale, self.form, self.motor_scale)
+        return residual_on_baseline(b, a, self.scale, self.form, self.motor_scale,
+                                    self.brake_max)
 
 
 def residual_on_baseline(base_action, a, scale: float, form: str = "absolute",
-                         motor_scale: float | None = None) -> np.ndarray:
+                         motor_scale: float | None = None,
+                         brake_max: float | None = None) -> np.ndarray:
     """Env action(s) ``(..., 2)`` [brake, motor] in [-1, 1] from a baseline's env action(s) and
     the agent's action(s) ``a`` (clipped to [-1, 1]); the single and the batched path use it.
-    ``motor_scale`` (None: ``scale``) is the motor's scale.
+    ``motor_scale`` (None: ``scale``) is the motor's scale; ``brake_max`` (None: no bound but
+    ``1 + scale``) the largest factor on the brake request in the relative form.
 
     ``absolute``: ``base + scale * a``. ``relative``: each of the baseline's commands is
     rescaled: the brake request u = (base0 + 1)/2 (a share of the rated torque) becomes
@@ -173,7 +177,10 @@ def residual_on_baseline(base_action, a, scale: float, form: str = "absolute",
     sm = scale if motor_scale is None else motor_scale
     out = np.empty_like(base)
     if form == "relative":
-        u = np.clip(0.5 * (base[..., 0] + 1.0) * (1.0 + scale * a[..., 0]), 0.0, 1.0)
+        f0 = 1.0 + scale * a[..., 0]
+        if brake_max is not None:  # e.g. 1: the agent may only weaken the brake
+            f0 = np.minimum(f0, brake_max)
+        u = np.clip(0.5 * (base[..., 0] + 1.0) * f0, 0.0, 1.0)
         out[..., 0] = 2.0 * u - 1.0
         out[..., 1] = base[..., 1] * np.clip(1.0 + sm * a[..., 1], 0.0, 1.0)
     else:

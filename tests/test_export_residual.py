@@ -31,6 +31,8 @@ ABSOLUTE = {"action": {"mode": "baseline_residual", "baseline": "loadcell_deltaF
 RELATIVE = {"action": {"mode": "baseline_residual", "baseline": "loadcell_deltaF",
                        "residual_scale": 0.4, "residual_form": "relative",
                        "residual_motor_scale": 0.6}, "history": 2, "action_repeat": 3}
+# the agent may only weaken the brake (a0 > 0 is cut to the baseline's request)
+WEAKEN = {**RELATIVE, "action": {**RELATIVE["action"], "residual_brake_max": 1.0}}
 
 
 def residual_run(tmp_path: Path, wrappers: dict, last_layer: str = "random") -> Path:
@@ -77,7 +79,7 @@ def _agent_env(run: Path):
     return load_agent(run, env), env
 
 
-@pytest.fixture(scope="module", params=["absolute", "relative"])
+@pytest.fixture(scope="module", params=["absolute", "relative", "weaken"])
 def exported(request, tmp_path_factory):
     """(run, out, check) of an exported residual model; the absolute one is checked on the
     default 10 000 ticks."""
@@ -85,7 +87,8 @@ def exported(request, tmp_path_factory):
 
     torch.set_num_threads(1)
     tmp = tmp_path_factory.mktemp(f"residual_{request.param}")
-    wrappers, ticks = (ABSOLUTE, 10_000) if request.param == "absolute" else (RELATIVE, 3000)
+    wrappers, ticks = {"absolute": (ABSOLUTE, 10_000), "relative": (RELATIVE, 3000),
+                       "weaken": (WEAKEN, 3000)}[request.param]
     run = residual_run(tmp, wrappers)
     out = tmp / "out"
     assert main(["export", "--policy", str(run), "--out", str(out), "--check-ticks",

@@ -42,6 +42,8 @@ class _Record(gym.Wrapper):
      "action_repeat": 3, "vibration_penalty": 0.01},
     {"action": {"mode": "baseline_residual", "residual_form": "relative"}, "history": 2,
      "action_repeat": 3, "vibration_penalty": 0.01},
+    {"action": {"mode": "baseline_residual", "residual_form": "relative",
+                "residual_brake_max": 1.0}, "history": 2, "action_repeat": 3},
 ])
 def test_agent_policy_on_bare_env_matches_wrapped_env(wrappers, tmp_path):
     cfg = config_from_mapping({"algo": "ppo", "env": {"id": "hapticgym/HybridWall-v0",
@@ -258,3 +260,19 @@ def test_a_relative_residual_never_holds_a_brake_the_baseline_released():
         obs, _, term, trunc, _ = env.step(b)
         done = term or trunc
     assert released > 100 and engaged > 100  # the episode has both a hold and a release
+
+
+def test_a_brake_max_of_one_only_weakens_the_baselines_brake():
+    """residual_brake_max 1: the brake request is the baseline's times min(1 + s a0, 1), never
+    more than the baseline's own request; below 1 the agent weakens it as before."""
+    from hapticgym.agents.wrappers import residual_on_baseline
+
+    rng = np.random.default_rng(7)
+    base = rng.uniform(-1.0, 1.0, (500, 2))
+    a = rng.uniform(-1.0, 1.0, (500, 2))
+    out = residual_on_baseline(base, a, 0.3, "relative", 0.0, brake_max=1.0)
+    u_base, u_out = 0.5 * (base[:, 0] + 1.0), 0.5 * (out[:, 0] + 1.0)
+    assert np.all(u_out <= u_base + 1e-6)
+    np.testing.assert_allclose(u_out, u_base * np.minimum(1.0 + 0.3 * a[:, 0], 1.0), atol=1e-6)
+    free = residual_on_baseline(base, a, 0.3, "relative", 0.0)  # no bound: up to 1.3x
+    assert np.any(0.5 * (free[:, 0] + 1.0) > u_base + 0.01)

@@ -135,7 +135,8 @@ class BatchedSB3VecEnv(VecEnv):
             b, _ = self.base.predict(self._raw)
             return self._residual(b, a, self.wp.action.residual_scale,
                                   self.wp.action.residual_form,
-                                  self.wp.action.residual_motor_scale)
+                                  self.wp.action.residual_motor_scale,
+                                  self.wp.action.residual_brake_max)
         return np.asarray(a, dtype=np.float32)
 
     def _observe(self, raw: np.ndarray, fresh: np.ndarray | None) -> np.ndarray:
