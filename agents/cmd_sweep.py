@@ -77,10 +77,17 @@ def run(args) -> int:
     metrics = tuple(m for m in HELDOUT_METRICS if any(m in r for r in rows))
     table, csv_rows = seed_table(rows, seed_rows, metrics)
     cmd = f"hapticgym sweep --config {args.config} --seeds {args.seeds}" + "".join(
-        f" --set {s}" for s in args.set or [])
+        f" --set {s}" for s in args.set or []) + (
+        f" --episodes {args.episodes}" if args.episodes else "")
+    done_before = sum(st.get("steps_before", 0) >= st.get("num_timesteps", 0) > 0
+                      for st in states)
+    trained = f"trained in {t_train:.0f} s" + (
+        f" by this call ({done_before} of {len(states)} runs were finished before it)"
+        if done_before else "")
+    eps = (f"{args.episodes} episode{'s' if args.episodes != 1 else ''} of the"
+           if args.episodes else "the")
     atomic_write_text(out / "sweep.md", f"# Sweep of {name}\n\n`{cmd}`: {len(seeds)} seeds, "
-                      f"trained in {t_train:.0f} s, scored on the held-out set of the config.\n\n"
-                      + table)
+                      f"{trained}, scored on {eps} held-out set of the config.\n\n" + table)
     write_csv(out / "sweep.csv", csv_rows,
               ["policy", *metrics, "return_vs_best", "return_vs_best_se"])
     plot_curves(run_dirs, out / "curves.png", f"{name}: evaluation curves")

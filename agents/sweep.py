@@ -97,7 +97,8 @@ def make_jobs(config: str, seeds: list[int], out: Path, overrides: dict) -> list
 
 def run_job(job: SweepJob) -> dict:
     """Train one job to its configured total: resume from the run's last checkpoint when there
-    is one, return at once when it is finished. Returns the run's final state."""
+    is one, return at once when it is finished. Returns the run's final state (and
+    ``steps_before``, the steps it had when the call began)."""
     from .config import load_config
     from .rundir import read_state
     from .train import train
@@ -106,8 +107,10 @@ def run_job(job: SweepJob) -> dict:
     run_dir = Path(job.run_dir)
     state = read_state(run_dir)
     resume = bool(state.get("checkpoint") or state.get("finished"))
+    before = int(state.get("num_timesteps", 0)) if resume else 0
     state = train(cfg, run_dir, resume=resume, progress_bar=False)
-    return {"seed": job.seed, "run_dir": job.run_dir, "resumed": resume, **state}
+    return {"seed": job.seed, "run_dir": job.run_dir, "resumed": resume,
+            "steps_before": before, **state}
 
 
 def run_sweep(jobs: list[SweepJob], address: str | None = None, num_cpus: int | None = None,
