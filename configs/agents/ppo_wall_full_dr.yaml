@@ -45,8 +45,12 @@ wrappers:
 train: {total_timesteps: 300000, seed: 0, checkpoint_freq: 50000, progress_bar: true}
 eval: {freq: 50000, episodes: 20, seed: 100000, zwidth_gate: 160.0,
        zwidth_stiffness: [20.0, 80.0, 160.0], env_kwargs: {device_randomization: null}}
+# heldout.episodes 200: on this set an agent and delta-F differ by ~0.01 in return, while their
+# per-episode difference spreads by ~0.1 (one brake transition costs 0.1): 30 episodes give a
+# standard error of ~0.02 on it and decide "above delta-F" by chance, 200 give ~0.008
+# (docs/results.md, "Paired over the same users").
 heldout:
-  episodes: 30
+  episodes: 200
   seed: 900000
   env_kwargs:
     device_randomization: null
