@@ -779,7 +779,6 @@ class Brake:
 
         sigma, a = self.p.dahl_stiffness, self.p.dahl_alpha
         pscale, sig = self.has_pscale, self.dahl_sigma
-        rated, beta = self.p.rated_torque, self.p.dahl_stiffness_exponent  # dahl_sigma's
         p1, q = 1.0 - a, 1.0 / (1.0 - a) if a != 1.0 else 0.0
         exp, log = math.exp, math.log
         out: list = []
@@ -848,6 +847,29 @@ class Brake:
             ticks(i, len(cap_l), f)
             return out
 
+        def dahl(f, c, dth):  # _dahl
+            if c <= 0.0:
+                return 0.0
+            if dth != 0.0:
+                s = 1.0 if dth > 0 else -1.0
+                w0 = 1.0 - f * s / c
+                if w0 < 0.0:
+                    w0 = 0.0
+                dd = (sig(c) if pscale else sigma) * abs(dth) / c
+                if a == 1.0:
+                    w = w0 * exp(-dd)
+                elif a > 1.0:
+                    w = (w0 ** p1 + (a - 1.0) * dd) ** q if w0 > 0 else 0.0
+                else:
+                    base = w0 ** p1 - (1.0 - a) * dd
+                    w = base ** q if base > 0 else 0.0
+                f = s * c * (1.0 - w)
+            if f > c:
+                return c
+            if f < -c:
+                return -c
+            return f
+
         def ulen(x, c):  # _dahl_unload_length
             w0 = 1.0 + min(x, c) / c
             return (log(w0) if a == 1.0 else (w0 ** p1 - 1.0) / p1) * c / (
@@ -895,28 +917,8 @@ class Brake:
                         tb += s * free
                         f = 0.0
                         step = False
-            if step:  # dahl(f, c, d), written out: this loop runs once per tick
-                if c <= 0.0:
-                    f = 0.0
-                else:
-                    if d != 0.0:
-                        s = 1.0 if d > 0 else -1.0
-                        w0 = 1.0 - f * s / c
-                        if w0 < 0.0:
-                            w0 = 0.0
-                        dd = (sigma * (c / rated) ** beta if pscale else sigma) * abs(d) / c
-                        if a == 1.0:
-                            w = w0 * exp(-dd)
-                        elif a > 1.0:
-                            w = (w0 ** p1 + (a - 1.0) * dd) ** q if w0 > 0 else 0.0
-                        else:
-                            base = w0 ** p1 - (1.0 - a) * dd
-                            w = base ** q if base > 0 else 0.0
-                        f = s * c * (1.0 - w)
-                    if f > c:
-                        f = c
-                    elif f < -c:
-                        f = -c
+            if step:
+                f = dahl(f, c, d)
                 tb += d
             if stk:  # hold
                 fr = hk
