@@ -103,19 +103,29 @@ def score_heldout_devices(run_dirs: list[Path], n_devices: int = 8, episodes: in
             # a baseline knows the nominal device only, like the agents
             policy = baseline_class(b)(nominal, env.unwrapped.obs_fields)
             ep = evaluate_agent(policy, env, n, cfg.heldout.seed)
-            rows.append({"policy": b, "device": dev.name, **summarize(ep)})
+            rows.append({"policy": b, "device": dev.name, **summarize(ep),
+                         "returns": [e["return"] for e in ep]})
         for r in run_dirs:
             ep = evaluate_agent(load_agent(r / "best_model.zip", env), env, n, cfg.heldout.seed)
-            rows.append({"policy": f"agent:{r.name}", "device": dev.name, **summarize(ep)})
+            rows.append({"policy": f"agent:{r.name}", "device": dev.name, **summarize(ep),
+                         "returns": [e["return"] for e in ep]})
         env.close()
     return rows
 
 
 def device_table(rows: list[dict]) -> tuple[str, list[dict]]:
     """Markdown table of :func:`score_heldout_devices` rows: per policy, the mean ± std over
-    the devices of each metric, and the device where its return is lowest. Returns the table
-    and the aggregated rows (``<metric>`` the mean, ``<metric>_std``)."""
+    the devices of each metric, the device where its return is lowest, and each agent's return
+    against the baseline best over the devices, paired over every device's episodes
+    (:func:`paired_return_difference` on the device-episode pairs). Returns the table and the
+    aggregated rows (``<metric>`` the mean, ``<metric>_std``, ``return_vs_best[_se]``)."""
     policies = list(dict.fromkeys(r["policy"] for r in rows))
+    devices = list(dict.fromkeys(r["device"] for r in rows))
+    by = {(r["policy"], r["device"]): r for r in rows}
+    pooled = [{"policy": p, "return": float(np.mean([by[(p, d)]["return"] for d in devices])),
+               "returns": [x for d in devices for x in by[(p, d)].get("returns", [])]}
+              for p in policies if all((p, d) in by for d in devices)]
+    best_base, diffs = paired_return_difference(pooled)
     cols = [c for c in HELDOUT_METRICS if c != "max_stable_k" and any(c in r for r in rows)]
     agg = []
     for p in policies:
@@ -127,20 +137,28 @@ def device_table(rows: list[dict]) -> tuple[str, list[dict]]:
             a[c], a[c + "_std"] = (float(v.mean()), float(v.std())) if v.size else (np.nan, np.nan)
         worst = min(mine, key=lambda r: r.get("return", np.inf))
         a["worst_device"], a["worst_return"] = worst["device"], worst.get("return", np.nan)
+        if p in diffs:
+            a["return_vs_best"], a["return_vs_best_se"] = diffs[p][0], diffs[p][1]
         agg.append(a)
     scale = {"stiction_impulse": 1e3, "stiction_peak": 1e3, "release_delay": 1e3,
              "hf_share": 100.0}
     units = {"stiction_impulse": "mN·m·s", "stiction_peak": "mN·m", "release_delay": "ms",
              "hf_share": "%", "energy": "J"}
+    extra = f" Δ return vs {best_base} |" if diffs else ""
     head = ("| policy | " + " | ".join(c + (f" [{units[c]}]" if c in units else "")
-                                       for c in cols) + " | worst device (return) |")
-    lines = [head, "|" + "---|" * (len(cols) + 2)]
+                                       for c in cols) + " | worst device (return) |" + extra)
+    lines = [head, "|" + "---|" * (len(cols) + 2 + bool(diffs))]
     for a in agg:
         cells = [f"{a[c] * scale.get(c, 1.0):.4g} ± {a[c + '_std'] * scale.get(c, 1.0):.2g}"
                  for c in cols]
         lines.append(f"| {a['policy']} | " + " | ".join(cells)
-                     + f" | {a['worst_device']} ({a['worst_return']:.4g}) |")
-    return "\n".join(lines) + "\n", agg
+                     + f" | {a['worst_device']} ({a['worst_return']:.4g}) |"
+                     + (f" {diff_cell(diffs.get(a['policy']))} |" if diffs else ""))
+    summary = paired_summary(best_base, diffs)
+    if summary:
+        summary = summary.replace("held-out episodes", f"held-out episodes of the "
+                                  f"{len(devices)} devices")
+    return "\n".join(lines) + "\n" + ("\n" + summary if summary else ""), agg
 
 
 def is_agent(policy: str) -> bool:

@@ -130,6 +130,8 @@ def test_score_heldout_on_devices_cli(tmp_path, capsys):
     assert len(rows) == 2 * len(policies)
     table = (run / "heldout_devices.md").read_text()
     assert "| agent:run |" in table and "±" in table
+    # the agent against the best baseline, paired over both devices' episodes
+    assert "Δ return vs " in table and "same 2 held-out episodes of the 2 devices" in table
     capsys.readouterr()
     for argv, needle in ((["train", "--devices", "2"], "only with --score-heldout"),
                          (["train", "--score-heldout", str(run), "--devices", "0"], "[1, 64]")):
