@@ -281,6 +281,11 @@ class AgentConfig:
                                              or act.brake_gate != "none"):
             raise ConfigError(f"{where}: wrappers: action: motor/measured_brake/brake_gate apply "
                               f"to mode brake_fraction, not {act.mode}")
+        if act.residual_brake_max is not None and not (act.mode == "baseline_residual"
+                                                       and act.residual_form == "relative"):
+            raise ConfigError(f"{where}: wrappers: action: residual_brake_max applies to mode "
+                              f"baseline_residual with residual_form relative, not "
+                              f"{act.mode}/{act.residual_form}")
         g = self.eval.zwidth_gate
         if g > 0 and not any(k <= g for k in self.eval.zwidth_stiffness):
             raise ConfigError(f"{where}: eval: zwidth_gate: no zwidth_stiffness at or below "

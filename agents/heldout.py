@@ -137,8 +137,7 @@ def device_table(rows: list[dict]) -> tuple[str, list[dict]]:
             a[c], a[c + "_std"] = (float(v.mean()), float(v.std())) if v.size else (np.nan, np.nan)
         worst = min(mine, key=lambda r: r.get("return", np.inf))
         a["worst_device"], a["worst_return"] = worst["device"], worst.get("return", np.nan)
-        if p in diffs:
-            a["return_vs_best"], a["return_vs_best_se"] = diffs[p][0], diffs[p][1]
+        a.update(paired_columns(diffs.get(p)))
         agg.append(a)
     scale = {"stiction_impulse": 1e3, "stiction_peak": 1e3, "release_delay": 1e3,
              "hf_share": 100.0}
@@ -154,10 +153,7 @@ def device_table(rows: list[dict]) -> tuple[str, list[dict]]:
         lines.append(f"| {a['policy']} | " + " | ".join(cells)
                      + f" | {a['worst_device']} ({a['worst_return']:.4g}) |"
                      + (f" {diff_cell(diffs.get(a['policy']))} |" if diffs else ""))
-    summary = paired_summary(best_base, diffs)
-    if summary:
-        summary = summary.replace("held-out episodes", f"held-out episodes of the "
-                                  f"{len(devices)} devices")
+    summary = paired_summary(best_base, diffs, f"held-out episodes of the {len(devices)} devices")
     return "\n".join(lines) + "\n" + ("\n" + summary if summary else ""), agg
 
 
@@ -189,17 +185,19 @@ def paired_return_difference(rows: list[dict]) -> tuple[str | None, dict[str, tu
     return best["policy"], out
 
 
-def paired_summary(best: str | None, diffs: dict[str, tuple]) -> str:
+def paired_summary(best: str | None, diffs: dict[str, tuple],
+                   episodes: str = "held-out episodes") -> str:
     """One sentence on :func:`paired_return_difference`: how many agents are above the best
-    baseline, and how many by more than two standard errors."""
+    baseline, and how many by more than two standard errors (``episodes``: what the pairs
+    are, after their count)."""
     if best is None or not diffs:
         return ""
     n = len(diffs)
     above = sum(m > 0.0 for m, _, _ in diffs.values())
     clear = sum(m > 2.0 * se for m, se, _ in diffs.values())
     eps = next(iter(diffs.values()))[2]
-    return (f"Δ return: an agent's return minus {best}'s on the same {eps} held-out "
-            f"episodes, mean ± standard error. Above {best}: {above} of {n}; by more than two "
+    return (f"Δ return: an agent's return minus {best}'s on the same {eps} {episodes}, "
+            f"mean ± standard error. Above {best}: {above} of {n}; by more than two "
             f"standard errors: {clear} of {n}.\n")
 
 
@@ -245,10 +243,13 @@ def diff_cell(d: tuple | None) -> str:
     return f"{d[0]:+.4f} ± {d[1]:.4f}" if np.isfinite(d[1]) else f"{d[0]:+.4f}"
 
 
+def paired_columns(d: tuple | None) -> dict[str, float]:
+    """The CSV columns of a (mean, standard error, n) difference: ``return_vs_best`` and
+    ``return_vs_best_se`` (none for a row without one)."""
+    return {} if d is None else {"return_vs_best": d[0], "return_vs_best_se": d[1]}
+
+
 def with_paired_columns(rows: list[dict]) -> list[dict]:
-    """``rows`` with ``return_vs_best`` and ``return_vs_best_se`` on the agent rows (for the
-    CSV files)."""
+    """``rows`` with :func:`paired_columns` on the agent rows (for the CSV files)."""
     _, diffs = paired_return_difference(rows)
-    return [{**r, **({"return_vs_best": diffs[r["policy"]][0],
-                      "return_vs_best_se": diffs[r["policy"]][1]}
-                     if r["policy"] in diffs else {})} for r in rows]
+    return [{**r, **paired_columns(diffs.get(r["policy"]))} for r in rows]

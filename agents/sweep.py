@@ -161,7 +161,7 @@ def seed_table(rows: list[dict], seed_rows: dict[int, str], metrics: tuple[str, 
     ``seed_rows`` maps seed -> policy name in ``rows``."""
     from hapticgym.envs.evaluation import SCALE
 
-    from .heldout import diff_cell, paired_return_difference, paired_summary
+    from .heldout import diff_cell, paired_columns, paired_return_difference, paired_summary
 
     by_name = {r["policy"]: r for r in rows}
     agents = [by_name[n] for n in seed_rows.values() if n in by_name]
@@ -194,7 +194,7 @@ def seed_table(rows: list[dict], seed_rows: dict[int, str], metrics: tuple[str, 
             [cell(float(r.get(m, math.nan)) * scale[m]) for m in metrics]
             + ([diff_cell(d)] if extra else [])) + " |")
         csv_rows.append({"policy": f"seed {seed}", **{m: r.get(m, math.nan) for m in metrics},
-                         **({"return_vs_best": d[0], "return_vs_best_se": d[1]} if d else {})})
+                         **paired_columns(d)})
     agent_names = set(seed_rows.values())
     for r in rows:
         if r["policy"] not in agent_names:

@@ -276,3 +276,8 @@ def test_a_brake_max_of_one_only_weakens_the_baselines_brake():
     np.testing.assert_allclose(u_out, u_base * np.minimum(1.0 + 0.3 * a[:, 0], 1.0), atol=1e-6)
     free = residual_on_baseline(base, a, 0.3, "relative", 0.0)  # no bound: up to 1.3x
     assert np.any(0.5 * (free[:, 0] + 1.0) > u_base + 0.01)
+    # the bound has a meaning only for the relative form: elsewhere it is refused, not ignored
+    with pytest.raises(ConfigError, match="residual_brake_max applies to mode baseline_residual"):
+        config_from_mapping({"algo": "ppo", "env": {"id": "hapticgym/HybridWall-v0"},
+                             "wrappers": {"action": {"mode": "baseline_residual",
+                                                     "residual_brake_max": 1.0}}}, "test")
