@@ -60,11 +60,11 @@ def add_parser(sub) -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=None, help="processes (default: CPU "
                    "count): one job (single) or one preset and scenario (batched) at a time "
                    "each")
-    p.add_argument("--engine", choices=("batched", "single"), default="single",
-                   help="batched: the baselines' episodes of a preset and scenario in one "
-                        "vector env (docs/batched.md; faster for the full standard set, not "
-                        "for --quick); single: one env per job (the same results; "
-                        "default %(default)s)")
+    p.add_argument("--engine", choices=("auto", "batched", "single"), default="auto",
+                   help="batched: the baselines' episodes of a preset's scenarios in one "
+                        "vector env (docs/batched.md); single: one env per job; the same "
+                        "results either way. auto (default): batched for the full set, single "
+                        "for --quick (2 users: too few to share a step's fixed cost)")
     p.add_argument("--out", default="results", help="output folder (default %(default)s)")
     return p
 
@@ -522,7 +522,8 @@ def run(args) -> int:
                          for sc in sset.scenarios]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    if args.engine == "batched":
+    engine = args.engine if args.engine != "auto" else ("single" if args.quick else "batched")
+    if engine == "batched":
         order = batched_groups(jobs)
         grouped = {i for idx in order for i in idx}
         units = [(idx, run_board_jobs_batched, [jobs[i] for i in idx]) for idx in order]

@@ -17,7 +17,7 @@ import numpy as np
 from hapticgym.envs.spaces import observation_fields
 
 from . import baseline_class, make_baseline
-from .base import brake_feasible
+from .base import Partitioner, brake_feasible
 
 _count = np.count_nonzero  # a mask's any() at a sixth of its cost on small arrays
 _ZERO, _ONE, _MINUS_ONE, _TWO = (np.array(v) for v in (0.0, 1.0, -1.0, 2.0))  # 0-d constants
@@ -71,13 +71,17 @@ class BatchedPartitioner:
             if _count(start):
                 self.reset(start)
         o = {f: obs[:, i] for f, i in self._index.items()}
-        brake, motor = self.partition(o)
+        return self._actions(*self.partition(o)), state
+
+    def _actions(self, brake, motor) -> np.ndarray:
+        """Actions float32 [N, 2] from brake requests and motor torques [N·m] [N]:
+        :func:`~hapticgym.envs.spaces.commands_to_action` over arrays (the same floats)."""
         brake = np.where(_ZERO > brake, _ZERO, brake)
         a = np.empty((self.n, 2), dtype=np.float32)
         # clipped to [-1, 1] (np.minimum/np.maximum: np.clip's result, without its overhead)
         a[:, 0] = np.minimum(np.maximum(_TWO * brake / self._c_rated - _ONE, _MINUS_ONE), _ONE)
         a[:, 1] = np.minimum(np.maximum(motor / self._c_motor, _MINUS_ONE), _ONE)
-        return a, state
+        return a
 
 
 class BatchedMotorOnly(BatchedPartitioner):
@@ -163,7 +167,7 @@ class BatchedEnergyStiffnessBounding(BatchedPartitioner):
     order, elementwise)."""
 
     name = "energy_stiffness_bounding"
-    min_envs = 8
+    min_envs = 18
 
     def __init__(self, preset, obs_fields, n: int, **params):
         ref = baseline_class(self.name)(preset, obs_fields, **params)
@@ -270,7 +274,7 @@ class BatchedDillsModelBased(BatchedPartitioner):
     :class:`~hapticgym.envs.batched.device.BatchedDevice`'s brake (the engine's brake laws)."""
 
     name = "dills_model_based"
-    min_envs = 12
+    min_envs = 24
 
     def __init__(self, preset, obs_fields, n: int, **params):
         from hapticgym.envs.batched.device import BatchedDevice
@@ -391,7 +395,7 @@ class BatchedLoadCellDeltaF(BatchedPartitioner):
     the brake branch, so the actions equal the scalar baseline's bit for bit."""
 
     name = "loadcell_deltaF"
-    min_envs = 8
+    min_envs = 18
 
     def __init__(self, preset, obs_fields, n: int, **params):
         self.ref = ref = baseline_class(self.name)(preset, obs_fields, **params)
@@ -453,13 +457,18 @@ class BatchedLoadCellDeltaF(BatchedPartitioner):
 
 
 class Looped(BatchedPartitioner):
-    """N scalar baselines, one per env (any baseline; the scalar policies' speed)."""
+    """N scalar policies, one per env (any baseline, or any policy with SB3's ``predict``; the
+    scalar policies' speed). Baselines are asked for their :meth:`Partitioner.partition`
+    directly and their actions mapped over the batch: what their ``predict`` gives, without
+    its per-call array conversions."""
 
     def __init__(self, name: str, env, n: int, factory=None, **params):
         factory = factory or make_baseline
         self.policies = [factory(name, env, **params) for _ in range(n)]
         self.name = name
         p0 = self.policies[0]
+        self._direct = all(isinstance(p, Partitioner) and type(p).predict is Partitioner.predict
+                           for p in self.policies)
         if hasattr(p0, "preset"):  # a baseline knows its preset and fields
             super().__init__(p0.preset, p0.obs_fields, n)
         else:  # another policy (a trained agent) on the env's
@@ -476,8 +485,15 @@ class Looped(BatchedPartitioner):
             start = np.asarray(episode_start, dtype=bool).reshape(-1)
             if _count(start):
                 self.reset(start)
-        return np.stack([p.predict(o, deterministic=True)[0] for p, o in
-                         zip(self.policies, obs)]), state
+        if not self._direct:
+            return np.stack([p.predict(o, deterministic=True)[0] for p, o in
+                             zip(self.policies, obs)]), state
+        brake, motor = np.empty(self.n), np.empty(self.n)
+        rows = np.asarray(obs, dtype=np.float64).reshape(self.n, -1).tolist()
+        for k, (p, row) in enumerate(zip(self.policies, rows)):
+            b, m = p.last = p.partition({f: row[i] for f, i in p._index.items()})
+            brake[k], motor[k] = b, m
+        return self._actions(brake, motor), state
 
 
 _VECTORISED = {c.name: c for c in (BatchedMotorOnly, BatchedBrakeOnly, BatchedConstantRatio,

@@ -32,14 +32,20 @@ from hapticgym.envs.zwidth import grid_jobs, run_job, run_jobs_batched
     ("power_flow_measurement", "hapticgym/HybridWall-v0", "rossa_mr", {"motor_limit": False}),
     ("power_flow_detection", "hapticgym/HybridWall-v0", "rossa_mr", {}),
 ])
-def test_batched_baseline_equals_scalar_baselines(name, env_id, preset, params):
+@pytest.mark.parametrize("looped", [False, True], ids=["array", "looped"])
+def test_batched_baseline_equals_scalar_baselines(name, env_id, preset, params, looped):
+    """The array version, and the looped scalar policies (asked for ``partition`` directly),
+    give each scalar baseline's ``predict`` bit for bit over whole episodes."""
     n = 3
     venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
                         preset=preset)
     singles = [gym.make(env_id, preset=preset) for _ in range(n)]
-    policy = make_batched_baseline(name, venv, n, version="array", **params)
-    # no array version: the looped scalar policies
-    assert not isinstance(policy, Looped)  # every one of these has its array version
+    if looped:
+        policy = Looped(name, venv.unwrapped.preset, n, **params)
+        assert policy._direct
+    else:
+        policy = make_batched_baseline(name, venv, n, version="array", **params)
+        assert not isinstance(policy, Looped)  # every one of these has its array version
     scalars = [make_baseline(name, e, **params) for e in singles]
     obs, _ = venv.reset(seed=3)
     sobs = [e.reset(seed=3 + i)[0] for i, e in enumerate(singles)]
