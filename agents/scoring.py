@@ -8,8 +8,7 @@ import math
 import gymnasium as gym
 import numpy as np
 from hapticgym.envs.evaluation import evaluate
-
-from .wrappers import vibration_term
+from hapticgym.envs.metrics import vibration_term
 
 
 def domain_score(row: dict, vibration_weight: float = 0.0) -> float:

@@ -5,7 +5,7 @@ Applied by :func:`wrap_env` in this fixed order (innermost first), each optional
 | wrapper              | config key                | what it does |
 |----------------------|---------------------------|--------------|
 | `PartitionAction`    | `wrappers.action.mode`    | `brake_fraction`: a0 in [-1, 1] -> f = (a0+1)/2; brake request f·abs(tau_d), motor (1-f)·tau_d (+ a1·residual_scale·max motor torque if `motor: residual`; or tau_d - measured brake torque if `measured_brake`); `brake_gate: feasible` zeroes the brake request every tick the measured brake torque cannot render tau_d (`baselines.base.brake_feasible`, Dills et al. §I.B); `brake_gate: outward` once the encoder says the handle has moved out by `release_distance` (`OutwardGate`). The device physics still decides what the brake does: a stuck brake at release is stiction the agent must learn to avoid. |
-| `VibrationPenalty`   | `wrappers.vibration_penalty` | training reward only: minus w·((tau_r,t - tau_r,t-1)/rated brake torque)^2 per tick, from the privileged `info` torques; the env's reward has no term for a handle that buzzes against a stiff wall (motor-only scores ~60-130 per episode at K = 15-50 N·m/rad, the load-cell baseline 0.2-40) |
+| `VibrationPenalty`   | `wrappers.vibration_penalty` | training reward only: minus w·((tau_r,t - tau_r,t-1)/rated brake torque)^2 per tick, from the privileged `info` torques, on top of the env's own vibration term (`hapticgym.envs.metrics.vibration_term`, 0.01 of it per tick at 1 kHz) |
 | `PartitionAction`    | `wrappers.action.mode: baseline_residual` | residual RL on a published partitioner (`action.baseline`, e.g. `loadcell_deltaF`): env action = the baseline's action + `residual_scale`·a, clipped; a = 0 is the baseline. `residual_form: relative`: the baseline's brake request times (1 + `residual_scale`·a₀), its motor command times clip(1 + `residual_motor_scale`·a₁, 0, 1): the agent rescales the baseline's brake (at most by `residual_brake_max`; 1: only weakens it), only weakens its motor, never holds a brake the baseline released |
 | `ActionRepeat`       | `wrappers.action_repeat`  | hold each agent action for k control ticks, rewards summed (shorter horizon) |
 | `CurriculumWrapper`  | `wrappers.curriculum`     | draw the episode's wall stiffness from the soft end of the env's `stiffness_range`, widening (in log K) from `start_fraction` of the range to all of it over `steps` env steps |
@@ -27,6 +27,7 @@ import gymnasium as gym
 import numpy as np
 from hapticgym.baselines import baseline_class
 from hapticgym.baselines.base import brake_feasible
+from hapticgym.envs.metrics import vibration_term
 from hapticgym.envs.spaces import commands_to_action
 from hapticgym.envs.validation import ConfigError
 
@@ -250,14 +251,9 @@ class PartitionAction(gym.Wrapper):
         return obs, r, term, trunc, info
 
 
-def vibration_term(tau_r: float, prev_tau_r: float, rated_torque: float) -> float:
-    """Squared torque increment over one tick, normalized by the rated brake torque [-]."""
-    d = (tau_r - prev_tau_r) / rated_torque
-    return d * d
-
-
 class VibrationPenalty(gym.Wrapper):
-    """Reward shaping: r - weight * :func:`vibration_term` each tick (``info["vibration"]``)."""
+    """Reward shaping: r - weight * :func:`~hapticgym.envs.metrics.vibration_term` each tick
+    (``info["vibration_penalty"]``), on top of the env's own vibration term."""
 
     def __init__(self, env: gym.Env, weight: float):
         super().__init__(env)
@@ -275,7 +271,7 @@ class VibrationPenalty(gym.Wrapper):
         tau_r = float(info["tau_brake"]) + float(info["tau_motor"])
         v = vibration_term(tau_r, self._prev, self.rated)
         self._prev = tau_r
-        info["vibration"] = v
+        info["vibration_penalty"] = v
         return obs, float(r) - self.weight * v, term, trunc, info
 
 

@@ -24,6 +24,7 @@ from .metrics import (
     reward_scales,
     termination_term,
     tick_terms,
+    vibration_term,
 )
 from .presets import DevicePreset, load_preset
 from .randomization import apply_factors, draw_factors, parse_randomization
@@ -141,13 +142,13 @@ class HybridEnv(gym.Env):
     (hand-handle torque), `tau_brake`, `tau_motor` (true actuator torques on the rotor, means
     over the tick), `tau_d` (the desired torque the action answered), `brake_cmd`, `motor_cmd`,
     `brake_capacity`, `theta`, `omega` (true state), `phase`, `contact`, `action_clipped`,
-    the four reward terms, `termination_reason` (None or a string) and, on the last step,
+    the six reward terms, `termination_reason` (None or a string) and, on the last step,
     `episode_sums` (each term summed over the episode).
 
     ## Rewards
 
     `r = -(w_rendering rendering + w_stiction stiction + w_chatter chatter + w_energy energy
-    + w_termination termination)` with the per-tick terms of `hapticgym.envs.metrics` scaled by
+    + w_vibration vibration + w_termination termination)` with the per-tick terms of `hapticgym.envs.metrics` scaled by
     `metrics.reward_scales`:
 
     | Term      | Per tick                                          | Scale                   |
@@ -156,6 +157,7 @@ class HybridEnv(gym.Env):
     | stiction  | brake torque opposing `tau_d` (all of it if 0)    | `dt / rated_torque`     |
     | chatter   | 1 per brake engage/disengage transition           | 0.1 (ASSUMPTION)        |
     | energy    | motor + brake-coil copper loss `R i^2 dt` [J]     | `1 / P_ref`             |
+    | vibration | `((tau_r - tau_r,prev) / rated_torque)^2`, `tau_r = tau_b + tau_m` | `T_v / dt`, `T_v` = 10 µs (ASSUMPTION) |
     | termination | on leaving the valid range only: the protocol's unrun time [s] | `metrics.termination_rate` |
 
     with `P_ref = R_m I_max^2 + R_coil I_rated^2` (both actuators at full current).
@@ -165,7 +167,10 @@ class HybridEnv(gym.Env):
     any number of good ones in a mean return.
     `termination_rate` is the worst per-second cost the actuators can cause while the episode
     runs, so ending an episode early (e.g. pushing the handle away before contact until it leaves
-    the valid range) never scores better than finishing it.
+    the valid range) never scores better than finishing it. The vibration term charges
+    `T_v ∫ (dtau_r/dt / rated_torque)^2 dt`, the same for a smooth oscillation at any control
+    rate: a wall that oscillates inside the valid range (a split past its Z-width) costs more
+    than it saves in rendering error.
     Weights default to 1 (`reward_weights={"energy": 0.1, ...}`).
 
     ## Starting State
@@ -457,7 +462,8 @@ class HybridEnv(gym.Env):
         self._was_engaged = brake_engaged(dev.brake.capacity, self.preset.brake.rated_torque,
                                           dev.brake.drag)
         self._mc, self._bc = dev.motor_copper, dev.brake_copper
-        self._sums = [0.0, 0.0, 0.0, 0.0, 0.0]
+        self._sums = [0.0] * len(REWARD_TERMS)
+        self._tau_r = 0.0  # the rendered torque of the last tick (vibration term)
         self._needs_reset = False
         self._trace = None
         if self.record_trace:
@@ -538,8 +544,8 @@ class HybridEnv(gym.Env):
         it.tick(brake_cmd, motor_cmd)
         tau_b, tau_m = dev.tau_brake, dev.tau_motor
         brake = dev.brake
-        s_r, s_s, s_c, s_e, _ = self._scales
-        w_r, w_s, w_c, w_e, w_t = self._weights
+        s_r, s_s, s_c, s_e, _, s_v = self._scales
+        w_r, w_s, w_c, w_e, w_t, w_v = self._weights
         mc, bc = dev.motor_copper, dev.brake_copper
         rend, stic, engaged, chat, en = tick_terms(
             tau_b, tau_m, tau_d, brake.capacity, brake.drag, self._rated_brake,
@@ -548,14 +554,18 @@ class HybridEnv(gym.Env):
         stic *= s_s
         chat *= s_c
         en *= s_e
+        tau_r = tau_b + tau_m
+        vib = vibration_term(tau_r, self._tau_r, self._rated_brake) * s_v
+        self._tau_r = tau_r
         self._was_engaged = engaged
         self._mc, self._bc = mc, bc
-        reward = -(w_r * rend + w_s * stic + w_c * chat + w_e * en)
+        reward = -(w_r * rend + w_s * stic + w_c * chat + w_e * en + w_v * vib)
         sums = self._sums
         sums[0] += rend
         sums[1] += stic
         sums[2] += chat
         sums[3] += en
+        sums[5] += vib
         th, om = dev.tick_theta, dev.tick_omega
         reason = None
         if not (self._min_angle <= th <= self._max_angle):
@@ -576,7 +586,8 @@ class HybridEnv(gym.Env):
                 "omega": om, "phase": phase,
                 "contact": tau_d != 0.0 or phase in _CONTACT_PHASES,
                 "rendering": rend, "stiction": stic, "chatter": chat, "energy": en,
-                "termination": term, "action_clipped": clipped, "termination_reason": reason}
+                "termination": term, "vibration": vib, "action_clipped": clipped,
+                "termination_reason": reason}
         if terminated or truncated:
             info["episode_sums"] = dict(zip(REWARD_TERMS, sums))
             self._needs_reset = True

@@ -79,11 +79,28 @@ def tick_terms(tau_b: float, tau_m: float, tau_d: float, capacity: float, drag: 
 
 
 # ------------------------------------------------------------------ energy and reward scaling
-REWARD_TERMS = ("rendering", "stiction", "chatter", "energy", "termination")
+REWARD_TERMS = ("rendering", "stiction", "chatter", "energy", "termination", "vibration")
 
 # ASSUMPTION: one engage/disengage transition of the brake costs as much as 0.1 s of rendering
 # error equal to the rated brake torque (so ~10 transitions in one press are "O(1)-bad").
 CHATTER_COST = 0.1
+
+
+# ASSUMPTION: the vibration term charges T_v * integral of (d tau_r/dt / tau_n)^2 dt with
+# T_v = 10 us: at a 1 kHz control rate 0.01 (delta tau_r / tau_n)^2 per tick. Summed over an
+# episode of the held-out users on walls of 50-80 N·m/rad (rossa_loadcell), (delta tau_r /
+# tau_n)^2 is ~170 for motor_only (its wall oscillates in 87 % of the holds), 23 for
+# loadcell_deltaF and 2 for constant_ratio: with T_v an oscillating wall costs more than it
+# saves in rendering error, and a split that does not oscillate pays ~0.02-0.2.
+VIBRATION_TIME = 1e-5
+
+
+def vibration_term(tau_r: float, prev_tau_r: float, rated_torque: float) -> float:
+    """Squared change of the rendered torque tau_b + tau_m [N·m] over a tick, normalised by
+    the rated brake torque [-] (a wall that buzzes or oscillates; ``prev_tau_r`` is 0 on an
+    episode's first tick)."""
+    d = (tau_r - prev_tau_r) / rated_torque
+    return d * d
 
 
 def energy_term(motor_copper: float, brake_copper: float) -> float:
@@ -98,8 +115,8 @@ def termination_rate(preset) -> float:
     tau_d and both actuators at full current, ((tau_c + tau_m) / tau_n)^2 + tau_c / tau_n + 1.
     The reward's rendering error is bounded by the same torque (:func:`rendering_limit`), so
     ending an episode early never costs less than finishing it with the worst torque error,
-    stiction and power the actuators can produce (chatter excepted: a split that chatters at
-    every tick still scores worse). Without it the per-tick costs, all >= 0, make leaving the
+    stiction and power the actuators can produce (chatter and vibration excepted: a split that
+    chatters or buzzes at every tick still scores worse). Without it the per-tick costs, all >= 0, make leaving the
     valid range, e.g. by pushing the handle away before contact, the best strategy."""
     b = preset.brake
     cap = b.rated_torque * (1.0 + b.magnetic_hysteresis_width) + b.drag_torque
@@ -134,12 +151,15 @@ def reward_scales(preset) -> dict[str, float]:
     rendering (tau_r - tau_d)² and stiction |tau_b| are normalised by the rated brake torque and
     integrated over the tick (x dt), so an error equal to the rated torque held for 1 s costs 1;
     chatter counts transitions at :data:`CHATTER_COST` each; energy [J] is divided by
-    :func:`reference_power` x 1 s.
+    :func:`reference_power` x 1 s; vibration (:func:`vibration_term`, already normalised) is
+    divided by dt (a torque rate, integrated) times :data:`VIBRATION_TIME`, so that a smooth
+    oscillation costs the same at every control rate.
     """
     tn = preset.brake.rated_torque
     dt = preset.dt
     return {"rendering": dt / (tn * tn), "stiction": dt / tn, "chatter": CHATTER_COST,
-            "energy": 1.0 / reference_power(preset), "termination": 1.0}
+            "energy": 1.0 / reference_power(preset), "termination": 1.0,
+            "vibration": VIBRATION_TIME / dt}
 
 
 def episode_sums(steps) -> dict[str, float]:

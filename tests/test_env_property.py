@@ -14,7 +14,8 @@ from hapticgym.envs.registration import ENVS
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-WEIGHTS = {"rendering": 1.5, "stiction": 0.7, "chatter": 2.0, "energy": 0.3, "termination": 1.2}
+WEIGHTS = {"rendering": 1.5, "stiction": 0.7, "chatter": 2.0, "energy": 0.3, "termination": 1.2,
+           "vibration": 0.8}
 
 # an action held for a few ticks (partitioners hold commands; held pushes reach the walls)
 action = st.tuples(st.floats(-1.3, 1.3), st.floats(-1.3, 1.3), st.integers(1, 40))

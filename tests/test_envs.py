@@ -15,7 +15,7 @@ import hapticgym.envs
 import numpy as np
 import pytest
 from hapticgym.envs.device.device import HybridDevice
-from hapticgym.envs.metrics import REWARD_TERMS
+from hapticgym.envs.metrics import REWARD_TERMS, VIBRATION_TIME
 from hapticgym.envs.presets import PRESET_NAMES, load_preset
 from hapticgym.envs.registration import CAM_ENVS, ENVS, register_envs
 from hapticgym.envs.spaces import action_to_commands
@@ -128,13 +128,13 @@ def test_observation_is_the_measurement_not_the_truth():
 
 # ------------------------------------------------------------------------- reward / info
 def test_reward_is_minus_weighted_sum_and_episode_sums():
-    weights = {"rendering": 2.0, "stiction": 0.5, "chatter": 3.0, "energy": 0.1}
+    weights = {"rendering": 2.0, "stiction": 0.5, "chatter": 3.0, "energy": 0.1}  # vibration 1
     env = gym.make(WALL, reward_weights=weights)
     _, rewards, infos = run_episode(env, seed=5)
     for r, info in zip(rewards, infos):
         expect = -(weights["rendering"] * info["rendering"] + weights["stiction"]
                    * info["stiction"] + weights["chatter"] * info["chatter"]
-                   + weights["energy"] * info["energy"])
+                   + weights["energy"] * info["energy"] + info["vibration"])
         assert r == pytest.approx(expect, rel=1e-12, abs=1e-15)
     sums = infos[-1]["episode_sums"]
     for k in REWARD_TERMS:
@@ -152,13 +152,18 @@ def test_reward_terms_follow_the_physics():
     env.reset(seed=2)
     dev = u.interaction.device
     e0 = dev.motor_copper + dev.brake_copper
-    total = 0.0
+    total = prev = 0.0
     for _ in range(200):
         _, _, _, _, info = env.step(np.array([-1.0, -0.5], np.float32))
         total += info["energy"]
         e = info["rendering"] / u.reward_scales["rendering"]
         tau_r = info["tau_brake"] + info["tau_motor"]
         assert e == pytest.approx((tau_r - info["tau_d"]) ** 2, rel=1e-9, abs=1e-18)
+        # vibration: T_v times the squared rendered-torque rate over the tick, / rated^2
+        rate = (tau_r - prev) / u.preset.dt / u.preset.brake.rated_torque
+        assert info["vibration"] == pytest.approx(VIBRATION_TIME * rate * rate * u.preset.dt,
+                                                  rel=1e-9, abs=1e-18)
+        prev = tau_r
     e1 = dev.motor_copper + dev.brake_copper
     assert total == pytest.approx((e1 - e0) * u.reward_scales["energy"], rel=1e-9)
     # brake off, motor at half its peak torque: armature loss R (I_max / 2)^2 (current loop)
@@ -539,3 +544,41 @@ def test_degenerate_strategies_score_worse_than_a_published_split(preset, refere
         for name, action in strategies.items():
             ret, early = episode_return(lambda o, a=action: a, seed)
             assert ret < reference, (name, seed, ret, reference, early)
+
+
+def test_an_oscillating_wall_scores_worse_than_a_published_split():
+    """A split past its Z-width (motor_only on walls of 50-80 N·m/rad, the held-out walls of
+    ppo_wall_full; its limit is ~10) oscillates inside the valid range: nothing ends the
+    episode, and the rendering error it adds is smaller than what constant_ratio's sluggish
+    brake costs, so without the vibration term it would score better. With the term (the
+    default reward) it scores worse, user by user on average."""
+    from hapticgym.baselines import make_baseline
+
+    kw = dict(preset="rossa_loadcell", stiffness_range=[50.0, 80.0],
+              user={"press_torque": [0.08, 0.10], "release_time": [0.08, 0.15],
+                    "hand_scale": [1.15, 1.3]})
+    seeds = range(900000, 900010)
+
+    def mean_return(name, weights):
+        env = gym.make(WALL, reward_weights=weights, **kw)
+        policy = make_baseline(name, env)
+        total = vib = 0.0
+        for s in seeds:
+            obs, _ = env.reset(seed=s)
+            policy.reset()
+            while True:
+                obs, r, term, trunc, info = env.step(policy.predict(obs)[0])
+                total += r
+                vib += info["vibration"]
+                if term or trunc:
+                    break
+        return total / len(seeds), vib / len(seeds)
+
+    osc, osc_vib = mean_return("motor_only", None)
+    ref, ref_vib = mean_return("constant_ratio", None)
+    assert osc_vib > 20 * ref_vib  # the motor-only wall does oscillate
+    assert osc < ref, (osc, ref)
+    # the term is what charges it: without it the oscillating wall scores better
+    osc0, _ = mean_return("motor_only", {"vibration": 0.0})
+    ref0, _ = mean_return("constant_ratio", {"vibration": 0.0})
+    assert osc0 > ref0, (osc0, ref0)

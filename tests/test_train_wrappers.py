@@ -184,7 +184,8 @@ def test_sensor_light_agent_reads_only_its_fields():
 
 
 def test_vibration_penalty_shapes_only_the_training_reward():
-    from hapticgym.agents.wrappers import VibrationPenalty, vibration_term
+    from hapticgym.agents.wrappers import VibrationPenalty
+    from hapticgym.envs.metrics import vibration_term
 
     base = gym.make("hapticgym/HybridWall-v0", sensor_noise=False, stiffness_range=[40.0, 40.0])
     shaped = VibrationPenalty(gym.make("hapticgym/HybridWall-v0", sensor_noise=False,

@@ -164,6 +164,7 @@ class HybridVectorEnv(VectorEnv):
         self._was_engaged = np.zeros(n, dtype=bool)
         self._mc, self._bc = z(n), z(n)
         self._sums = z((len(REWARD_TERMS), n))
+        self._tau_r = z(n)  # the rendered torque of the last tick (vibration term)
         # the users' per-episode draws and per-tick intent
         for name in ("u_approach", "u_press", "u_pull", "u_t1", "u_t2", "u_t3", "u_t4",
                      "u_release", "u_amp", "u_freq", "u_wall", "u_force", "u_ref", "u_ref_vel",
@@ -266,6 +267,7 @@ class HybridVectorEnv(VectorEnv):
         self._was_engaged[ia] = (dev.capacity[ia] - dev.drag) > self._engage
         self._mc[ia], self._bc[ia] = dev.motor_copper[ia], dev.brake_copper[ia]
         self._sums[:, ia] = 0.0
+        self._tau_r[ia] = 0.0
 
     def _reset_info(self, mask: np.ndarray) -> dict[str, Any]:
         info: dict[str, Any] = {}
@@ -459,8 +461,8 @@ class HybridVectorEnv(VectorEnv):
                      self.u_b, self.u_ext)
             self._tau_d = self._virtual_torque(dev.s_theta, dev.s_velocity)
             tau_b, tau_m = dev.tau_brake, dev.tau_motor
-            s_r, s_s, s_c, s_e, _ = self._scales
-            w_r, w_s, w_c, w_e, w_t = self._weights
+            s_r, s_s, s_c, s_e, _, s_v = self._scales
+            w_r, w_s, w_c, w_e, w_t, w_v = self._weights
             e = np.clip(tau_b + tau_m - tau_d, -self._error_limit, self._error_limit)
             rend = e * e * s_r
             stic = np.where(tau_d > 0.0, np.where(tau_b < 0.0, -tau_b, 0.0), np.where(
@@ -473,12 +475,17 @@ class HybridVectorEnv(VectorEnv):
             mc, bc = dev.motor_copper, dev.brake_copper
             en = (mc - self._mc + (bc - self._bc)) * s_e
             self._mc, self._bc = mc, bc
-            reward = -(w_r * rend + w_s * stic + w_c * chat + w_e * en)
+            tau_r = tau_b + tau_m
+            dr = (tau_r - self._tau_r) / self._rated  # metrics.vibration_term over arrays
+            vib = dr * dr * s_v
+            self._tau_r = tau_r
+            reward = -(w_r * rend + w_s * stic + w_c * chat + w_e * en + w_v * vib)
             sums = self._sums
             sums[0] += rend
             sums[1] += stic
             sums[2] += chat
             sums[3] += en
+            sums[5] += vib
             th, om = dev.th, dev.w
             ma, ms = self._max_angle, self._max_speed
             bad_a = ~(np.abs(th) <= ma)  # not -ma <= th <= ma (True for NaN)
@@ -509,7 +516,8 @@ class HybridVectorEnv(VectorEnv):
                      ("phase", _PHASE_OBJ[phase]),
                      ("contact", (tau_d != 0.0) | _CONTACT_CODES[phase]),
                      ("rendering", rend), ("stiction", stic), ("chatter", chat),
-                     ("energy", en), ("termination", term), ("action_clipped", clipped),
+                     ("energy", en), ("termination", term), ("vibration", vib),
+                     ("action_clipped", clipped),
                      ("termination_reason", _REASONS[reason]))
         for k, v in step_info if _count(ar) != n else ():  # keys of the envs that stepped
             if any_ar:
