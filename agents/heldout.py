@@ -90,15 +90,15 @@ def score_heldout_devices(run_dirs: list[Path], n_devices: int = 8, episodes: in
     kwargs = {**cfg.env.kwargs, **cfg.heldout.env_kwargs}
     ranges = parse_randomization(cfg.env.kwargs.get("device_randomization"))
     kwargs.pop("device_randomization", None)
+    kwargs.pop("sensors", None)  # every policy with its own sensors, as in score_heldout
     n = episodes or cfg.heldout.episodes
     env0 = make_bare_env(cfg.env.id, kwargs)
     _, nominal = env_contract(env0)
     env0.close()
-    sensors = kwargs.get("sensors", "device")
     rows = []
     for dev in heldout_devices(nominal, ranges, n_devices):
         env = make_bare_env(cfg.env.id, {**kwargs, "preset": dev})
-        names = [b for b in BASELINES if supports(b, nominal, sensors)] if baselines else []
+        names = [b for b in BASELINES if supports(b, nominal, "device")] if baselines else []
         for b in names:
             # a baseline knows the nominal device only, like the agents
             policy = baseline_class(b)(nominal, env.unwrapped.obs_fields)

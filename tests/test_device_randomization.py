@@ -132,6 +132,13 @@ def test_score_heldout_on_devices_cli(tmp_path, capsys):
     assert "| agent:run |" in table and "±" in table
     # the agent against the best baseline, paired over both devices' episodes
     assert "Δ return vs " in table and "same 2 held-out episodes of the 2 devices" in table
+    # a sensor-light run meets the baselines with their own sensors (δF with its load cell)
+    light = tmp_path / "light"
+    shutil.copytree(zoo.zoo_dir("ppo_wall_light_short"), light)
+    assert main(["train", "--score-heldout", str(light), "--devices", "1", "--episodes",
+                 "1"]) == 0
+    rows = list(csv.DictReader((light / "heldout_devices.csv").open()))
+    assert {"agent:light", "loadcell_deltaF"} <= {r["policy"] for r in rows}
     capsys.readouterr()
     for argv, needle in ((["train", "--devices", "2"], "only with --score-heldout"),
                          (["train", "--score-heldout", str(run), "--devices", "0"], "[1, 64]")):
