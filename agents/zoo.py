@@ -88,13 +88,9 @@ def write_entry(run_dir: Path, name: str, config: str, note: str, reproduce: lis
     (``hapticgym train --score-heldout``'s scoring, the config's episodes) and the short check
     the zoo test repeats."""
     import hashlib
-    import json
     import shutil
 
-    import yaml
-
     from .config import load_config
-    from .heldout import score_heldout
     from .rundir import load_run_config, read_run_info, read_state
 
     run_dir = Path(run_dir)
@@ -107,12 +103,9 @@ def write_entry(run_dir: Path, name: str, config: str, note: str, reproduce: lis
         raise ConfigError(f"zoo: {name}: best_model.zip is {size} bytes (limit {MAX_FILE_BYTES})")
     cfg = load_run_config(dest)
     info, state = read_run_info(dest), read_state(run_dir)
-    row = score_heldout([dest], baselines=False)[0]
-    metrics = {k: float(v) for k, v in row.items() if k not in ("policy", "seed", "returns")}
+    metrics, check = _measure(dest, check_episodes)
     if metrics.get("diverged", 0.0) > 0:
-        note += (f" It diverged (left the valid range) in {100 * metrics['diverged']:.0f} % of "
-                 f"the held-out episodes.")
-    check = heldout_check(dest, check_episodes)
+        note += _diverged_note(metrics)
     card = {
         "name": name,
         "note": note,
@@ -136,8 +129,48 @@ def write_entry(run_dir: Path, name: str, config: str, note: str, reproduce: lis
         "files": {"best_model.zip": {"bytes": size, "sha256": hashlib.sha256(
             (dest / "best_model.zip").read_bytes()).hexdigest()}},
     }
+    _write_card(dest, card)
+    return dest
+
+
+def rescore_entry(name: str, note: str, check_episodes: int | None = None) -> Path:
+    """Re-measure a zoo model's held-out metrics and check on the current environments (after a
+    change of the reward or the physics) and rewrite its card with ``note``; the training
+    record stays as it was."""
+    dest = zoo_dir(name)
+    card = load_card(name)
+    n = check_episodes or int(card["check"]["episodes"])
+    metrics, check = _measure(dest, n)
+    if metrics.get("diverged", 0.0) > 0:
+        note += _diverged_note(metrics)
+    card["note"] = note
+    card["heldout"]["metrics"] = metrics
+    card["check"].update(episodes=n, metrics=check)
+    _write_card(dest, card)
+    return dest
+
+
+def _measure(dest: Path, check_episodes: int) -> tuple[dict[str, float], dict[str, float]]:
+    """A zoo run's held-out metrics (``hapticgym train --score-heldout``'s scoring, the
+    config's episodes) and its short check (:func:`heldout_check`)."""
+    from .heldout import score_heldout
+
+    row = score_heldout([dest], baselines=False)[0]
+    metrics = {k: float(v) for k, v in row.items() if k not in ("policy", "seed", "returns")}
+    return metrics, heldout_check(dest, check_episodes)
+
+
+def _diverged_note(metrics: dict[str, float]) -> str:
+    return (f" It diverged (left the valid range) in {100 * metrics['diverged']:.0f} % of the "
+            f"held-out episodes.")
+
+
+def _write_card(dest: Path, card: dict) -> None:
+    import json
+
+    import yaml
+
     head = ("# Zoo card, written by hapticgym.agents.zoo.write_entry. Loading best_model.zip runs\n"
             "# pickled code: load only zoo files or your own runs.\n")
     (dest / "card.yaml").write_text(head + yaml.safe_dump(json.loads(json.dumps(card)),
                                                           sort_keys=False, width=100))
-    return dest
