@@ -2,12 +2,12 @@
 # pickled code: load only zoo files or your own runs.
 name: ppo_wall_full
 note: 'The designated config ppo_wall_full.yaml at its full budget (300 000 steps, batched engine, Z-width-gated
-  model selection): PPO rescaling the loadcell_deltaF partitioner''s brake request. Seed 3: the best of
+  model selection): PPO rescaling the loadcell_deltaF partitioner''s brake request. Seed 1: the best of
   the five seeds of its 5-seed sweep on the held-out return (so selected on the held-out set; the five
-  seeds'' mean and spread are on the Results page). It is not one of the robust winners the config is
-  meant to give: across its five seeds the config matches loadcell_deltaF (return -0.447 +- 0.009 against
-  -0.446) but does not beat it reliably (2 of 5 seeds above). It diverged (left the valid range) in 7
-  % of the held-out episodes.'
+  seeds'' mean and spread are on the Results page). It is not one of the robust winners the project''s
+  criterion asks for: across its five seeds the config equals loadcell_deltaF on the held-out return (-0.7068
+  +- 0.0051 against -0.7053; 3 of 5 seeds above, none by two standard errors). It diverged (left the valid
+  range) in 8 % of the held-out episodes.'
 config: configs/agents/ppo_wall_full.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
@@ -25,9 +25,12 @@ obs_fields:
 wrappers:
   action:
     baseline: loadcell_deltaF
+    brake_gate: none
     measured_brake: false
     mode: baseline_residual
     motor: complement
+    release_distance: 0.001
+    residual_brake_max: null
     residual_form: relative
     residual_motor_scale: 0.0
     residual_scale: 0.3
@@ -38,12 +41,12 @@ wrappers:
   history: 4
   scale_obs: true
   vibration_penalty: 0.0
-seed: 3
+seed: 1
 training:
   total_timesteps: 301056
   config_total_timesteps: 300000
-  best_model_at_timesteps: 251904
-  best_eval_score: -0.3623977483288514
+  best_model_at_timesteps: 100352
+  best_eval_score: -0.4146818510635574
   cpu_seconds: null
 heldout:
   env_kwargs:
@@ -60,39 +63,39 @@ heldout:
       hand_scale:
       - 1.15
       - 1.3
-  episodes: 30
+  episodes: 200
   seed: 900000
   metrics:
-    energy: 8.759710892107714
+    energy: 8.333579542687477
     breakthrough: 0.0
-    diverged: 0.06666666666666667
-    rendering_error: 0.1950784266803958
-    stiction_impulse: 0.0035727771272610963
-    stiction_peak: 0.03445002436781198
-    chatter_rate: 2.1151493456723207
-    hf_share: 0.19425441756251888
-    motor_dissipation: 0.27573723086374125
-    release_delay: 0.027966666666666692
+    diverged: 0.08
+    rendering_error: 0.1991552903423831
+    stiction_impulse: 0.003573937190059412
+    stiction_peak: 0.035119568648217143
+    chatter_rate: 2.7290833321962435
+    hf_share: 0.1490029839132302
+    motor_dissipation: 0.27308410197698874
+    release_delay: 0.029600000000000022
     stuck: 0.0
-    vibration: 24.029230265363008
-    return: -0.4384658352997316
+    vibration: 23.17755003426979
+    return: -0.7001650988986471
     max_stable_k: 160.0
 check:
   episodes: 3
   seed: 900000
   metrics:
-    return: -0.46516313041580837
-    rendering_error: 0.19051172929100255
-    stiction_impulse: 0.005340517818679645
-    release_delay: 0.02666666666666669
-    chatter_rate: 2.1889442723732224
-    energy: 8.603365108521357
+    return: -0.5552065377675298
+    rendering_error: 0.18507371045826568
+    stiction_impulse: 0.005713203844319572
+    release_delay: 0.04300000000000004
+    chatter_rate: 1.5513794898864894
+    energy: 10.105874384133822
 reproduce:
-- hapticgym train --config configs/agents/ppo_wall_full.yaml --seed 3 --run-dir runs/ppo_wall_full_s3
-- hapticgym train --score-heldout runs/ppo_wall_full_s3
+- hapticgym train --config configs/agents/ppo_wall_full.yaml --seed 1 --run-dir runs/ppo_wall_full_s1
+- hapticgym train --score-heldout runs/ppo_wall_full_s1
 - '(or all five seeds: hapticgym sweep --config configs/agents/ppo_wall_full.yaml --seeds 0-4 --num-cpus
   2)'
 files:
   best_model.zip:
-    bytes: 547461
-    sha256: 94583071c76fa6f6c4fe32e438de793eb04f3b695cbca0cb7e252ac64163969f
+    bytes: 547456
+    sha256: 17a6e5ae783847d727ad11532659623a41b76257cafd52777515e10bd57e6e1c

@@ -58,8 +58,11 @@ wrappers:
     motor: complement
     residual_scale: 0.3
     residual_motor_scale: 0.0
+    residual_brake_max: null
     residual_form: relative
     measured_brake: false
+    brake_gate: none
+    release_distance: 0.001
   vibration_penalty: 0.0
   action_repeat: 5
   scale_obs: true
@@ -69,7 +72,7 @@ wrappers:
     start_fraction: 0.3
 train:
   total_timesteps: 300000
-  seed: 3
+  seed: 1
   checkpoint_freq: 50000
   keep_checkpoints: 2
   torch_threads: 1
@@ -103,7 +106,7 @@ heldout:
       hand_scale:
       - 1.15
       - 1.3
-  episodes: 30
+  episodes: 200
   seed: 900000
 env_id: hapticgym/HybridWall-v0
 env_kwargs:

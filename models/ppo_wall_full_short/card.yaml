@@ -1,9 +1,11 @@
 # Zoo card, written by hapticgym.agents.zoo.write_entry. Loading best_model.zip runs
 # pickled code: load only zoo files or your own runs.
 name: ppo_wall_full_short
-note: 'A short-budget run of ppo_wall_full_fraction.yaml (the previous designated full-sensor design): 100 000 of its 600 000 training
-  steps, one seed (0). It is not one of the robust 5-seed winners; it ships so that the zoo, the export
-  and the evaluation commands are wired and tested. Its held-out metrics below are measured, not selected.
+note: 'A short-budget run of ppo_wall_full_fraction.yaml (the previous designated full-sensor design):
+  100 000 of its 600 000 training steps, one seed (0). It is not one of the robust 5-seed winners; it
+  ships so that the zoo, the export and the evaluation commands are wired and tested. Its held-out metrics
+  below are measured, not selected. Trained on the reward without its vibration term (the numbers in this
+  note are on that reward); the held-out metrics and check below are re-measured on the current reward.
   It diverged (left the valid range) in 3 % of the held-out episodes.'
 config: configs/agents/ppo_wall_full_fraction.yaml
 algo: ppo
@@ -58,33 +60,33 @@ heldout:
   episodes: 30
   seed: 900000
   metrics:
-    energy: 9.553588584160313
+    energy: 9.553588616266333
     breakthrough: 0.0
     diverged: 0.03333333333333333
-    rendering_error: 0.257892544644624
-    stiction_impulse: 0.002596214220858617
-    stiction_peak: 0.017630812669334042
+    rendering_error: 0.2578925449211869
+    stiction_impulse: 0.00259621426252501
+    stiction_peak: 0.017630812551938158
     chatter_rate: 1.9745012242548
-    hf_share: 0.07110584376096561
-    motor_dissipation: 0.4095046477989995
+    hf_share: 0.0711058457713717
+    motor_dissipation: 0.40950463931660686
     release_delay: 0.02303333333333302
     stuck: 0.0
-    vibration: 23.16804737925673
-    return: -0.5363091420116113
+    vibration: 23.168047349809108
+    return: -0.75350090338365
     max_stable_k: 80.0
 check:
   episodes: 3
   seed: 900000
   metrics:
-    return: -0.5231102442479859
-    rendering_error: 0.14345187318158603
-    stiction_impulse: 0.003672118948261921
+    return: -0.5755310677585833
+    rendering_error: 0.1434518738897962
+    stiction_impulse: 0.0036721191660550588
     release_delay: 0.021666666666666685
     chatter_rate: 2.176267985946268
-    energy: 10.548749312245594
+    energy: 10.54874940220625
 reproduce:
-- hapticgym train --config configs/agents/ppo_wall_full_fraction.yaml --total-timesteps 100000 --seed 0 --run-dir
-  runs/ppo_wall_full_short
+- hapticgym train --config configs/agents/ppo_wall_full_fraction.yaml --total-timesteps 100000 --seed
+  0 --run-dir runs/ppo_wall_full_short
 - hapticgym train --score-heldout runs/ppo_wall_full_short
 files:
   best_model.zip:

@@ -58,7 +58,12 @@ wrappers:
     baseline: loadcell_deltaF
     motor: residual
     residual_scale: 0.2
+    residual_motor_scale: null
+    residual_brake_max: null
+    residual_form: absolute
     measured_brake: false
+    brake_gate: none
+    release_distance: 0.001
   vibration_penalty: 0.0
   action_repeat: 5
   scale_obs: true
@@ -68,7 +73,7 @@ wrappers:
     start_fraction: 0.3
 train:
   total_timesteps: 600000
-  seed: 0
+  seed: 3
   checkpoint_freq: 50000
   keep_checkpoints: 2
   torch_threads: 1
@@ -103,7 +108,7 @@ heldout:
       hand_scale:
       - 1.15
       - 1.3
-  episodes: 30
+  episodes: 200
   seed: 900000
 env_id: hapticgym/HybridWall-v0
 env_kwargs:

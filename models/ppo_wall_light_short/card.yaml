@@ -4,7 +4,9 @@ name: ppo_wall_light_short
 note: 'A short-budget run of the designated config ppo_wall_light.yaml: 100 000 of its 600 000 training
   steps, one seed (0). It is not one of the robust 5-seed winners; it ships so that the zoo, the export
   and the evaluation commands are wired and tested. Its held-out metrics below are measured, not selected.
-  It diverged (left the valid range) in 70 % of the held-out episodes.'
+  Trained on the reward without its vibration term (the numbers in this note are on that reward); the
+  held-out metrics and check below are re-measured on the current reward. It diverged (left the valid
+  range) in 70 % of the held-out episodes.'
 config: configs/agents/ppo_wall_light.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
@@ -57,30 +59,30 @@ heldout:
   episodes: 30
   seed: 900000
   metrics:
-    energy: 11.852613515155372
+    energy: 11.851882535737722
     breakthrough: 0.0
     diverged: 0.7
-    rendering_error: 0.31987158160087137
-    stiction_impulse: 0.0013449136778719507
-    stiction_peak: 0.00796757903271622
-    chatter_rate: 3.741199319853585
-    hf_share: 0.719418253662941
-    motor_dissipation: 0.7582422423812016
+    rendering_error: 0.31960478692918726
+    stiction_impulse: 0.0013467867174275549
+    stiction_peak: 0.007967579008662535
+    chatter_rate: 3.741315561077373
+    hf_share: 0.7194182515715268
+    motor_dissipation: 0.7579673046200028
     release_delay: 0.0016666666666666663
     stuck: 0.0
-    vibration: 108.83638511680735
-    return: -0.7656503737384079
+    vibration: 108.78220498640844
+    return: -1.7848497808116057
     max_stable_k: 40.0
 check:
   episodes: 3
   seed: 900000
   metrics:
-    return: -0.5297083416285188
-    rendering_error: 0.27247418486712444
-    stiction_impulse: 0.0012892420705917383
+    return: -1.594658113489836
+    rendering_error: 0.2724741841306812
+    stiction_impulse: 0.0012892420870862838
     release_delay: 0.0010000000000000009
     chatter_rate: 2.7235618013427882
-    energy: 12.343460637745926
+    energy: 12.343460622095398
 reproduce:
 - hapticgym train --config configs/agents/ppo_wall_light.yaml --total-timesteps 100000 --seed 0 --run-dir
   runs/ppo_wall_light_short
