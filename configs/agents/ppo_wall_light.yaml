@@ -21,8 +21,10 @@
 #    a motor-dominated split stable enough to score best (seed 0 drifted to it after 450 k
 #    steps: score -0.15 vs -0.35 for its hybrid split at 200-400 k), so best_model.zip was a
 #    split that buzzes (hf_share 99.9 %) and diverges on 77 % of the stiffer held-out walls
-#    (max stable K 20). The return cannot see that; the Z-width hold test can, without looking
-#    at the held-out set. The probe runs only for a would-be best (~10 s each).
+#    (max stable K 20). The return saw that only through the rendering error; its vibration
+#    term (the rendered torque's rate) now charges a buzzing split, and the Z-width hold test
+#    still rejects one without looking at the held-out set. The probe runs only for a would-be
+#    best (~10 s each).
 #  - eval.episodes 20 (was 10): the selection compares scores that differ by ~0.05; 10 users
 #    were too few to rank them.
 #  - env.batched, n_envs 64, n_steps 32 (rollout still 2048 decisions): the batched engine
