@@ -68,3 +68,41 @@ def read_state(run_dir: Path) -> dict:
     """``state.json`` of a run directory ({} before the first checkpoint)."""
     p = Path(run_dir) / "state.json"
     return json.loads(p.read_text()) if p.exists() else {}
+
+
+# what a run's config may change between its calls without changing what the run learns: its
+# length (a larger total extends a run), its bookkeeping and its held-out scoring
+RESUME_FREE = ("description", "train.total_timesteps", "train.checkpoint_freq",
+               "train.keep_checkpoints", "train.torch_threads", "train.progress_bar",
+               "train.log_interval", "heldout")
+
+
+def training_differences(old: AgentConfig, new: AgentConfig) -> list[str]:
+    """The dotted keys (``wrappers.action.brake_gate``) where two configs differ in what a run
+    learns (everything but :data:`RESUME_FREE`)."""
+    a, b = _flatten(config_to_mapping(old)), _flatten(config_to_mapping(new))
+    free = tuple(k + "." for k in RESUME_FREE)
+    return [k for k in sorted(set(a) | set(b))
+            if k not in RESUME_FREE and not k.startswith(free) and a.get(k) != b.get(k)]
+
+
+def check_same_training(run_dir: Path, cfg: AgentConfig) -> None:
+    """Refuse to resume (or to take as finished) a run trained with another config: a sweep or
+    ``--resume`` call would otherwise return, and score, the old agent under the new config."""
+    diffs = training_differences(load_run_config(run_dir), cfg)
+    if diffs:
+        more = f" and {len(diffs) - 3} more" if len(diffs) > 3 else ""
+        raise ConfigError(f"{run_dir}: trained with another config ({', '.join(diffs[:3])}{more} "
+                          "differ); resume it with the config it was trained with, or train "
+                          "into a new run directory (train --run-dir, sweep --out)")
+
+
+def _flatten(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict) and v:
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out

@@ -26,7 +26,7 @@ from .factories import (
     make_train_env,
 )
 from .loading import load_agent  # noqa: F401  (also importable from here)
-from .rundir import read_state, write_run_files
+from .rundir import check_same_training, read_state, write_run_files
 from .wrappers import wrap_env
 
 # Training-env seeds of the k-th resume: seed + k * RESUME_SEED_STRIDE. A prime (the 1000th) well
@@ -41,6 +41,8 @@ def train(cfg: AgentConfig, run_dir: Path, resume: bool = False,
     run_dir = Path(run_dir)
     seed = cfg.train.seed
     state = read_state(run_dir) if resume else {}
+    if resume and (run_dir / "config.yaml").exists():
+        check_same_training(run_dir, cfg)
     if resume and state.get("finished"):
         if cfg.train.total_timesteps <= int(state.get("num_timesteps", 0)):
             return state

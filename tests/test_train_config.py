@@ -96,3 +96,37 @@ def test_cli_bad_config_exit_2_one_line_nothing_written(tmp_path, capsys):
     assert not run.exists()
     assert main(["train", "--config", str(tmp_path / "missing.yaml")]) == 2
     assert main(["train", "--resume"]) == 2
+
+
+def test_a_run_is_not_resumed_under_another_config(tmp_path):
+    """A run directory keeps the config it was trained with: resuming it (or taking it as
+    finished, as a sweep does) under a config that changes what it learns is refused with a
+    one-line error naming the keys; a longer total or other held-out scoring is not a change.
+    The check runs before anything is trained or written."""
+    from hapticgym.agents.rundir import check_same_training, write_run_files
+    from hapticgym.agents.train import train
+
+    cfg = load_config(str(Path("configs/agents/ppo_wall_fast.yaml")), {"train.seed": 1})
+    run = tmp_path / "run"
+    run.mkdir()
+    write_run_files(cfg, run, None)
+    (run / "state.json").write_text('{"finished": true, "num_timesteps": 10}')
+    longer = load_config("configs/agents/ppo_wall_fast.yaml",
+                         {"train.seed": 1, "train.total_timesteps": 5, "heldout.episodes": 7})
+    check_same_training(run, longer)  # no error
+    other = load_config("configs/agents/ppo_wall_fast.yaml",
+                        {"train.seed": 1, "wrappers.action_repeat": 7, "algo_kwargs.gamma": 0.9})
+    with pytest.raises(ConfigError, match=r"algo_kwargs\.gamma, wrappers\.action_repeat"):
+        train(other, run, resume=True)
+    # a sweep over an edited config finds the finished run of the old one in its folder
+    from hapticgym.agents.sweep import SweepJob, run_job
+
+    changed = tmp_path / "changed.yaml"
+    text = Path("configs/agents/ppo_wall_fast.yaml").read_text()
+    assert "action_repeat: 10" in text
+    changed.write_text(text.replace("action_repeat: 10", "action_repeat: 7"))
+    with pytest.raises(ConfigError, match=r"run: trained with another config "
+                                          r"\(wrappers\.action_repeat differ\)"):
+        run_job(SweepJob(str(changed), 1, str(run)))
+    assert run_job(SweepJob("configs/agents/ppo_wall_fast.yaml", 1, str(run),
+                            {"train.total_timesteps": 5}))["finished"]
