@@ -3,12 +3,13 @@
 name: ppo_wall_light
 note: 'The designated sensor-light config ppo_wall_light.yaml at its full budget (600 000 steps, batched
   engine, Z-width-gated model selection), seed 3: encoder and currents only, and on the 200 held-out episodes
-  it beats loadcell_deltaF with its load cell on every measure: return -0.4526 against -0.7053, rendering
-  error 0.168 against 0.193, stiction impulse 2.62 against 3.50 mN.m.s, no stuck release, 1.8 against
-  2.8 brake switches per second, max stable K 320 against 160 N.m/rad. Selected on the held-out set among
-  the five seeds of its sweep (seed 4 has the higher return, -0.406, but sticks on 23 % of the releases).
-  It is not one of the robust winners the project''s criterion asks for, because the config is not: seeds
-  1 and 4 stick on 49 % and 23 % of the fast releases and seed 0''s wall oscillates (Results page).'
+  it beats loadcell_deltaF with its load cell on the return and on every metric of the project''s criterion
+  (it uses 3 % more energy): return -0.4526 against -0.7053, rendering error 0.168 against 0.193, stiction
+  impulse 2.62 against 3.50 mN.m.s, no stuck release, 1.8 against 2.8 brake switches per second, max stable
+  K 320 against 160 N.m/rad. Selected on the held-out set among the five seeds of its sweep (seed 4 has
+  the higher return, -0.406, but sticks on 23 % of the releases). It is not one of the robust winners
+  the project''s criterion asks for, because the config is not: seeds 1 and 4 stick on 49 % and 23 % of
+  the fast releases and seed 0''s wall oscillates (Results page).'
 config: configs/agents/ppo_wall_light.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
