@@ -11,10 +11,14 @@
 # (device_randomization: null) so the best model is chosen on a fixed, comparable device; score
 # the randomized held-out devices (every factor outside these ranges) with
 # hapticgym.agents.heldout.score_heldout_devices.
+# Model selection and held-out scoring as ppo_wall_light.yaml (Z-width gate at K = 40 on
+# 5-40 N·m/rad, 20 evaluation users, 200 held-out episodes; the reasons are in its comments).
+# Single envs (8 x 256 steps, ppo_wall_full_dr.yaml's rollout): randomized devices need them.
 algo: ppo
 description: sensor-light PPO on randomized devices, brake fraction + residual motor, stiff walls, held-out users
 env:
   id: hapticgym/HybridWall-v0
+  n_envs: 8
   kwargs:
     preset: rossa_loadcell
     sensors: light
@@ -28,7 +32,7 @@ env:
       hand_impedance: [0.8, 1.25]
 algo_kwargs:
   learning_rate: 3.0e-4
-  n_steps: 2048
+  n_steps: 256
   batch_size: 256
   n_epochs: 10
   gamma: 0.99
@@ -41,9 +45,10 @@ wrappers:
   scale_obs: true
   history: 4
 train: {total_timesteps: 600000, seed: 0, checkpoint_freq: 50000, progress_bar: true}
-eval: {freq: 50000, episodes: 10, seed: 100000, env_kwargs: {device_randomization: null}}
+eval: {freq: 50000, episodes: 20, seed: 100000, zwidth_gate: 40.0,
+       zwidth_stiffness: [5.0, 10.0, 20.0, 40.0], env_kwargs: {device_randomization: null}}
 heldout:
-  episodes: 30
+  episodes: 200
   seed: 900000
   env_kwargs:
     device_randomization: null
