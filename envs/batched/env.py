@@ -25,7 +25,13 @@ from gymnasium.vector.utils import batch_space
 
 from .. import hybrid as _hybrid
 from ..hybrid import _CONTACT_PHASES, _KWARGS, _OPTIONS, _STIFFNESS_KINDS, HybridEnv
-from ..metrics import ENGAGE_FRACTION, REWARD_TERMS, rendering_limit, termination_rate
+from ..metrics import (
+    ENGAGE_FRACTION,
+    REWARD_TERMS,
+    rendering_limit,
+    termination_rate,
+    vibration_term,
+)
 from ..spaces import action_to_commands
 from ..streams import spawn_stream
 from ..users import PHASES, User
@@ -463,7 +469,8 @@ class HybridVectorEnv(VectorEnv):
             tau_b, tau_m = dev.tau_brake, dev.tau_motor
             s_r, s_s, s_c, s_e, _, s_v = self._scales
             w_r, w_s, w_c, w_e, w_t, w_v = self._weights
-            e = np.clip(tau_b + tau_m - tau_d, -self._error_limit, self._error_limit)
+            tau_r = tau_b + tau_m
+            e = np.clip(tau_r - tau_d, -self._error_limit, self._error_limit)
             rend = e * e * s_r
             stic = np.where(tau_d > 0.0, np.where(tau_b < 0.0, -tau_b, 0.0), np.where(
                 tau_d < 0.0, np.where(tau_b > 0.0, tau_b, 0.0),
@@ -475,9 +482,7 @@ class HybridVectorEnv(VectorEnv):
             mc, bc = dev.motor_copper, dev.brake_copper
             en = (mc - self._mc + (bc - self._bc)) * s_e
             self._mc, self._bc = mc, bc
-            tau_r = tau_b + tau_m
-            dr = (tau_r - self._tau_r) / self._rated  # metrics.vibration_term over arrays
-            vib = dr * dr * s_v
+            vib = vibration_term(tau_r, self._tau_r, self._rated) * s_v
             self._tau_r = tau_r
             reward = -(w_r * rend + w_s * stic + w_c * chat + w_e * en + w_v * vib)
             sums = self._sums

@@ -23,7 +23,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from ..metrics import REWARD_TERMS
+from ..metrics import REWARD_TERMS, vibration_term
 
 
 def make_vector_env(env_id: str, n: int, kwargs: dict | None = None):
@@ -207,8 +207,7 @@ class BatchedSB3VecEnv(VecEnv):
             r = np.asarray(r, dtype=np.float64)
             if self.vib > 0:
                 tau_r = info["tau_brake"] + info["tau_motor"]
-                dv = (tau_r - self._prev) / rated
-                r = r - self.vib * (dv * dv)
+                r = r - self.vib * vibration_term(tau_r, self._prev, rated)
                 self._prev = np.where(running, tau_r, self._prev)
             if self.cur is not None:
                 self.c_steps += running
