@@ -381,7 +381,8 @@ def test_series_forms_replay_the_per_tick_brake(effects, kw, with_holds, smooth)
     replayed, the calibration's rig models) are the per-tick laws: the capacity within
     rounding of the IIR filters, the friction given that capacity bit for bit (holds on a
     stuck shaft included), a Dahl brake's within rounding (its long runs at one capacity in
-    one direction summed as one displacement)."""
+    one direction summed as one displacement; behind a dead band, once the shaft bears on
+    the edge ahead)."""
     p = dataclasses.replace(load_preset("dills_particle").brake, effects=tuple(effects), **kw)
     dt = 1e-3
     th, i, stuck, held, arrived = _series_inputs(smooth=smooth)
@@ -404,7 +405,7 @@ def test_series_forms_replay_the_per_tick_brake(effects, kw, with_holds, smooth)
     h = np.minimum(np.maximum(held, -np.asarray(cap)), cap)
     fs = b.prescribed_series(th, np.asarray(cap), stuck if with_holds else None, h, 1e-4,
                              arrived, dt=dt)
-    if "dahl_hysteresis" in effects and "backlash" not in effects:
+    if "dahl_hysteresis" in effects:
         np.testing.assert_allclose(fs, fr, rtol=0.0, atol=1e-12 * max(cap))
         if smooth:  # the runs were used
             assert Brake._dahl_runs(np.sign(np.diff(th, prepend=th[0])), np.asarray(cap),

@@ -773,16 +773,14 @@ class Brake:
 
     def _dahl_series(self, th, cap, th_l, cap_l, st_l, held_l, tol, arr_l) -> list:
         """:meth:`prescribed_series` of a Dahl brake: :meth:`_dahl` (behind a dead band
-        :meth:`_dahl_play`, then :meth:`hold`) tick by tick, the float operations in their
-        order (the per-tick displacements and Dahl exponents computed over arrays first)."""
+        :meth:`_dahl_play_series`), then :meth:`hold`, tick by tick, the float operations in
+        their order (the per-tick displacements and Dahl exponents computed over arrays
+        first)."""
         import numpy as np
 
         sigma, a = self.p.dahl_stiffness, self.p.dahl_alpha
-        pscale, sig = self.has_pscale, self.dahl_sigma
         p1, q = 1.0 - a, 1.0 / (1.0 - a) if a != 1.0 else 0.0
-        exp, log = math.exp, math.log
-        out: list = []
-        app = out.append
+        exp = math.exp
         f = 0.0
         if not self.has_backlash:
             d = np.diff(th, prepend=th[0])  # the displacement of each tick, x - theta_b
@@ -847,96 +845,160 @@ class Brake:
             ticks(i, len(cap_l), f)
             return out
 
-        def dahl(f, c, dth):  # _dahl
-            if c <= 0.0:
-                return 0.0
-            if dth != 0.0:
-                s = 1.0 if dth > 0 else -1.0
-                w0 = 1.0 - f * s / c
-                if w0 < 0.0:
-                    w0 = 0.0
-                dd = (sig(c) if pscale else sigma) * abs(dth) / c
-                if a == 1.0:
-                    w = w0 * exp(-dd)
-                elif a > 1.0:
-                    w = (w0 ** p1 + (a - 1.0) * dd) ** q if w0 > 0 else 0.0
-                else:
-                    base = w0 ** p1 - (1.0 - a) * dd
-                    w = base ** q if base > 0 else 0.0
-                f = s * c * (1.0 - w)
-            if f > c:
-                return c
-            if f < -c:
-                return -c
-            return f
+        return self._dahl_play_series(th, cap, th_l, cap_l, st_l, held_l, tol, arr_l)
 
-        def ulen(x, c):  # _dahl_unload_length
-            w0 = 1.0 + min(x, c) / c
-            return (log(w0) if a == 1.0 else (w0 ** p1 - 1.0) / p1) * c / (
-                sig(c) if pscale else sigma)
+    def _dahl_play_series(self, th, cap, th_l, cap_l, st_l, held_l, tol, arr_l) -> list:
+        """:meth:`_dahl_series` behind a dead band: :meth:`_dahl_play` (with
+        :meth:`_keep_strain`) then :meth:`hold`, tick by tick, except over a run of ticks at
+        one capacity moving one way (:meth:`_dahl_runs`) once the shaft bears on the edge
+        ahead with the strain in the run's direction: there the rotor moves with the shaft,
+        and the run is the Dahl brake without a band, summed as one displacement. The
+        per-tick Dahl exponent sigma(c) |d| / c is the capacity's factor times |d|."""
+        import numpy as np
 
+        a = self.p.dahl_alpha
+        mode = 0 if a == 1.0 else (1 if a > 1.0 else -1)
+        p1, q = 1.0 - a, 1.0 / (1.0 - a) if a != 1.0 else 0.0
+        fac = 1.0 if a == 1.0 else abs(a - 1.0)
+        exp, log = math.exp, math.log
+        pos = cap > 0.0
+        safe = np.where(pos, cap, 1.0)
+        sc = (self.dahl_sigma(safe) if self.has_pscale else self.p.dahl_stiffness) / safe
+        kd_l = np.where(pos, fac * sc, 0.0).tolist()     # Dahl exponent per rad [1/rad]
+        ul_l = np.where(pos, 1.0 / sc, 0.0).tolist()     # c / sigma(c) [rad]
+        dd = np.asarray(kd_l) * np.abs(np.diff(th, prepend=th[0]))
         half = 0.5 * self.p.backlash
+        etol = 1e-12 + 1e-9 * half  # _at_edge
         keeps, kr = self.keeps_strain, 1.0 - self.p.backlash_release
-        kept = -1.0
-        tb = th_l[0]
-        for x, c, stk, hk, ak in zip(th_l, cap_l, st_l, held_l, arr_l):
-            gap = x - tb  # _dahl_play
-            step = True
-            if gap > half:
-                d = gap - half
-                kept = -1.0
-            elif gap < -half:
-                d = gap + half
-                kept = -1.0
-            elif f == 0.0:
-                step = False
-            elif not c > 0.0:
-                f = 0.0
-                step = False
-            elif keeps:  # _keep_strain
-                step = False
-                if kept < 0.0:
-                    kept = kr * min(abs(f), c)
-                if abs(f) <= kept:
-                    f = c if f > c else (-c if f < -c else f)
+        out: list = []
+        n = len(th_l)
+        sg = np.sign(np.diff(th, prepend=th[0]))
+        runs = self._dahl_runs(sg, cap, st_l if any(st_l) else None)
+        moving_l = (sg != 0.0).tolist()
+
+        def ulen(x, c, ulk):  # _dahl_unload_length
+            w0 = 1.0 + min(x, c) / c
+            return (log(w0) if mode == 0 else (w0 ** p1 - 1.0) / p1) * ulk
+
+        def ticks(i, j, f, tb, kept, sr=0.0):
+            """Ticks i..j-1 one by one; with ``sr`` stop after the first tick that leaves the
+            shaft on the edge ahead (sign ``sr``) with the strain that way. Returns the state
+            and the next tick."""
+            app = out.append
+            k = i
+            for x, c, kdk, ulk, stk, hk, ak in zip(th_l[i:j], cap_l[i:j], kd_l[i:j],
+                                                   ul_l[i:j], st_l[i:j], held_l[i:j],
+                                                   arr_l[i:j]):
+                k += 1
+                gap = x - tb  # _dahl_play
+                step = True
+                if gap > half:
+                    d = gap - half
+                    kept = -1.0
+                elif gap < -half:
+                    d = gap + half
+                    kept = -1.0
+                elif f == 0.0:
+                    step = False
+                elif not c > 0.0:
+                    f = 0.0
+                    step = False
+                elif keeps:  # _keep_strain
+                    step = False
+                    if kept < 0.0:
+                        kept = kr * min(abs(f), c)
+                    if abs(f) <= kept:
+                        f = c if f > c else (-c if f < -c else f)
+                    else:
+                        s = -1.0 if f > 0.0 else 1.0
+                        d = gap + s * half
+                        free = ulen(abs(f), c, ulk) - ulen(kept, c, ulk)
+                        if d * s >= free:
+                            tb += s * free
+                            f = -s * kept
+                        else:
+                            step = True
                 else:
                     s = -1.0 if f > 0.0 else 1.0
                     d = gap + s * half
-                    free = ulen(abs(f), c) - ulen(kept, c)
-                    if d * s >= free:
-                        tb += s * free
-                        f = -s * kept
-                    else:
-                        step = True
-            else:
-                s = -1.0 if f > 0.0 else 1.0
-                d = gap + s * half
-                if d * s > 0.0:
-                    free = ulen(abs(f), c)
-                    if d * s >= free:
-                        tb += s * free
+                    if d * s > 0.0:
+                        free = ulen(abs(f), c, ulk)
+                        if d * s >= free:
+                            tb += s * free
+                            f = 0.0
+                            step = False
+                if step:  # _dahl(d)
+                    if c <= 0.0:
                         f = 0.0
-                        step = False
-            if step:
-                f = dahl(f, c, d)
-                tb += d
-            if stk:  # hold
-                fr = hk
-                if fr != 0.0:
-                    gap = x - tb
-                    if ak * fr < 0.0:
-                        fr = 0.0
-                    elif fr > 0.0:
-                        if gap < half - tol - 1e-12:
+                    else:
+                        if d != 0.0:
+                            s = 1.0 if d > 0 else -1.0
+                            w0 = 1.0 - f * s / c
+                            if w0 < 0.0:
+                                w0 = 0.0
+                            ddk = kdk * abs(d)
+                            if mode == 0:
+                                w = w0 * exp(-ddk)
+                            elif mode > 0:
+                                w = (w0 ** p1 + ddk) ** q if w0 > 0 else 0.0
+                            else:
+                                base = w0 ** p1 - ddk
+                                w = base ** q if base > 0 else 0.0
+                            f = s * c * (1.0 - w)
+                        if f > c:
+                            f = c
+                        elif f < -c:
+                            f = -c
+                    tb += d
+                if stk:  # hold
+                    fr = hk
+                    if fr != 0.0:
+                        gap = x - tb
+                        if ak * fr < 0.0:
+                            fr = 0.0
+                        elif fr > 0.0:
+                            if gap < half - tol - 1e-12:
+                                fr = 0.0
+                            else:
+                                tb = x - half
+                        elif gap > -half + tol + 1e-12:
                             fr = 0.0
                         else:
-                            tb = x - half
-                    elif gap > -half + tol + 1e-12:
-                        fr = 0.0
-                    else:
-                        tb = x + half
-                f = fr
-            app(f)
+                            tb = x + half
+                    f = fr
+                app(f)
+                if sr != 0.0 and f * sr > 0.0 and (x - tb) * sr >= half - etol:
+                    break
+            return f, tb, kept, k
+
+        f, tb, kept, i = 0.0, th_l[0], -1.0, 0
+        for r0, r1, sr in runs:
+            f, tb, kept, i = ticks(i, r0 + 1, f, tb, kept)
+            f, tb, kept, i = ticks(i, r1, f, tb, kept, sr)
+            if i >= r1:
+                continue
+            # the shaft bears on the edge ahead for the rest of the run: one Dahl displacement
+            c = cap_l[r0]
+            w0 = 1.0 - f * sr / c
+            D = np.cumsum(dd[i:r1])
+            if mode == 0:
+                w = w0 * np.exp(-D)
+            elif mode > 0:
+                w = (w0 ** p1 + D) ** q if w0 > 0 else np.zeros(D.size)
+            else:
+                w = np.maximum(w0 ** p1 - D, 0.0) ** q
+            fr = (sr * c * (1.0 - w)).tolist()
+            last = max((m for m in range(r1 - 1, i - 1, -1) if moving_l[m]), default=i - 1)
+            if keeps and last < r1 - 1:  # resting on the edge at the run's end
+                if last >= i:
+                    kept = kr * min(abs(fr[last - i]), c)
+                elif kept < 0.0:
+                    kept = kr * min(abs(f), c)
+            elif last >= i:
+                kept = -1.0
+            out.extend(fr)
+            f, tb, i = fr[-1], th_l[r1 - 1] - sr * half, r1
+        ticks(i, n, f, tb, kept)
         return out
 
     @staticmethod
