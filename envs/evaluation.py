@@ -67,7 +67,7 @@ class Episode:
     reason: str | None
     seed: int | None
     info: dict[str, Any] = field(default_factory=dict)
-    surface: float = 0.0  # the virtual object's surface angle [rad]
+    surface: float | None = None  # the virtual object's surface angle [rad]
 
 
 PHASE_CODE = {"approach": 0, "press": 1, "hold": 2, "release": 3, "exit": 4, "free": 5,
@@ -138,7 +138,7 @@ def episode_metrics(ep: Episode, preset, chirp_band: tuple[float, float] | None 
         out["motor_dissipation"] = M.motor_dissipation_share(tau_m, tau_b, d["omega"], dt)
         if ep.protocol == "press_hold_release":
             rel = d["phase"] >= PHASE_CODE["release"]
-            rd = M.release_delay(d["t"], d["theta"], tau_d, d["tau_user"], rel)
+            rd = M.release_delay(d["t"], d["theta"], tau_d, d["tau_user"], rel, ep.surface)
             out["release_delay"] = rd
             out["stuck"] = 1.0 if (math.isnan(rd) and rel.any() and contact.any()) else 0.0
     elif ep.protocol == "free_space":

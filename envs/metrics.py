@@ -207,12 +207,15 @@ def stiction(tau_b, tau_d, dt: float, contact=None) -> tuple[float, float]:
     return float(sum(terms) * dt), float(max(terms))
 
 
-def release_delay(t, theta, tau_d, tau_user, release_mask) -> float:
+def release_delay(t, theta, tau_d, tau_user, release_mask, surface: float | None = None) -> float:
     """Time [s] from the moment the user's force into the object drops below abs(tau_d) (the
     user wants out; searched from the first ``release_mask`` sample, i.e. once the scripted user
-    starts releasing) to the moment the handle has moved out by RELEASE_FRACTION of its depth
-    (depth measured from the angle at first contact). NaN when the handle never moves out
-    (the user stays stuck) or the user never wants out."""
+    starts releasing) to the moment the handle has moved out by RELEASE_FRACTION of its depth.
+    The depth is measured from ``surface``, the object's surface angle [rad] (without it, from
+    the angle at first contact); "out" is the way the object pushes, the sign of tau_d (the
+    angle at first contact can lie deeper than the handle's rest in the object when it hits
+    fast, so the way out is not read off it). NaN when the handle never moves out (the user
+    stays stuck) or the user never wants out."""
     t = _np.asarray(t, dtype=float)
     th = _np.asarray(theta, dtype=float)
     td = _np.asarray(tau_d, dtype=float)
@@ -222,7 +225,8 @@ def release_delay(t, theta, tau_d, tau_user, release_mask) -> float:
     start = _np.flatnonzero(rel)
     if touch.size == 0 or start.size == 0:
         return float("nan")
-    surface = th[touch[0]]
+    if surface is None:
+        surface = th[touch[0]]
     want = None
     for i in range(start[0], len(t)):
         if td[i] != 0.0 and -_np.sign(td[i]) * fu[i] < abs(td[i]):
@@ -231,7 +235,7 @@ def release_delay(t, theta, tau_d, tau_user, release_mask) -> float:
     if want is None:
         return float("nan")
     depth = abs(th[want] - surface)
-    inward = _np.sign(th[want] - surface) or 1.0
+    inward = -_np.sign(td[want])
     target = th[want] - inward * max(RELEASE_FRACTION * depth, 1e-9)
     out = _np.flatnonzero(inward * (th[want:] - target) <= 0.0)
     return float(t[want + out[0]] - t[want]) if out.size else float("nan")

@@ -52,6 +52,25 @@ def test_release_delay_from_force_drop_to_motion_out():
                                       np.full_like(t, -0.05), fu, rel))  # stuck
 
 
+def test_release_after_a_fast_hit_is_not_stuck():
+    """A handle that hits the wall fast (its first contact sample lies deeper than where it
+    then rests) and is pulled out is released, not stuck: the way out is the way the wall
+    pushes, the depth is measured from the surface."""
+    t = np.arange(2000) * DT
+    surface, depth, k = 0.1, 0.0015, 60.0
+    th = np.full_like(t, surface + depth)
+    th[:100] = surface - 0.01
+    th[100:110] = surface + 0.0025  # the hit overshoots, then settles at the hold depth
+    out = t >= 1.2
+    th[out] = np.maximum(surface + depth - (t[out] - 1.2) * 0.05, surface - 0.01)
+    td = np.where(th > surface, -k * (th - surface), 0.0)
+    fu = np.where(t < 1.0, 0.09, 0.0)
+    rel = t >= 1.0
+    # wants out at 1.0 s; out by 2 % of the 1.5 mrad depth (30 urad at 0.05 rad/s) at 1.2006 s
+    for s in (surface, None):
+        assert M.release_delay(t, th, td, fu, rel, s) == pytest.approx(0.2006, abs=2 * DT)
+
+
 def test_chatter_rate_counts_transitions_during_contact():
     n = 1000
     cap = np.where((np.arange(n) // 50) % 2 == 0, 0.1, 0.0)  # toggles every 50 ms
