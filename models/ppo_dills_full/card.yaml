@@ -78,7 +78,7 @@ heldout:
     chatter_rate: 4.37799075013678
     hf_share: 0.00037019971092033403
     motor_dissipation: 0.0706332176314323
-    release_delay: 0.008479999999999066
+    release_delay: 0.008806666666665696
     stuck: 0.0
     vibration: 0.0640315507107989
     return: -0.4774736043777088
@@ -90,7 +90,7 @@ check:
     return: -0.40009477635277574
     rendering_error: 0.0036942610753599725
     stiction_impulse: 0.0025319344174678884
-    release_delay: 0.008599999999999053
+    release_delay: 0.00886666666666569
     chatter_rate: 2.906860352421923
     energy: 10.107421578450628
 reproduce:

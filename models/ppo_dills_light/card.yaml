@@ -74,7 +74,7 @@ heldout:
     chatter_rate: 1.6059638713863125
     hf_share: 4.9960575799050796e-05
     motor_dissipation: 0.19021296137053725
-    release_delay: 0.01407999999999845
+    release_delay: 0.014639999999998387
     stuck: 0.0
     vibration: 0.022123697353834276
     return: -0.46364496886643347
@@ -86,7 +86,7 @@ check:
     return: -0.46341649152920666
     rendering_error: 0.2171039407972324
     stiction_impulse: 0.012643149633605003
-    release_delay: 0.01473333333333171
+    release_delay: 0.015199999999998326
     chatter_rate: 1.4808700076090346
     energy: 11.467721346640511
 reproduce:

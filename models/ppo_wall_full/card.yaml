@@ -75,7 +75,7 @@ heldout:
     chatter_rate: 2.7290833321962435
     hf_share: 0.1490029839132302
     motor_dissipation: 0.27308410197698874
-    release_delay: 0.029600000000000022
+    release_delay: 0.03110000000000002
     stuck: 0.0
     vibration: 23.17755003426979
     return: -0.7001650988986471
@@ -87,7 +87,7 @@ check:
     return: -0.5552065377675298
     rendering_error: 0.18507371045826568
     stiction_impulse: 0.005713203844319572
-    release_delay: 0.04300000000000004
+    release_delay: 0.04333333333333337
     chatter_rate: 1.5513794898864894
     energy: 10.105874384133822
 reproduce:

@@ -69,7 +69,7 @@ heldout:
     chatter_rate: 1.9745012242548
     hf_share: 0.0711058457713717
     motor_dissipation: 0.40950463931660686
-    release_delay: 0.02303333333333302
+    release_delay: 0.024733333333333017
     stuck: 0.0
     vibration: 23.168047349809108
     return: -0.75350090338365

@@ -7,9 +7,9 @@ note: 'The designated sensor-light config ppo_wall_light.yaml at its full budget
   (it uses 3 % more energy): return -0.4526 against -0.7053, rendering error 0.168 against 0.193, stiction
   impulse 2.62 against 3.50 mN.m.s, no stuck release, 1.8 against 2.8 brake switches per second, max stable
   K 320 against 160 N.m/rad. Selected on the held-out set among the five seeds of its sweep (seed 4 has
-  the higher return, -0.406, but sticks on 23 % of the releases). It is not one of the robust winners
-  the project''s criterion asks for, because the config is not: seeds 1 and 4 stick on 49 % and 23 % of
-  the fast releases and seed 0''s wall oscillates (Results page).'
+  the higher return, -0.406, but renders worse than loadcell_deltaF, 0.239, and holds only K = 160 N.m/rad).
+  It is not one of the robust winners the project''s criterion asks for, because the config is not: seed
+  0''s wall oscillates, and seeds 1 and 4 render worse than loadcell_deltaF (Results page).'
 config: configs/agents/ppo_wall_light.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
@@ -76,7 +76,7 @@ heldout:
     chatter_rate: 1.7793420803252349
     hf_share: 0.009203947732312326
     motor_dissipation: 0.5440335129808745
-    release_delay: 0.029094999999996894
+    release_delay: 0.03008999999999679
     stuck: 0.0
     vibration: 1.2549361468552431
     return: -0.45263881657351623
@@ -88,7 +88,7 @@ check:
     return: -0.5225798605238304
     rendering_error: 0.14272567102503575
     stiction_impulse: 0.005412313245433946
-    release_delay: 0.03466666666666285
+    release_delay: 0.034999999999996145
     chatter_rate: 1.5957328560173174
     energy: 11.581678989809367
 reproduce:

@@ -68,7 +68,7 @@ heldout:
     chatter_rate: 3.741315561077373
     hf_share: 0.7194182515715268
     motor_dissipation: 0.7579673046200028
-    release_delay: 0.0016666666666666663
+    release_delay: 0.001466666666666668
     stuck: 0.0
     vibration: 108.78220498640844
     return: -1.7848497808116057
