@@ -380,9 +380,7 @@ def test_series_forms_replay_the_per_tick_brake(effects, kw, with_holds, smooth)
     """:meth:`Brake.capacity_series` and :meth:`Brake.prescribed_series` (a recording
     replayed, the calibration's rig models) are the per-tick laws: the capacity within
     rounding of the IIR filters, the friction given that capacity bit for bit (holds on a
-    stuck shaft included), a Dahl brake's within rounding (its long runs at one capacity in
-    one direction summed as one displacement; behind a dead band, once the shaft bears on
-    the edge ahead)."""
+    stuck shaft included), a Dahl brake's within rounding."""
     p = dataclasses.replace(load_preset("dills_particle").brake, effects=tuple(effects), **kw)
     dt = 1e-3
     th, i, stuck, held, arrived = _series_inputs(smooth=smooth)
@@ -405,13 +403,32 @@ def test_series_forms_replay_the_per_tick_brake(effects, kw, with_holds, smooth)
     h = np.minimum(np.maximum(held, -np.asarray(cap)), cap)
     fs = b.prescribed_series(th, np.asarray(cap), stuck if with_holds else None, h, 1e-4,
                              arrived, dt=dt)
-    if "dahl_hysteresis" in effects:
+    if "dahl_hysteresis" in effects:  # the presliding stiffness computed over arrays
         np.testing.assert_allclose(fs, fr, rtol=0.0, atol=1e-12 * max(cap))
-        if smooth:  # the runs were used
-            assert Brake._dahl_runs(np.sign(np.diff(th, prepend=th[0])), np.asarray(cap),
-                                    None)
     else:
         np.testing.assert_array_equal(fs, fr)
+
+
+def test_dahl_kernel_runs_the_same_without_numba():
+    """The Dahl replay is one function: compiled with numba where it is installed, the same
+    code interpreted where it is not (``py_func``); both give the same friction."""
+    from hapticgym.envs.device import dahl_kernel
+
+    p = dataclasses.replace(load_preset("dills_particle").brake,
+                            effects=("backlash", "dahl_hysteresis", "electrical_lag"),
+                            backlash=0.003, dahl_stiffness=40.0, dahl_alpha=1.3,
+                            backlash_release=0.4, coil_time_constant=0.02)
+    th, i, stuck, held, arrived = _series_inputs(smooth=False)
+    b = Brake(p, 1e-3)
+    cap = b.capacity_series(i, 1e-3)
+    h = np.minimum(np.maximum(held, -cap), cap)
+    fs = b.prescribed_series(th, cap, stuck, h, 1e-4, arrived, dt=1e-3)
+    interpreted = getattr(dahl_kernel.dahl_replay, "py_func", dahl_kernel.dahl_replay)
+    sig = np.full(th.size, p.dahl_stiffness)
+    fi = interpreted(th, cap, sig, stuck, h, arrived, p.dahl_alpha, 0.5 * p.backlash, True,
+                     True, 1.0 - p.backlash_release, 1e-4)
+    np.testing.assert_array_equal(fs, fi)
+    assert np.any(fs != 0.0)
 
 
 @pytest.mark.parametrize("r, delay, offset", [(0.0, 0, 0.0), (0.5, 0, 0.003), (2.0, 3, -0.01),

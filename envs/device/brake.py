@@ -666,7 +666,6 @@ class Brake:
 
         th = np.asarray(theta, dtype=np.float64)
         cap = np.asarray(capacity, dtype=np.float64)
-        n = th.size
         if self.has_stribeck:
             if dt is None:
                 raise ValueError("prescribed_series: drag_stribeck needs the tick period dt")
@@ -697,11 +696,7 @@ class Brake:
                     event |= stuck
                     f = np.where(stuck, np.where(passes, held, 0.0), f)
             return self._coulomb_rests(f, event, cap)
-        th_l, cap_l = th.tolist(), cap.tolist()
-        st_l = [False] * n if stuck is None else stuck.tolist()
-        held_l = st_l if stuck is None else held.tolist()
-        arr_l = [0.0] * n if arrived is None else np.asarray(arrived, np.float64).tolist()
-        return np.asarray(self._dahl_series(th, cap, th_l, cap_l, st_l, held_l, tol, arr_l))
+        return self._dahl_series(th, cap, stuck, held, tol, arrived)
 
     @staticmethod
     def _coulomb_rests(f, event, cap):
@@ -771,264 +766,22 @@ class Brake:
                 pass_l[k] = True
         return np.asarray(d_l), np.asarray(free_l), np.asarray(pass_l)
 
-    def _dahl_series(self, th, cap, th_l, cap_l, st_l, held_l, tol, arr_l) -> list:
-        """:meth:`prescribed_series` of a Dahl brake: :meth:`_dahl` (behind a dead band
-        :meth:`_dahl_play_series`), then :meth:`hold`, tick by tick, the float operations in
-        their order (the per-tick displacements and Dahl exponents computed over arrays
-        first)."""
+    def _dahl_series(self, th, cap, stuck, held, tol, arrived):
+        """:meth:`prescribed_series` of a Dahl brake: :func:`.dahl_kernel.dahl_replay`, the
+        per-tick laws in their order (compiled with numba when it is installed)."""
         import numpy as np
 
-        sigma, a = self.p.dahl_stiffness, self.p.dahl_alpha
-        p1, q = 1.0 - a, 1.0 / (1.0 - a) if a != 1.0 else 0.0
-        exp = math.exp
-        f = 0.0
-        if not self.has_backlash:
-            d = np.diff(th, prepend=th[0])  # the displacement of each tick, x - theta_b
-            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-                # (inf where the capacity is 0: those ticks are skipped below)
-                dd = (self.dahl_sigma(cap) if self.has_pscale else sigma) * np.abs(d) / cap
-                if a > 1.0:
-                    dd = (a - 1.0) * dd
-                elif a < 1.0:
-                    dd = (1.0 - a) * dd
-            sg = np.sign(d)
-            runs = self._dahl_runs(sg, cap, st_l if any(st_l) else None)
-            sg_l, dd_l = sg.tolist(), dd.tolist()
-            out = []
+        from .dahl_kernel import dahl_replay
 
-            def ticks(i, j, f):  # _dahl tick by tick over ticks i..j-1
-                app = out.append
-                for c, sk, ddk, stk, hk in zip(cap_l[i:j], sg_l[i:j], dd_l[i:j], st_l[i:j],
-                                               held_l[i:j]):
-                    if c <= 0.0:
-                        f = 0.0
-                    else:
-                        if sk != 0.0:
-                            w0 = 1.0 - f * sk / c
-                            if w0 < 0.0:
-                                w0 = 0.0
-                            if a == 1.0:
-                                w = w0 * exp(-ddk)
-                            elif a > 1.0:
-                                w = (w0 ** p1 + ddk) ** q if w0 > 0 else 0.0
-                            else:
-                                base = w0 ** p1 - ddk
-                                w = base ** q if base > 0 else 0.0
-                            f = sk * c * (1.0 - w)
-                        if f > c:
-                            f = c
-                        elif f < -c:
-                            f = -c
-                    if stk:  # hold without a dead band: the push is transmitted
-                        f = hk
-                    app(f)
-                return f
-
-            # a run of ticks at one capacity moving one way (or resting) is one Dahl
-            # displacement: the exponents add up (w = w0 exp(-sum), or its power form)
-            i = 0
-            for r0, r1, sr in runs:
-                f = ticks(i, r0 + 1, f)
-                c = cap_l[r0]
-                w0 = 1.0 - f * sr / c
-                D = np.cumsum(dd[r0 + 1:r1])
-                if a == 1.0:
-                    w = w0 * np.exp(-D)
-                elif a > 1.0:
-                    w = (w0 ** p1 + D) ** q if w0 > 0 else np.zeros(D.size)
-                else:
-                    w = np.maximum(w0 ** p1 - D, 0.0) ** q
-                fr = sr * c * (1.0 - w)
-                out.extend(fr.tolist())
-                f = out[-1]
-                i = r1
-            ticks(i, len(cap_l), f)
-            return out
-
-        return self._dahl_play_series(th, cap, th_l, cap_l, st_l, held_l, tol, arr_l)
-
-    def _dahl_play_series(self, th, cap, th_l, cap_l, st_l, held_l, tol, arr_l) -> list:
-        """:meth:`_dahl_series` behind a dead band: :meth:`_dahl_play` (with
-        :meth:`_keep_strain`) then :meth:`hold`, tick by tick, except over a run of ticks at
-        one capacity moving one way (:meth:`_dahl_runs`) once the shaft bears on the edge
-        ahead with the strain in the run's direction: there the rotor moves with the shaft,
-        and the run is the Dahl brake without a band, summed as one displacement. The
-        per-tick Dahl exponent sigma(c) |d| / c is the capacity's factor times |d|."""
-        import numpy as np
-
-        a = self.p.dahl_alpha
-        mode = 0 if a == 1.0 else (1 if a > 1.0 else -1)
-        p1, q = 1.0 - a, 1.0 / (1.0 - a) if a != 1.0 else 0.0
-        fac = 1.0 if a == 1.0 else abs(a - 1.0)
-        exp, log = math.exp, math.log
-        pos = cap > 0.0
-        safe = np.where(pos, cap, 1.0)
-        sc = (self.dahl_sigma(safe) if self.has_pscale else self.p.dahl_stiffness) / safe
-        kd_l = np.where(pos, fac * sc, 0.0).tolist()     # Dahl exponent per rad [1/rad]
-        ul_l = np.where(pos, 1.0 / sc, 0.0).tolist()     # c / sigma(c) [rad]
-        dd = np.asarray(kd_l) * np.abs(np.diff(th, prepend=th[0]))
-        half = 0.5 * self.p.backlash
-        etol = 1e-12 + 1e-9 * half  # _at_edge
-        keeps, kr = self.keeps_strain, 1.0 - self.p.backlash_release
-        out: list = []
-        n = len(th_l)
-        sg = np.sign(np.diff(th, prepend=th[0]))
-        runs = self._dahl_runs(sg, cap, st_l if any(st_l) else None)
-        moving_l = (sg != 0.0).tolist()
-
-        def ulen(x, c, ulk):  # _dahl_unload_length
-            w0 = 1.0 + min(x, c) / c
-            return (log(w0) if mode == 0 else (w0 ** p1 - 1.0) / p1) * ulk
-
-        def ticks(i, j, f, tb, kept, sr=0.0):
-            """Ticks i..j-1 one by one; with ``sr`` stop after the first tick that leaves the
-            shaft on the edge ahead (sign ``sr``) with the strain that way. Returns the state
-            and the next tick."""
-            app = out.append
-            k = i
-            for x, c, kdk, ulk, stk, hk, ak in zip(th_l[i:j], cap_l[i:j], kd_l[i:j],
-                                                   ul_l[i:j], st_l[i:j], held_l[i:j],
-                                                   arr_l[i:j]):
-                k += 1
-                gap = x - tb  # _dahl_play
-                step = True
-                if gap > half:
-                    d = gap - half
-                    kept = -1.0
-                elif gap < -half:
-                    d = gap + half
-                    kept = -1.0
-                elif f == 0.0:
-                    step = False
-                elif not c > 0.0:
-                    f = 0.0
-                    step = False
-                elif keeps:  # _keep_strain
-                    step = False
-                    if kept < 0.0:
-                        kept = kr * min(abs(f), c)
-                    if abs(f) <= kept:
-                        f = c if f > c else (-c if f < -c else f)
-                    else:
-                        s = -1.0 if f > 0.0 else 1.0
-                        d = gap + s * half
-                        free = ulen(abs(f), c, ulk) - ulen(kept, c, ulk)
-                        if d * s >= free:
-                            tb += s * free
-                            f = -s * kept
-                        else:
-                            step = True
-                else:
-                    s = -1.0 if f > 0.0 else 1.0
-                    d = gap + s * half
-                    if d * s > 0.0:
-                        free = ulen(abs(f), c, ulk)
-                        if d * s >= free:
-                            tb += s * free
-                            f = 0.0
-                            step = False
-                if step:  # _dahl(d)
-                    if c <= 0.0:
-                        f = 0.0
-                    else:
-                        if d != 0.0:
-                            s = 1.0 if d > 0 else -1.0
-                            w0 = 1.0 - f * s / c
-                            if w0 < 0.0:
-                                w0 = 0.0
-                            ddk = kdk * abs(d)
-                            if mode == 0:
-                                w = w0 * exp(-ddk)
-                            elif mode > 0:
-                                w = (w0 ** p1 + ddk) ** q if w0 > 0 else 0.0
-                            else:
-                                base = w0 ** p1 - ddk
-                                w = base ** q if base > 0 else 0.0
-                            f = s * c * (1.0 - w)
-                        if f > c:
-                            f = c
-                        elif f < -c:
-                            f = -c
-                    tb += d
-                if stk:  # hold
-                    fr = hk
-                    if fr != 0.0:
-                        gap = x - tb
-                        if ak * fr < 0.0:
-                            fr = 0.0
-                        elif fr > 0.0:
-                            if gap < half - tol - 1e-12:
-                                fr = 0.0
-                            else:
-                                tb = x - half
-                        elif gap > -half + tol + 1e-12:
-                            fr = 0.0
-                        else:
-                            tb = x + half
-                    f = fr
-                app(f)
-                if sr != 0.0 and f * sr > 0.0 and (x - tb) * sr >= half - etol:
-                    break
-            return f, tb, kept, k
-
-        f, tb, kept, i = 0.0, th_l[0], -1.0, 0
-        for r0, r1, sr in runs:
-            f, tb, kept, i = ticks(i, r0 + 1, f, tb, kept)
-            f, tb, kept, i = ticks(i, r1, f, tb, kept, sr)
-            if i >= r1:
-                continue
-            # the shaft bears on the edge ahead for the rest of the run: one Dahl displacement
-            c = cap_l[r0]
-            w0 = 1.0 - f * sr / c
-            D = np.cumsum(dd[i:r1])
-            if mode == 0:
-                w = w0 * np.exp(-D)
-            elif mode > 0:
-                w = (w0 ** p1 + D) ** q if w0 > 0 else np.zeros(D.size)
-            else:
-                w = np.maximum(w0 ** p1 - D, 0.0) ** q
-            fr = (sr * c * (1.0 - w)).tolist()
-            last = max((m for m in range(r1 - 1, i - 1, -1) if moving_l[m]), default=i - 1)
-            if keeps and last < r1 - 1:  # resting on the edge at the run's end
-                if last >= i:
-                    kept = kr * min(abs(fr[last - i]), c)
-                elif kept < 0.0:
-                    kept = kr * min(abs(f), c)
-            elif last >= i:
-                kept = -1.0
-            out.extend(fr)
-            f, tb, i = fr[-1], th_l[r1 - 1] - sr * half, r1
-        ticks(i, n, f, tb, kept)
-        return out
-
-    @staticmethod
-    def _dahl_runs(sg, cap, stuck, min_len: int = 64) -> list:
-        """Runs ``(first, end, sign)`` of at least ``min_len`` ticks over which a Dahl state
-        evolves as one displacement: the same positive capacity, no hold, and every tick
-        after the first moving the way of the last motion (``sign``) or resting. Between
-        such ticks ``1 - f sign / capacity`` is the Dahl state w of :meth:`_dahl` and stays
-        in [0, 2], so neither clip acts."""
-        import numpy as np
-
-        n = sg.size
-        if n < min_len:
-            return []
-        nz = np.flatnonzero(sg)
-        if not nz.size:
-            return []
-        last = np.maximum.accumulate(np.where(sg != 0, np.arange(n), -1))
-        sf = np.where(last >= 0, sg[np.maximum(last, 0)], 0.0)  # sign of the last motion
-        cont = np.zeros(n, dtype=bool)
-        cont[1:] = (cap[1:] == cap[:-1]) & (cap[1:] > 0.0) & (sf[:-1] != 0.0) & \
-            ((sg[1:] == 0.0) | (sg[1:] == sf[:-1]))
-        if stuck is not None:
-            st = np.asarray(stuck, dtype=bool)
-            cont[1:] &= ~st[1:] & ~st[:-1]
-        starts = np.flatnonzero(~cont)
-        ends = np.append(starts[1:], n)
-        long = ends - starts >= min_len
-        return [(a, b, float(sf[a])) for a, b in zip(starts[long].tolist(),
-                                                     ends[long].tolist())]
+        n = th.size
+        sig = (self.dahl_sigma(np.where(cap > 0.0, cap, 1.0)) if self.has_pscale
+               else np.full(n, float(self.p.dahl_stiffness)))
+        st = np.zeros(n, dtype=np.bool_) if stuck is None else stuck
+        h = np.zeros(n) if stuck is None else held
+        arr = np.zeros(n) if arrived is None else np.asarray(arrived, dtype=np.float64)
+        return dahl_replay(th, cap, np.asarray(sig, dtype=np.float64), st, h, arr,
+                           float(self.p.dahl_alpha), 0.5 * self.p.backlash, self.has_backlash,
+                           self.keeps_strain, 1.0 - self.p.backlash_release, float(tol))
 
     def strain_energy_bound(self) -> float:
         """Upper bound [J] of the energy the Dahl state can give back: tau_max^2 / (2 sigma).
