@@ -22,7 +22,7 @@ FIND_LINKS := $(sort $(PIP_FIND_LINKS) $(shell $(PYTHON) -m pip config get globa
 $(STAMP): $(PY) pyproject.toml constraints.txt
 	$(PIP) install --quiet "uv>=0.5,<1"
 	$(VENV)/bin/uv pip install --quiet --compile-bytecode --python $(PY) \
-		$(addprefix --find-links ,$(FIND_LINKS)) -c constraints.txt -e ".[rl,dev,calibration]"
+		$(addprefix --find-links ,$(FIND_LINKS)) -c constraints.txt -e ".[rl,dev]"
 	@$(VENV)/bin/uv pip show --python $(PY) torch | grep -q '+cpu' \
 		|| echo "warning: torch is not its CPU build (no CPU wheel in: $(FIND_LINKS))" >&2
 	touch $(STAMP)

@@ -771,7 +771,7 @@ class Brake:
         per-tick laws in their order (compiled with numba when it is installed)."""
         import numpy as np
 
-        from .dahl_kernel import dahl_replay
+        from .dahl_kernel import dahl_replay, replay_inputs
 
         n = th.size
         sig = (self.dahl_sigma(np.where(cap > 0.0, cap, 1.0)) if self.has_pscale
@@ -779,9 +779,12 @@ class Brake:
         st = np.zeros(n, dtype=np.bool_) if stuck is None else stuck
         h = np.zeros(n) if stuck is None else held
         arr = np.zeros(n) if arrived is None else np.asarray(arrived, dtype=np.float64)
-        return dahl_replay(th, cap, np.asarray(sig, dtype=np.float64), st, h, arr,
-                           float(self.p.dahl_alpha), 0.5 * self.p.backlash, self.has_backlash,
-                           self.keeps_strain, 1.0 - self.p.backlash_release, float(tol))
+        inputs = replay_inputs(th, cap, np.asarray(sig, dtype=np.float64),
+                               np.asarray(st, dtype=np.bool_), np.asarray(h, dtype=np.float64),
+                               arr)
+        return np.asarray(dahl_replay(*inputs, float(self.p.dahl_alpha), 0.5 * self.p.backlash,
+                                      self.has_backlash, self.keeps_strain,
+                                      1.0 - self.p.backlash_release, float(tol)))
 
     def strain_energy_bound(self) -> float:
         """Upper bound [J] of the energy the Dahl state can give back: tau_max^2 / (2 sigma).

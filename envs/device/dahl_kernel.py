@@ -4,9 +4,9 @@ One loop in the order of the per-tick laws: :meth:`Brake._dahl` (behind a backla
 :meth:`Brake._dahl_play` and :meth:`Brake._keep_strain`), then :meth:`Brake.hold` where the shaft
 is stuck. The calibration replays a recording thousands of times, and the Dahl state cannot be
 written over arrays (each tick's friction depends on the last), so the loop is compiled with
-numba when numba is installed (``pip install hapticgym[calibration]``; about 100x faster) and
-runs as plain Python otherwise: the same code either way. The env's per-tick path does not use
-it.
+numba (a dependency; about ten times faster than interpreted, compiled once and cached) and
+runs as plain Python where numba cannot be imported: the same code either way. The env's
+per-tick path does not use it.
 """
 
 from __future__ import annotations
@@ -48,8 +48,9 @@ def dahl_replay(th, cap, sig, stuck, held, arrived, a, half, backlash, keeps, kr
     ``a`` the Dahl exponent alpha; with ``backlash`` a dead band of half-width ``half`` [rad]
     (``keeps``: the rotor keeps ``kr`` of its strain inside it); where ``stuck[k]`` the tick
     ends with a hold of ``held[k]`` [N·m] (``arrived[k]``: the sign of the motion that
-    arrived, ``tol`` [rad] the edge tolerance of :meth:`Brake.hold`)."""
-    n = th.shape[0]
+    arrived, ``tol`` [rad] the edge tolerance of :meth:`Brake.hold`). Arrays for the compiled
+    function; interpreted, lists are faster (:func:`replay_inputs`)."""
+    n = len(th)
     out = np.empty(n)
     f = 0.0
     tb = th[0]     # brake-rotor angle behind the dead band [rad]
@@ -143,3 +144,11 @@ def dahl_replay(th, cap, sig, stuck, held, arrived, a, half, backlash, keeps, kr
             f = fr
         out[k] = f
     return out
+
+
+def replay_inputs(*arrays):
+    """The per-tick inputs of :func:`dahl_replay` as it runs fastest: float64 / bool arrays
+    for the compiled function, lists for the interpreted one."""
+    if HAS_NUMBA:
+        return arrays
+    return tuple(a.tolist() for a in arrays)
