@@ -776,12 +776,10 @@ class Brake:
         n = th.size
         sig = (self.dahl_sigma(np.where(cap > 0.0, cap, 1.0)) if self.has_pscale
                else np.full(n, float(self.p.dahl_stiffness)))
-        st = np.zeros(n, dtype=np.bool_) if stuck is None else stuck
-        h = np.zeros(n) if stuck is None else held
+        if stuck is None:  # (prescribed_series gives bool and float64 arrays otherwise)
+            stuck, held = np.zeros(n, dtype=np.bool_), np.zeros(n)
         arr = np.zeros(n) if arrived is None else np.asarray(arrived, dtype=np.float64)
-        inputs = replay_inputs(th, cap, np.asarray(sig, dtype=np.float64),
-                               np.asarray(st, dtype=np.bool_), np.asarray(h, dtype=np.float64),
-                               arr)
+        inputs = replay_inputs(th, cap, sig, stuck, held, arr)
         return np.asarray(dahl_replay(*inputs, float(self.p.dahl_alpha), 0.5 * self.p.backlash,
                                       self.has_backlash, self.keeps_strain,
                                       1.0 - self.p.backlash_release, float(tol)))
