@@ -214,7 +214,10 @@ def release_delay(t, theta, tau_d, tau_user, release_mask, surface: float | None
     The depth is measured from ``surface``, the object's surface angle [rad] (without it, from
     the angle at first contact); "out" is the way the object pushes, the sign of tau_d (the
     angle at first contact can lie deeper than the handle's rest in the object when it hits
-    fast, so the way out is not read off it). NaN when the handle never moves out (the user
+    fast, so the way out is not read off it). 0 when the handle is out of the object during
+    the release before the user's force has dropped below abs(tau_d): a device that renders
+    more than tau_d balances the user's force with its own and lets the handle follow the hand
+    out (an error of rendering, not of release). NaN when the handle never moves out (the user
     stays stuck) or the user never wants out."""
     t = _np.asarray(t, dtype=float)
     th = _np.asarray(theta, dtype=float)
@@ -233,7 +236,7 @@ def release_delay(t, theta, tau_d, tau_user, release_mask, surface: float | None
             want = i
             break
     if want is None:
-        return float("nan")
+        return 0.0 if bool(_np.any(td[start[0]:] == 0.0)) else float("nan")
     depth = abs(th[want] - surface)
     inward = -_np.sign(td[want])
     target = th[want] - inward * max(RELEASE_FRACTION * depth, 1e-9)

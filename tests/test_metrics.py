@@ -71,6 +71,25 @@ def test_release_after_a_fast_hit_is_not_stuck():
         assert M.release_delay(t, th, td, fu, rel, s) == pytest.approx(0.2006, abs=2 * DT)
 
 
+def test_release_of_a_wall_rendered_too_stiff_is_not_stuck():
+    """A device that renders more than tau_d (here twice it) balances the user's force with its
+    own: the user's force never drops below abs(tau_d) while the handle is in the wall, and the
+    handle follows the hand out as the force falls. Its release delay is 0, not stuck; a handle
+    the wall holds (in contact to the end) is still stuck."""
+    t = np.arange(2000) * DT
+    surface, k = 0.1, 20.0
+    fu = np.where(t < 1.0, 0.06, np.maximum(0.06 - (t - 1.0) * 0.3, -0.01))
+    th = np.where(t < 0.1, surface - 0.01, surface + np.maximum(fu, 0.0) / (2 * k))
+    th[fu <= 0.0] = surface - 0.002  # out once the hand pulls back
+    td = np.where(th > surface, -k * (th - surface), 0.0)
+    assert np.all(fu[(td != 0.0) & (t >= 1.0)] >= np.abs(td[(td != 0.0) & (t >= 1.0)]))
+    rel = t >= 1.0
+    assert M.release_delay(t, th, td, fu, rel, surface) == 0.0
+    held = np.where(t < 0.1, surface - 0.01, surface + 0.0015)
+    assert math.isnan(M.release_delay(t, held, np.where(held > surface, -0.03, 0.0),
+                                      np.where(t < 1.0, 0.06, 0.035), rel, surface))
+
+
 def test_chatter_rate_counts_transitions_during_contact():
     n = 1000
     cap = np.where((np.arange(n) // 50) % 2 == 0, 0.1, 0.0)  # toggles every 50 ms
