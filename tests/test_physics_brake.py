@@ -431,6 +431,39 @@ def test_dahl_kernel_runs_the_same_without_numba():
     assert np.any(fs != 0.0)
 
 
+def test_capacity_kernels_are_the_per_tick_laws_compiled_or_not():
+    """:mod:`.capacity_kernels`: the hysteresis branch state and the Stribeck excess replayed
+    over a series equal the per-tick laws bit for bit, compiled with numba or interpreted
+    (``py_func``)."""
+    import math
+
+    from hapticgym.envs.device import capacity_kernels as ck
+
+    rng = np.random.default_rng(3)
+    x = np.clip(np.cumsum(rng.normal(0.0, 0.02, 5000)), 0.0, 1.2)
+    x[::9] = np.roll(x, 1)[::9]  # ticks without a step keep the branch
+    lam, prev, ref = 1.0, 0.0, []
+    for v in x.tolist():
+        dx = v - prev
+        if dx != 0.0:
+            s = 1.0 if dx > 0 else -1.0
+            lam = s + (lam - s) * math.exp(-abs(dx) / 0.1)
+        ref.append(lam)
+        prev = v
+    np.testing.assert_array_equal(ck.branch_state(x, 0.1), ref)
+    branch = getattr(ck._branch_state, "py_func", ck._branch_state)
+    np.testing.assert_array_equal(branch(x.tolist(), 0.1, [0.0] * x.size), ref)
+    b = Brake(dataclasses.replace(load_preset("dills_particle").brake,
+                                  effects=("coulomb_drag", "drag_stribeck"), drag_torque=0.002,
+                                  drag_breakaway=0.01, drag_stribeck_speed=0.05), 1e-3)
+    w = rng.normal(0.0, 0.1, 5000)
+    per_tick = [b.stribeck_excess(v) for v in w.tolist()]
+    np.testing.assert_array_equal(ck.stribeck_excess(w, 0.01, 0.05), per_tick)
+    stribeck = getattr(ck._stribeck, "py_func", ck._stribeck)
+    np.testing.assert_array_equal(stribeck(w.tolist(), 0.01, 0.05, [0.0] * w.size), per_tick)
+    assert np.ptp(ref) > 1.0 and max(per_tick) > 0.009
+
+
 @pytest.mark.parametrize("r, delay, offset", [(0.0, 0, 0.0), (0.5, 0, 0.003), (2.0, 3, -0.01),
                                               (0.25, 1, 0.0)])
 def test_brake_torque_series_is_the_per_tick_sensor(r, delay, offset):

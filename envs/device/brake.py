@@ -532,7 +532,7 @@ class Brake:
         w = (theta - self.theta_prev) / dt
         self.theta_prev = theta
         cap = self.capacity
-        self.capacity = cap + self.stribeck_T * math.exp(-(w / self.stribeck_w) ** 2)
+        self.capacity = cap + self.stribeck_excess(w)
         try:
             return Brake.prescribed_torque(self, theta, dt)
         finally:
@@ -545,7 +545,8 @@ class Brake:
         breakaway level at rest)."""
         if not self.has_stribeck:
             return 0.0
-        return self.stribeck_T * math.exp(-(w / self.stribeck_w) ** 2)
+        r = w / self.stribeck_w
+        return self.stribeck_T * math.exp(-(r * r))
 
     def prescribed_torque(self, theta: float, dt: float) -> float:
         """Brake friction [N·m] (positive resists +rotation) under prescribed motion theta(t).
@@ -632,16 +633,9 @@ class Brake:
             x = np.tanh(self.sat_k * x) / self.sat_tanh_k
         tau = p.rated_torque * ((self.a3 * x + self.a2) * x + self.a1) * x
         if self.has_mag:  # the branch state: lam' = s + (lam - s) exp(-|dx| / width)
-            dx = np.diff(x, prepend=0.0)
-            e = np.exp(-np.abs(dx) / p.magnetic_hysteresis_current_width).tolist()
-            lam_l = [0.0] * n
-            lam = 1.0
-            for j, d in enumerate(dx.tolist()):
-                if d != 0.0:
-                    s = 1.0 if d > 0 else -1.0
-                    lam = s + (lam - s) * e[j]
-                lam_l[j] = lam
-            lam = np.asarray(lam_l)
+            from .capacity_kernels import branch_state
+
+            lam = branch_state(x, p.magnetic_hysteresis_current_width)
             tau = np.where(x < 1.0, tau - lam * 4.0 * p.magnetic_hysteresis_width
                            * p.rated_torque * x * (1.0 - x), tau)
         if self.has_sat:
@@ -669,9 +663,10 @@ class Brake:
         if self.has_stribeck:
             if dt is None:
                 raise ValueError("prescribed_series: drag_stribeck needs the tick period dt")
-            T, ws = self.stribeck_T, self.stribeck_w
-            w = (np.diff(th, prepend=th[0]) / dt).tolist()
-            cap = cap + np.asarray([T * math.exp(-(x / ws) ** 2) for x in w])
+            from .capacity_kernels import stribeck_excess
+
+            cap = cap + stribeck_excess(np.diff(th, prepend=th[0]) / dt, self.stribeck_T,
+                                        self.stribeck_w)
         if stuck is not None and not np.any(stuck):
             stuck = None
         if stuck is not None:
