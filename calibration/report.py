@@ -109,6 +109,11 @@ def summary(rep: dict) -> str:
             lines.append(f"  - {s['effect']} removed (no longer needed): {s['gap_before']:.4f}"
                          f" -> {s['gap_after']:.4f}, dBIC of keeping it {s['delta_bic']:.0f}")
             continue
+        if s.get("replaces"):
+            lines.append(f"  ~ {s['effect']} replaces {s['replaces']}: {s['gap_before']:.4f} -> "
+                         f"{s['gap_after']:.4f}, dBIC {s['delta_bic']:.0f} against the model "
+                         f"without {s['replaces']}, {ps}")
+            continue
         lines.append(f"  + {s['effect']}: {s['gap_before']:.4f} -> {s['gap_after']:.4f}, "
                      f"dBIC {s['delta_bic']:.0f} (N_eff {s['n_eff']:.0f}), {ps}")
     lines += ["  " + x for x in resolution_lines(rep)]
@@ -138,7 +143,9 @@ def markdown(rep: dict) -> str:
                 "|---|---|---|---|---|---|---|---|"]
         for i, s in enumerate(rep["steps"], 1):
             for k, v in s["significance"].items():
-                name = f"{s['effect']} (removed)" if s.get("removed") else s["effect"]
+                name = f"{s['effect']} (removed)" if s.get("removed") else \
+                    f"{s['effect']} (replaces {s['replaces']})" if s.get("replaces") else \
+                    s["effect"]
                 out.append(f"| {i} | {name} | {s['gap_before']:.4f} | "
                            f"{s['gap_after']:.4f} | {s['delta_bic']:.0f} | {s['n_eff']:.0f} | "
                            f"{k} = {v['value']:.4g} {UNITS.get(k, '')} | {v['t']:.1f} |")
@@ -146,7 +153,10 @@ def markdown(rep: dict) -> str:
             out.append("")
             out.append("A *removed* step is backward elimination: an effect found earlier that "
                        "no longer passes the acceptance test once the later ones are in (its "
-                       "dBIC is that of adding it back).")
+                       "dBIC is that of adding it back). A *replaces* step is a swap: an early "
+                       "choice replaced on the final model by a contender that fits better "
+                       "beside the later effects (its dBIC against the model without the "
+                       "replaced one).")
         out.append("")
     if rep.get("at_resolution_limit"):
         out += ["## At the resolution limit", ""] + \

@@ -24,7 +24,11 @@ effect, add it, show the gap shrink.
    smooth stand-in does not). Then each effect found
    earlier is judged the same way as if it were added last (:meth:`Calibration.prune`,
    backward elimination): one that no longer passes only stood in for the new one and is
-   removed, and not tried again. Repeat until no candidate passes.
+   removed, and not tried again. Repeat until no candidate passes. Then the early choices are
+   checked on the final model (:meth:`Calibration.swap`): each named effect is replaced by each
+   contender (a candidate that passed in some round and was not chosen); a swap that lowers the
+   held-out MSE by the margin, with the contender passing as if added last, is made and the
+   search resumes.
 4. **Show** the held-out NRMSE before/after each addition and the fitted parameters.
 """
 
@@ -328,19 +332,63 @@ class Calibration:
             cur = without
         return cur, removed
 
-    def try_candidates(self, cur: Fit, pbar=None, only=None) -> list[dict]:
-        cands = [c for c in (only or self.candidates)
-                 if c not in cur.effects and c not in self.removed
-                 and (c not in EXTENDS or EXTENDS[c] in cur.effects)]
+    def swap(self, cur: Fit, found: list[str], contenders: list[str], tried: set,
+             pbar=None) -> tuple[Fit, dict] | None:
+        """A choice made on a smaller model, checked on the final one: an effect chosen early
+        may fit best alone only because it also absorbs an effect found later (Dahl's lag for
+        a transport delay), while the contender it beat (a candidate that passed in some round
+        and was not chosen) fits better beside that later effect. Each named effect is
+        replaced by each contender, all parameters refitted from the current optimum (and
+        from the initial values). The swap with the lowest held-out error is made when it
+        lowers the held-out MSE by the held-out margin and the contender passes all three
+        tests as if added last to the model without the replaced effect. Returns the new model
+        and the report step, or None."""
+        pairs = [(e, c) for e in found for c in contenders
+                 if (e, c) not in tried and c not in found and c not in self.removed
+                 and (c not in EXTENDS or EXTENDS[c] in cur.effects and EXTENDS[c] != e)
+                 and not any(EXTENDS.get(x) == e for x in found)]
+        if not pairs:
+            return None
+        tried.update(pairs)
+        alt = {k: v for k, v in self.init_values.items()
+               if k in cur.free and k not in QS_KEYS and k != "mechanics.inertia"}
         jobs = []
-        for c in cands:
-            eff = set(cur.effects) | {c}
+        for e, c in pairs:
+            eff = (set(cur.effects) - {e}) | {c}
+            out = set(self.effect_keys(e, cur.effects))
             new = self.effect_keys(c, eff)
-            alt = {k: v for k, v in self.init_values.items()
-                   if k in cur.free and k not in QS_KEYS and k != "mechanics.inertia"}
-            if "brake.backlash_release" in new:  # the second start: a rotor that keeps it
-                alt["brake.backlash_release"] = 0.0
-            jobs.append((self.fitter, eff, cur.values, list(cur.free) + new, new, alt, cur))
+            free = [k for k in cur.free if k not in out] + new
+            jobs.append((self.fitter, eff, cur.values, free, new,
+                         {k: v for k, v in alt.items() if k not in out}, None))
+        if pbar is not None:
+            pbar.total += len(jobs)
+        fits = self._map(jobs, pbar)
+        mse_cur = float(np.mean(cur.residual[self.ho] ** 2))
+
+        def drop(f: Fit) -> float:
+            return 1.0 - float(np.mean(f.residual[self.ho] ** 2)) / mse_cur
+
+        better = [(e, c, f) for (e, c), f in zip(pairs, fits)
+                  if drop(f) >= self.crit.heldout_margin]
+        if not better:
+            return None
+        e, c, new = min(better, key=lambda x: self.gap(x[2]))
+        new = self.converge(new)
+        keys = set(self.effect_keys(e, cur.effects))
+        eff = tuple(x for x in cur.effects if x != e)
+        without = self.converge(self.fitter.fit(eff, cur.values,
+                                                [k for k in cur.free if k not in keys]))
+        t = self.judge(without, c, new)
+        if not t["accepted"] or drop(new) < self.crit.heldout_margin:
+            return None
+        step = {"effect": c, "replaces": e, "gap_before": self.gap(cur),
+                "gap_after": self.gap(new), "delta_bic": t["delta_bic"], "n_eff": t["n_eff"],
+                "heldout_mse_drop": drop(new), "significance": t["significance"],
+                "parameters": self._params(new)}
+        return new, step
+
+    def _map(self, jobs, pbar=None) -> list[Fit]:
+        """Run fit jobs, in parallel processes when there are several workers."""
         fits: list[Fit] = []
         nsim0 = self.fitter.nsim
         if self.workers > 1 and len(jobs) > 1:
@@ -356,6 +404,22 @@ class Calibration:
                     pbar.update(1)
         if self.fitter.nsim == nsim0:  # fitted in child processes
             self.child_sims += sum(f.nfev for f in fits)
+        return fits
+
+    def try_candidates(self, cur: Fit, pbar=None, only=None) -> list[dict]:
+        cands = [c for c in (only or self.candidates)
+                 if c not in cur.effects and c not in self.removed
+                 and (c not in EXTENDS or EXTENDS[c] in cur.effects)]
+        jobs = []
+        for c in cands:
+            eff = set(cur.effects) | {c}
+            new = self.effect_keys(c, eff)
+            alt = {k: v for k, v in self.init_values.items()
+                   if k in cur.free and k not in QS_KEYS and k != "mechanics.inertia"}
+            if "brake.backlash_release" in new:  # the second start: a rotor that keeps it
+                alt["brake.backlash_release"] = 0.0
+            jobs.append((self.fitter, eff, cur.values, list(cur.free) + new, new, alt, cur))
+        fits = self._map(jobs, pbar)
         return [self.judge(cur, c, f) for c, f in zip(cands, fits)]
 
     def effect_keys(self, name: str, effects) -> list[str]:
@@ -415,12 +479,27 @@ class Calibration:
         generalized = {"tried": False, "candidates": list(self.generalized), "round": None}
         only = None
         limit = self.max_rounds
+        contenders: list[str] = []  # candidates that passed in some round
+        swaps_tried: set = set()
         for _ in range(2 * self.max_rounds + 3):
             pbar.set_postfix_str("+".join(found) or "base")
             trials = self.try_candidates(cur, pbar, only)
             only = None
             rounds.append([{k: v for k, v in t.items() if k != "fit"} for t in trials])
             ok = [t for t in trials if t["accepted"]]
+            contenders += [t["effect"] for t in ok if t["effect"] not in contenders]
+            if not ok and len(found) > 1:  # the search ends: check its early choices
+                sw = self.swap(cur, found, contenders, swaps_tried, pbar)
+                if sw is not None:
+                    cur, step = sw
+                    steps.append(step)
+                    self.removed.add(step["replaces"])
+                    found = [step["effect"] if e == step["replaces"] else e for e in found]
+                    found = [e for e in found if e != step["effect"]] + [step["effect"]]
+                    cur, removed = self.prune(cur, found, pbar)
+                    steps += removed
+                    found = [e for e in found if e not in self.removed]
+                    continue
             if not ok or len(found) >= limit:
                 if generalized["tried"] or not self.generalized or \
                         not self.structural(base, cur, self.analysis(cur))["misfit"]:
@@ -463,7 +542,8 @@ class Calibration:
             "samples": self.rec.n, "dt": self.rec.dt, "seed": self.seed,
             "base_effects": sorted(self.base), "candidates": self.candidates,
             "missing_effects": found,
-            "removed_effects": [s["effect"] for s in steps if s.get("removed")],
+            "removed_effects": [s["effect"] for s in steps if s.get("removed")]
+            + [s["replaces"] for s in steps if s.get("replaces")],
             "parameters": self._params(cur), "parameters_base": self._params(base),
             "gap_before": self.gap(base), "gap_after": self.gap(cur),
             "noise_floor": self.noise_floor(cur),

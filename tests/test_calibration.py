@@ -334,9 +334,10 @@ def test_device_rig_names_the_hidden_effect(effect):
     (("backlash",), 1),
     (("magnetic_hysteresis", "transport_delay"), 3),
     (("magnetic_hysteresis", "transport_delay"), 2),
+    (("magnetic_hysteresis", "transport_delay"), 1),
     (("viscous_damping", "backlash"), 3)])
 def test_device_rig_hard_cases(hidden, seed):
-    """Four 20 s device-rig cases of the published matrix (2-3 min each: under
+    """Five 20 s device-rig cases of the published matrix (2-3 min each: under
     HAPTICGYM_FULL only). Backlash seed 1 (dills, 3.2 mrad)
     was named Dahl while every reversal of the excitation crossed the dead band fast, inside
     the inverse dynamics' 20 ms smoothing; the slow triangles at low current make the
@@ -348,7 +349,10 @@ def test_device_rig_hard_cases(hidden, seed):
     at the dead-band edge already fail; ties now go to the smaller value. Hysteresis + delay
     seed 2 (5 ms) was named hysteresis + electrical_lag: the delay's trial fit stopped a tick
     short (4 ms, held-out gap 0.0048) and a coil with an eddy lag (0.0047) beat it; candidates
-    that pass together are now compared at their converged fits (the delay: 0.0038)."""
+    that pass together are now compared at their converged fits (the delay: 0.0038).
+    Hysteresis + delay seed 1 was named Dahl + delay: alone, Dahl fits better (it absorbs the
+    delay too), and beside the delay hysteresis no longer passed as an addition; the swap of
+    an early choice for a contender (:meth:`Calibration.swap`) now names it."""
     _proof("device", hidden, seeds=[seed], duration=20.0)
 
 
@@ -381,6 +385,44 @@ def test_backward_elimination_removes_a_stand_in_and_keeps_real_effects(hidden, 
     assert not set(expect_removed) & set(pruned.effects)
     # dropping a stand-in costs (almost) nothing on held-out data
     assert cal.gap(pruned) <= 1.05 * cal.gap(cur)
+
+
+@pytest.mark.slow
+def test_swap_replaces_an_early_choice_that_absorbed_a_later_effect():
+    """:meth:`Calibration.swap`: hysteresis behind a transport delay on the device rig (dills,
+    seed 1). Alone, Dahl fits the recording better than magnetic hysteresis (its lag also
+    absorbs the delay), so forward selection takes Dahl first and the delay second; with the
+    delay in, hysteresis in Dahl's place fits to within 25 % of the true model's gap. On the
+    true model itself no swap passes."""
+    from hapticgym.calibration.confusion import make_case, oracle_gap
+    from hapticgym.calibration.fit import EFFECT_PARAMS
+    from hapticgym.calibration.workflow import Calibration
+
+    hidden = ("magnetic_hysteresis", "transport_delay")
+    rec, preset, base, vals, gen = make_case("device", hidden, 1, SHORT)
+    cal = Calibration(rec, preset, base_effects=base, workers=1, progress=False)
+    base_fit = cal.converge(cal.fit_base())
+
+    def fitted(effects):
+        cur = base_fit
+        for e in effects:
+            new = list(EFFECT_PARAMS[e])
+            cur = cal.converge(cal.fitter.fit(set(cur.effects) | {e}, cur.values,
+                                              list(cur.free) + new, new))
+        return cur
+
+    floor = oracle_gap(cal, gen, tuple(base) + hidden, vals)
+    stand_in = fitted(("dahl_hysteresis", "transport_delay"))
+    assert cal.gap(stand_in) > 1.5 * floor
+    sw = cal.swap(stand_in, ["dahl_hysteresis", "transport_delay"],
+                  ["magnetic_hysteresis", "electrical_lag"], set())
+    assert sw is not None
+    swapped, step = sw
+    assert (step["effect"], step["replaces"]) == ("magnetic_hysteresis", "dahl_hysteresis")
+    assert set(hidden) <= set(swapped.effects) and "dahl_hysteresis" not in swapped.effects
+    assert cal.gap(swapped) <= 1.25 * floor
+    assert cal.swap(fitted(hidden), list(hidden), ["dahl_hysteresis", "electrical_lag"],
+                    set()) is None
 
 
 # ------------------------------------------------------------------ the command
