@@ -39,7 +39,8 @@ from .excitation import (
     simulate_device_measurement,
     simulate_torque_driven_measurement,
 )
-from .workflow import GENERALIZED, LIBRARY, UNOBSERVABLE, Calibration
+from .separability import not_separable, verdict_table
+from .workflow import GENERALIZED, LIBRARY, UNOBSERVABLE, Calibration, rig_hard_pairs
 
 BRAKE_BASE = ("torque_saturation", "sensor_lowpass")
 DEVICE_BASE = ("torque_saturation",)
@@ -160,7 +161,7 @@ def run_case(rig: str, hidden, seed: int, duration: float, workers: int = 1,
             "seed": seed, "named": "+".join(rep["missing_effects"]) or "none",
             "gap_before": rep["gap_before"], "gap_after": rep["gap_after"],
             "noise_floor": rep["noise_floor"], "oracle_gap": floor,
-            "seconds": time.perf_counter() - t0}
+            "seconds": time.perf_counter() - t0, "not_separable": not_separable(rep["hard_pairs"])}
 
 
 def cases(rig: str, seeds: int) -> list[tuple]:
@@ -232,10 +233,13 @@ def main(argv=None) -> int:
     todo = [c for rg in rigs for c in cases(rg, nseeds[rg])
             if (c[0], "+".join(c[1]) or "none", c[2]) not in key and not a.summarize_only]
     fields = ["rig", "preset", "hidden", "seed", "named", "gap_before", "gap_after",
-              "noise_floor", "oracle_gap", "seconds"]
+              "noise_floor", "oracle_gap", "seconds", "not_separable"]
     new = not path.exists()
+    if not new:  # a file written before a column was added keeps its own columns
+        with open(path) as fh:
+            fields = next(csv.reader(fh), fields)
     with open(path, "a", newline="") as fh, ProcessPoolExecutor(max(1, a.workers)) as ex:
-        w = csv.DictWriter(fh, fieldnames=fields)
+        w = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")
         if new:
             w.writeheader()
         futs = [ex.submit(run_case, rg, h, s, a.duration, 1, None, a.excitation)
@@ -280,6 +284,10 @@ def main(argv=None) -> int:
                f"/ true-model gap: {s['gap_after_over_oracle_median']:.2f}; "
                f"{s['seconds_mean']:.1f} s per case (1 process each, {a.workers} in "
                "parallel).", ""]
+        table = verdict_table([r for r in rows if r["rig"] == rg], rig_hard_pairs(rg), rg)
+        if table:
+            md += ["Pairs hard to tell apart: in how many of these recordings the report "
+                   "says \"separable here\".", "", table, ""]
     (out / "confusion.md").write_text("\n".join(md))
     (out / "confusion.json").write_text(json.dumps({"summary": summary, "cases": rows},
                                                    indent=2))

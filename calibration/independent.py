@@ -30,7 +30,8 @@ from . import independent_models as brake_gen
 from .confusion import correct, matrix_md
 from .data import from_arrays
 from .independent_models import DIAGNOSES, PRESET
-from .workflow import Calibration
+from .separability import not_separable, verdict_table
+from .workflow import Calibration, rig_hard_pairs
 
 GENERATORS = {"brake": brake_gen, "device": device_gen}
 
@@ -62,7 +63,8 @@ def run_case(hidden, seed: int, duration: float = 20.0, preset_name: str = PRESE
            "gap_before": rep["gap_before"], "gap_after": rep["gap_after"],
            "noise_floor": rep["noise_floor"], "T_ratio": v["T"] / load_preset(
                preset_name).brake.rated_torque, "cpr": v["cpr"], "fc": v["fc"],
-           "noise_pct": 100 * v["noise"] / v["T"], "seconds": time.perf_counter() - t0}
+           "noise_pct": 100 * v["noise"] / v["T"], "seconds": time.perf_counter() - t0,
+           "not_separable": not_separable(rep["hard_pairs"])}
     if out_dir is not None:
         d = Path(out_dir) / "cases"
         d.mkdir(parents=True, exist_ok=True)
@@ -81,7 +83,7 @@ def cases(seeds: int, rig: str = "brake") -> list[tuple]:
 
 
 FIELDS = ["rig", "preset", "hidden", "seed", "named", "gap_before", "gap_after", "noise_floor",
-          "T_ratio", "cpr", "fc", "noise_pct", "seconds"]
+          "T_ratio", "cpr", "fc", "noise_pct", "seconds", "not_separable"]
 
 
 def read_rows(path: Path) -> list[dict]:
@@ -111,6 +113,8 @@ def summary_md(rows: list[dict], cmd: str, rig: str = "brake") -> str:
     def pct(rs):
         return f"{sum(map(correct, rs))}/{len(rs)}"
 
+    table = verdict_table(rows, rig_hard_pairs(rig), rig)
+
     md = [f"# Calibration workflow on independently generated {rig}-rig recordings", "",
           f"`{cmd}`", "",
           f"Generator: `{gen.__name__}` (own physics, own excitation; see its docstring). "
@@ -123,6 +127,8 @@ def summary_md(rows: list[dict], cmd: str, rig: str = "brake") -> str:
           f"median gap after / noise floor: "
           f"{np.median([r['gap_after'] / r['noise_floor'] for r in rows]):.2f}; "
           f"{np.mean([r['seconds'] for r in rows]):.0f} s per case (one process each).", "",
+          *([("Pairs hard to tell apart: in how many of these recordings the report says "
+              '"separable here".'), "", table, ""] if table else []),
           "| hidden | seed | named | gap before | gap after | noise floor | T/T_preset | CPR | "
           "fc [Hz] | noise % | s |", "|---" * 11 + "|"]
     for r in rows:
@@ -170,15 +176,19 @@ def main(argv=None) -> int:
         keep = set(a.only.split(","))
         todo = [(h, s) for h, s in todo if ("+".join(h) or "none") in keep]
     new = not path.exists()
+    fields = FIELDS
+    if not new:  # a file written before a column was added keeps its own columns
+        with open(path) as fh:
+            fields = next(csv.reader(fh), FIELDS)
     with open(path, "a", newline="") as fh, ProcessPoolExecutor(max(1, a.workers)) as ex:
-        wr = csv.DictWriter(fh, fieldnames=FIELDS)
+        wr = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")
         if new:
             wr.writeheader()
         futs = {ex.submit(run_case, h, s, a.duration, PRESET, str(out), diagnose, a.rig): (h, s)
                 for h, s in todo}
         for k, f in enumerate(as_completed(futs), 1):
             row = f.result()
-            wr.writerow({k2: row[k2] for k2 in FIELDS})
+            wr.writerow(row)
             fh.flush()
             done.append(row)
             print(f"[{k}/{len(todo)}] {row['hidden']} seed {row['seed']}: named {row['named']} "

@@ -112,49 +112,86 @@ def segments(theta: np.ndarray, omega: np.ndarray, i_cmd: np.ndarray, dt: float,
             "speed_ratio_p90_p10": sweep}
 
 
+def _separates(key: frozenset, seg: dict, rig: str) -> bool:
+    """Whether the segments ``seg`` (:func:`segments`) hold what separates the pair ``key``."""
+    if key == {"coulomb_drag", "sensor_offset"}:
+        return (seg["both_directions"] and seg["reversals"] >= 2) or \
+            seg["zero_current_rest_s"] >= 0.2
+    if key == {"coulomb_drag", "dahl_hysteresis"}:
+        return seg["several_amplitudes"]
+    if key == {"dahl_hysteresis", "backlash"}:
+        return seg["small_reversals"] >= 3 and (
+            rig != "device" or seg["slow_low_current_reversals"] >= 3)
+    if key == {"electrical_lag", "transport_delay"}:
+        return seg["steps_up_and_down_several_sizes"]
+    if key == {"electrical_lag", "dahl_hysteresis"}:
+        return seg["current_steps"] >= 2 and (seg["steps_at_rest"] >= 1
+                                              or seg["steps_at_several_speeds"])
+    if key == {"magnetic_hysteresis", "electrical_lag"}:
+        return seg["slow_current_triangle"]
+    if key == {"viscous_damping", "coulomb_drag"}:
+        return seg["speed_ratio_p90_p10"] >= 4.0
+    if key in ({"transport_delay", "torque_sensor_delay"}, {"backlash", "encoder_backlash"}):
+        return seg["reversals_at_steady_current"] >= 3
+    if key == {"encoder_delay", "torque_sensor_delay"}:
+        return seg["steps_in_motion"] >= 2
+    return False
+
+
+def requirement(a: str, b: str, rig: str) -> str:
+    """What a recording must contain to separate effects ``a`` and ``b`` on ``rig``."""
+    key = frozenset((a, b))
+    need = {
+        frozenset(("coulomb_drag", "sensor_offset")):
+            "motion in both directions with reversals, or rests at zero current",
+        frozenset(("coulomb_drag", "dahl_hysteresis")):
+            "reversals at several amplitudes (a factor 3 apart)",
+        frozenset(("dahl_hysteresis", "backlash")): "small reversals of 2-20 encoder counts" + (
+            " and slow reversals (< 0.3 rad/s) at low brake current" if rig == "device" else ""),
+        frozenset(("electrical_lag", "transport_delay")):
+            "current steps up and down of several sizes",
+        frozenset(("electrical_lag", "dahl_hysteresis")):
+            "current steps at several speeds and at rest",
+        frozenset(("magnetic_hysteresis", "electrical_lag")):
+            "a slow current triangle (rising and falling ramps of >= 0.5 s)",
+        frozenset(("viscous_damping", "coulomb_drag")):
+            "a speed sweep (sliding speeds over a factor 4 or more)",
+        frozenset(("transport_delay", "torque_sensor_delay")):
+            "reversals at a steady, non-zero brake current",
+        frozenset(("backlash", "encoder_backlash")):
+            "reversals at a steady, non-zero brake current",
+        frozenset(("encoder_delay", "torque_sensor_delay")): "current steps while the shaft moves",
+    }
+    return need.get(key, "(no separating segment known)")
+
+
 def verdicts(seg: dict, pairs, rig: str) -> list[dict]:
     """Per hard pair: ``separable`` (bool) and ``verdict`` ("separable here" or
     "not separable: record ...")."""
     out = []
     for a, b, why in pairs:
-        key = frozenset((a, b))
-        need = None
-        if key == {"coulomb_drag", "sensor_offset"}:
-            ok = (seg["both_directions"] and seg["reversals"] >= 2) or \
-                seg["zero_current_rest_s"] >= 0.2
-            need = "motion in both directions with reversals, or rests at zero current"
-        elif key == {"coulomb_drag", "dahl_hysteresis"}:
-            ok = seg["several_amplitudes"]
-            need = "reversals at several amplitudes (a factor 3 apart)"
-        elif key == {"dahl_hysteresis", "backlash"}:
-            ok = seg["small_reversals"] >= 3
-            need = "small reversals of 2-20 encoder counts"
-            if rig == "device":
-                ok = ok and seg["slow_low_current_reversals"] >= 3
-                need += " and slow reversals (< 0.3 rad/s) at low brake current"
-        elif key == {"electrical_lag", "transport_delay"}:
-            ok = seg["steps_up_and_down_several_sizes"]
-            need = "current steps up and down of several sizes"
-        elif key == {"electrical_lag", "dahl_hysteresis"}:
-            ok = seg["current_steps"] >= 2 and (seg["steps_at_rest"] >= 1
-                                                or seg["steps_at_several_speeds"])
-            need = "current steps at several speeds and at rest"
-        elif key == {"magnetic_hysteresis", "electrical_lag"}:
-            ok = seg["slow_current_triangle"]
-            need = "a slow current triangle (rising and falling ramps of >= 0.5 s)"
-        elif key == {"viscous_damping", "coulomb_drag"}:
-            ok = seg["speed_ratio_p90_p10"] >= 4.0
-            need = "a speed sweep (sliding speeds over a factor 4 or more)"
-        elif key in ({"transport_delay", "torque_sensor_delay"},
-                     {"backlash", "encoder_backlash"}):
-            ok = seg["reversals_at_steady_current"] >= 3
-            need = "reversals at a steady, non-zero brake current"
-        elif key == {"encoder_delay", "torque_sensor_delay"}:
-            ok = seg["steps_in_motion"] >= 2
-            need = "current steps while the shaft moves"
-        else:
-            ok = False
-            need = "(no separating segment known)"
-        out.append({"pair": [a, b], "why": why, "separable": bool(ok),
-                    "verdict": "separable here" if ok else f"not separable: record {need}"})
+        ok = bool(_separates(frozenset((a, b)), seg, rig))
+        out.append({"pair": [a, b], "why": why, "separable": ok,
+                    "verdict": "separable here" if ok
+                    else f"not separable: record {requirement(a, b, rig)}"})
     return out
+
+
+def not_separable(hard_pairs: list[dict]) -> str:
+    """A report's pairs its recording cannot separate, as one field of a matrix row:
+    ``a~b;c~d`` ("" when every pair is separable)."""
+    return ";".join(f"{h['pair'][0]}~{h['pair'][1]}" for h in hard_pairs if not h["separable"])
+
+
+def verdict_table(rows: list[dict], pairs, rig: str) -> str:
+    """Markdown: per hard pair, in how many of the matrix's recordings (``rows``, each with
+    its :func:`not_separable` field) the pair is separable, and what the others lack."""
+    rows = [r for r in rows if "not_separable" in r]
+    if not rows:
+        return ""
+    out = ["| pair | separable in | the others lack |", "|---|---|---|"]
+    for a, b, _ in pairs:
+        miss = sum(f"{a}~{b}" in r["not_separable"].split(";") for r in rows)
+        out.append(f"| {a} vs {b} | {len(rows) - miss}/{len(rows)} | "
+                   f"{requirement(a, b, rig) if miss else '—'} |")
+    return "\n".join(out)

@@ -120,6 +120,11 @@ HARD_PAIRS = [
 ]
 
 
+def rig_hard_pairs(rig: str) -> list[tuple[str, str, str]]:
+    """The :data:`HARD_PAIRS` whose effects both show in ``rig``'s data."""
+    return [h for h in HARD_PAIRS if not {h[0], h[1]} & UNOBSERVABLE[rig]]
+
+
 @dataclass(frozen=True)
 class Criteria:
     heldout_margin: float = 0.10  # ASSUMPTION: >= 10 % lower held-out MSE (~5 % NRMSE)
@@ -554,9 +559,7 @@ class Calibration:
             "heldout": {"fraction": float(self.ho.mean()), "rule": "every 4th block of "
                         f"{max(0.5, self.rec.n * self.rec.dt / 40):g} s"},
             "segments": seg,
-            "hard_pairs": verdicts(seg, [h for h in HARD_PAIRS
-                                         if not {h[0], h[1]} & UNOBSERVABLE[self.rig]],
-                                   self.rig),
+            "hard_pairs": verdicts(seg, rig_hard_pairs(self.rig), self.rig),
             "placements": self.placements(rounds),
             "generalized": generalized,
             "structural": self.structural(base, cur, after),

@@ -538,7 +538,7 @@ def test_separability_verdicts_follow_the_segments_the_recording_has():
     constant current has none, and each pair says what to record; a recording with only
     current steps of one size, up, is told to record steps of several sizes up and down."""
     from hapticgym.calibration.excitation import brake_excitation
-    from hapticgym.calibration.separability import verdicts
+    from hapticgym.calibration.separability import not_separable, verdict_table, verdicts
     from hapticgym.calibration.workflow import HARD_PAIRS
 
     t, th, i = brake_excitation(20.0)
@@ -553,6 +553,13 @@ def test_separability_verdicts_follow_the_segments_the_recording_has():
     v = {tuple(x["pair"]): x for x in verdicts(_segments_of(0.5 * t, steps), HARD_PAIRS, "brake")}
     assert not v[("electrical_lag", "transport_delay")]["separable"]
     assert "several sizes" in v[("electrical_lag", "transport_delay")]["verdict"]
+    # a matrix counts, per pair, the recordings that separate it and says what the others lack
+    rows = [{"not_separable": not_separable(good)}, {"not_separable": not_separable(poor)}]
+    assert rows[0]["not_separable"] == ""
+    table = verdict_table(rows, HARD_PAIRS, "brake").splitlines()
+    assert len(table) == 2 + len(HARD_PAIRS)
+    assert all("| 1/2 | " in line and "—" not in line for line in table[2:])
+    assert "| magnetic_hysteresis vs electrical_lag | 1/2 | a slow current triangle" in table[7]
 
 
 # ------------------------------------------------------------------ calibrated preset
