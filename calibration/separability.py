@@ -13,13 +13,18 @@ The thresholds are ASSUMPTIONS on what counts as a segment, in the data's own un
   is a command below 2 % of the recording's largest;
 - a *reversal* is a sign change of the velocity between moving samples; its *amplitude* is the
   angle travelled between it and the previous reversal; *several amplitudes* means at least two
-  reversals in each of two amplitude groups a factor 3 apart; *small* means 2-20 encoder counts;
+  reversals in each of two amplitude groups a factor 3 apart; *small* means 2 encoder counts up
+  to 20 counts or 15 mrad, whichever is larger (within a dead band's size on a fine encoder);
 - a *slow reversal at low current* (device rig) turns at a mean speed below 0.3 rad/s over
   +-50 ms with a current below 40 % of the largest;
 - a *current step* is a change of the command of more than 5 % of its range in one sample;
   *several sizes* means steps up and down whose sizes span a factor 1.5;
 - a reversal at *steady current* has no current change above 1 % of the range per 50 ms from
   50 ms before to 100 ms after it, at a current above 5 % of the largest;
+- a *held level* is a current command constant (within 1 % of the range) for at least 1 s
+  after a step of more than 5 % of the range, above 10 % of the largest; hysteresis and a lag
+  are told apart by two levels reached from below and two from above (a lag has settled on
+  them, a hysteresis branch stays);
 - a *slow current triangle* is a monotone rising and a monotone falling ramp, each at least
   0.5 s long and over at least 30 % of the current range;
 - a *speed sweep* has moving speeds whose 90th percentile is at least 4 times the 10th.
@@ -30,6 +35,11 @@ from __future__ import annotations
 import numpy as np
 
 MIN_REST = 0.05  # [s] shortest rest that counts
+# [rad] a reversal this small is within the size of a rig's dead band (the calibration's
+# generators draw 2-25 mrad): on a fine encoder, where 20 counts are a fraction of a mrad, a
+# small reversal is one of 2 counts up to this
+SMALL_REVERSAL = 0.015
+MIN_HOLD = 1.0  # [s] a held current level: five times the slowest coil lag (0.2 s, Load-cell paper beta = 5)
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -55,7 +65,7 @@ def segments(theta: np.ndarray, omega: np.ndarray, i_cmd: np.ndarray, dt: float,
     rev = nz[1:][sgn[nz[1:]] != sgn[nz[:-1]]] if nz.size > 1 else np.array([], int)
     amps = np.abs(np.diff(theta[np.concatenate([[nz[0]] if nz.size else [], rev]).astype(int)]))
     amps = amps[amps > 0]
-    small = int(np.sum((amps >= 2 * q) & (amps <= 20 * q)))
+    small = int(np.sum((amps >= 2 * q) & (amps <= max(20 * q, SMALL_REVERSAL))))
     srt = np.sort(amps)
     # two reversals in each of two groups a factor 3 apart: the second largest amplitude at
     # least 3 times the second smallest
@@ -97,6 +107,14 @@ def segments(theta: np.ndarray, omega: np.ndarray, i_cmd: np.ndarray, dt: float,
                 if np.sum(np.abs(np.diff(seg)) > 0.05 * span) == 0:
                     best = max(best, float(np.ptp(seg)) / span)
         ramp_ok[name] = best >= 0.3
+    # current levels held >= MIN_HOLD, reached by a step up or by a step down: a lag has
+    # settled on them, a hysteresis branch has not (rate independent)
+    held = {1: 0, -1: 0}
+    for a, b in _runs(np.abs(np.diff(i_cmd)) <= 0.01 * span):
+        if (b - a) * dt >= MIN_HOLD and a > 0 and abs(i_cmd[a]) > 0.1 * imax:
+            jump = i_cmd[a] - i_cmd[a - 1]  # the step into the level
+            if abs(jump) > 0.05 * span:
+                held[1 if jump > 0 else -1] += 1
     w = np.abs(omega[moving])
     sweep = float(np.percentile(w, 90) / max(np.percentile(w, 10), 1e-12)) if w.size > 10 \
         else 0.0
@@ -109,6 +127,7 @@ def segments(theta: np.ndarray, omega: np.ndarray, i_cmd: np.ndarray, dt: float,
             "steps_at_rest": at_rest, "steps_in_motion": in_motion,
             "reversals_at_steady_current": steady_rev, "steps_at_several_speeds": speeds_vary,
             "slow_current_triangle": bool(ramp_ok["rising"] and ramp_ok["falling"]),
+            "held_levels_from_below": held[1], "held_levels_from_above": held[-1],
             "speed_ratio_p90_p10": sweep}
 
 
@@ -119,16 +138,19 @@ def _separates(key: frozenset, seg: dict, rig: str) -> bool:
             seg["zero_current_rest_s"] >= 0.2
     if key == {"coulomb_drag", "dahl_hysteresis"}:
         return seg["several_amplitudes"]
-    if key == {"dahl_hysteresis", "backlash"}:
-        return seg["small_reversals"] >= 3 and (
-            rig != "device" or seg["slow_low_current_reversals"] >= 3)
+    if key == {"dahl_hysteresis", "backlash"}:  # the device rig's inverse dynamics smooths
+        # over 20 ms: there the band shows where the shaft crosses it slowly at low current
+        if rig == "device":
+            return seg["slow_low_current_reversals"] >= 3
+        return seg["small_reversals"] >= 3
     if key == {"electrical_lag", "transport_delay"}:
         return seg["steps_up_and_down_several_sizes"]
     if key == {"electrical_lag", "dahl_hysteresis"}:
         return seg["current_steps"] >= 2 and (seg["steps_at_rest"] >= 1
                                               or seg["steps_at_several_speeds"])
     if key == {"magnetic_hysteresis", "electrical_lag"}:
-        return seg["slow_current_triangle"]
+        return seg["slow_current_triangle"] or (seg["held_levels_from_below"] >= 2
+                                                and seg["held_levels_from_above"] >= 2)
     if key == {"viscous_damping", "coulomb_drag"}:
         return seg["speed_ratio_p90_p10"] >= 4.0
     if key in ({"transport_delay", "torque_sensor_delay"}, {"backlash", "encoder_backlash"}):
@@ -146,14 +168,16 @@ def requirement(a: str, b: str, rig: str) -> str:
             "motion in both directions with reversals, or rests at zero current",
         frozenset(("coulomb_drag", "dahl_hysteresis")):
             "reversals at several amplitudes (a factor 3 apart)",
-        frozenset(("dahl_hysteresis", "backlash")): "small reversals of 2-20 encoder counts" + (
-            " and slow reversals (< 0.3 rad/s) at low brake current" if rig == "device" else ""),
+        frozenset(("dahl_hysteresis", "backlash")):
+            "slow reversals (< 0.3 rad/s) at low brake current" if rig == "device"
+            else "small reversals (2 encoder counts up to 20 counts or 15 mrad)",
         frozenset(("electrical_lag", "transport_delay")):
             "current steps up and down of several sizes",
         frozenset(("electrical_lag", "dahl_hysteresis")):
             "current steps at several speeds and at rest",
         frozenset(("magnetic_hysteresis", "electrical_lag")):
-            "a slow current triangle (rising and falling ramps of >= 0.5 s)",
+            "a slow current triangle (rising and falling ramps of >= 0.5 s), or current levels "
+            "held >= 1 s, two reached from below and two from above",
         frozenset(("viscous_damping", "coulomb_drag")):
             "a speed sweep (sliding speeds over a factor 4 or more)",
         frozenset(("transport_delay", "torque_sensor_delay")):

@@ -104,7 +104,8 @@ HARD_PAIRS = [
      "over a time that depends on the speed; separated by steps at several speeds and at rest"),
     ("magnetic_hysteresis", "electrical_lag",
      "both make falling-current torque higher than rising; separated by a slow current "
-     "triangle (rate independent: hysteresis stays, a lag vanishes)"),
+     "triangle or by current levels held from below and from above (rate independent: "
+     "hysteresis stays, a lag has settled)"),
     ("viscous_damping", "coulomb_drag",
      "at one speed the same; separated by the speed sweep (viscous grows with speed)"),
     ("transport_delay", "torque_sensor_delay",

@@ -553,6 +553,20 @@ def test_separability_verdicts_follow_the_segments_the_recording_has():
     v = {tuple(x["pair"]): x for x in verdicts(_segments_of(0.5 * t, steps), HARD_PAIRS, "brake")}
     assert not v[("electrical_lag", "transport_delay")]["separable"]
     assert "several sizes" in v[("electrical_lag", "transport_delay")]["verdict"]
+    # the shipped excitation on a fine encoder (dills_particle's 609 485 counts/rev): its
+    # reversals of a few mrad are small, within a dead band's size, though thousands of counts
+    fine = verdicts(_segments_of(th, i, cpr=609485), HARD_PAIRS, "brake")
+    assert all(v["separable"] for v in fine), [v["verdict"] for v in fine]
+    # current levels held 1.2 s, two reached from below and two from above, tell magnetic
+    # hysteresis (its branch stays) from a coil lag (settled): with only rising steps they do not
+    lv = np.repeat([0.1, 0.5, 0.3, 0.4, 0.2, 0.45], 1200)
+    key = ("magnetic_hysteresis", "electrical_lag")
+    both = {tuple(x["pair"]): x for x in verdicts(_segments_of(0.5 * t[:lv.size], lv),
+                                                    HARD_PAIRS, "brake")}
+    rising = np.repeat([0.1, 0.2, 0.3, 0.4, 0.45, 0.5], 1200)
+    up = {tuple(x["pair"]): x for x in verdicts(_segments_of(0.5 * t[:lv.size], rising),
+                                                  HARD_PAIRS, "brake")}
+    assert both[key]["separable"] and not up[key]["separable"]
     # a matrix counts, per pair, the recordings that separate it and says what the others lack
     rows = [{"not_separable": not_separable(good)}, {"not_separable": not_separable(poor)}]
     assert rows[0]["not_separable"] == ""
