@@ -82,9 +82,9 @@ class LoadCellDeltaF(Partitioner):
         # brake too early. Here alpha = a drop of 5 % of the rated brake torque sustained over
         # the window, alpha = 0.05 tau_bm min(t0, delta) [N·m·s], and at least 6 sigma of the dF
         # noise of the device's load cell (white noise sigma_F per sample: sigma_k = dt sigma_F
-        # sqrt(2 N0)). Measured trade-off on rossa_loadcell walls (12 users, README): 6 sigma
-        # releases during the hold in 12/12 episodes, 5 % in 5/12, 7.5 % in 0/12 but leaves
-        # 2/12 users stuck, 10 % 3/12 stuck.
+        # sqrt(2 N0)). Measured trade-off on rossa_loadcell walls (12 users, docs/baselines.md):
+        # 6 sigma releases during the hold in 11/12 episodes, 5 % in 7/12, 7.5 % in 5/12, 10 %
+        # in 4/12 and leaves 1/12 stuck.
         self.tau_bm = preset.brake.rated_torque  # Load-cell paper §III: 110 mN·m (rossa_loadcell)
         s = preset.sensors
         n0 = max(1, round(min(self.t0, self.delta) / preset.dt))
@@ -100,7 +100,7 @@ class LoadCellDeltaF(Partitioner):
         # P < 0 ensures that the controller does not switch the brake back on"; that assumes the
         # handle moves as soon as the brake is released, but a lagging coil (beta = 5 1/s) keeps
         # it stuck while dF falls back below alpha, and eq. 8 read literally re-engages the brake
-        # (and restarts h(t)). latch=False is the literal eq. 8 (measured: see README).
+        # (and restarts h(t)). latch=False is the literal eq. 8 (measured: docs/baselines.md).
         self.latch = bool(latch)
         # ASSUMPTION: "moves into the object again" = inward speed above one encoder count per
         # 10 control ticks (the filtered velocity estimate decays slowly but never exactly to 0
