@@ -39,7 +39,8 @@ MIN_REST = 0.05  # [s] shortest rest that counts
 # generators draw 2-25 mrad): on a fine encoder, where 20 counts are a fraction of a mrad, a
 # small reversal is one of 2 counts up to this
 SMALL_REVERSAL = 0.015
-MIN_HOLD = 1.0  # [s] a held current level: five times the slowest coil lag (0.2 s, Load-cell paper beta = 5)
+# [s] a held current level: five times the slowest coil lag (0.2 s, Load-cell paper beta = 5)
+MIN_HOLD = 1.0
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -160,33 +161,36 @@ def _separates(key: frozenset, seg: dict, rig: str) -> bool:
     return False
 
 
+# what a recording must contain to separate each hard pair (:func:`_separates` tests it)
+_REQUIRED = {
+    frozenset(("coulomb_drag", "sensor_offset")):
+        "motion in both directions with reversals, or rests at zero current",
+    frozenset(("coulomb_drag", "dahl_hysteresis")):
+        "reversals at several amplitudes (a factor 3 apart)",
+    frozenset(("dahl_hysteresis", "backlash")):
+        "small reversals (2 encoder counts up to 20 counts or 15 mrad)",
+    frozenset(("electrical_lag", "transport_delay")): "current steps up and down of several sizes",
+    frozenset(("electrical_lag", "dahl_hysteresis")): "current steps at several speeds and at rest",
+    frozenset(("magnetic_hysteresis", "electrical_lag")):
+        "a slow current triangle (rising and falling ramps of >= 0.5 s), or current levels "
+        "held >= 1 s, two reached from below and two from above",
+    frozenset(("viscous_damping", "coulomb_drag")):
+        "a speed sweep (sliding speeds over a factor 4 or more)",
+    frozenset(("transport_delay", "torque_sensor_delay")):
+        "reversals at a steady, non-zero brake current",
+    frozenset(("backlash", "encoder_backlash")): "reversals at a steady, non-zero brake current",
+    frozenset(("encoder_delay", "torque_sensor_delay")): "current steps while the shaft moves",
+}
+_REQUIRED_DEVICE = {frozenset(("dahl_hysteresis", "backlash")):
+                    "slow reversals (< 0.3 rad/s) at low brake current"}
+
+
 def requirement(a: str, b: str, rig: str) -> str:
     """What a recording must contain to separate effects ``a`` and ``b`` on ``rig``."""
     key = frozenset((a, b))
-    need = {
-        frozenset(("coulomb_drag", "sensor_offset")):
-            "motion in both directions with reversals, or rests at zero current",
-        frozenset(("coulomb_drag", "dahl_hysteresis")):
-            "reversals at several amplitudes (a factor 3 apart)",
-        frozenset(("dahl_hysteresis", "backlash")):
-            "slow reversals (< 0.3 rad/s) at low brake current" if rig == "device"
-            else "small reversals (2 encoder counts up to 20 counts or 15 mrad)",
-        frozenset(("electrical_lag", "transport_delay")):
-            "current steps up and down of several sizes",
-        frozenset(("electrical_lag", "dahl_hysteresis")):
-            "current steps at several speeds and at rest",
-        frozenset(("magnetic_hysteresis", "electrical_lag")):
-            "a slow current triangle (rising and falling ramps of >= 0.5 s), or current levels "
-            "held >= 1 s, two reached from below and two from above",
-        frozenset(("viscous_damping", "coulomb_drag")):
-            "a speed sweep (sliding speeds over a factor 4 or more)",
-        frozenset(("transport_delay", "torque_sensor_delay")):
-            "reversals at a steady, non-zero brake current",
-        frozenset(("backlash", "encoder_backlash")):
-            "reversals at a steady, non-zero brake current",
-        frozenset(("encoder_delay", "torque_sensor_delay")): "current steps while the shaft moves",
-    }
-    return need.get(key, "(no separating segment known)")
+    if rig == "device" and key in _REQUIRED_DEVICE:
+        return _REQUIRED_DEVICE[key]
+    return _REQUIRED.get(key, "(no separating segment known)")
 
 
 def verdicts(seg: dict, pairs, rig: str) -> list[dict]:

@@ -356,8 +356,7 @@ class Calibration:
         if not pairs:
             return None
         tried.update(pairs)
-        alt = {k: v for k, v in self.init_values.items()
-               if k in cur.free and k not in QS_KEYS and k != "mechanics.inertia"}
+        alt = self._second_start(cur)
         jobs = []
         for e, c in pairs:
             eff = (set(cur.effects) - {e}) | {c}
@@ -385,13 +384,20 @@ class Calibration:
         without = self.converge(self.fitter.fit(eff, cur.values,
                                                 [k for k in cur.free if k not in keys]))
         t = self.judge(without, c, new)
-        if not t["accepted"] or drop(new) < self.crit.heldout_margin:
+        gain = drop(new)
+        if not t["accepted"] or gain < self.crit.heldout_margin:
             return None
         step = {"effect": c, "replaces": e, "gap_before": self.gap(cur),
                 "gap_after": self.gap(new), "delta_bic": t["delta_bic"], "n_eff": t["n_eff"],
-                "heldout_mse_drop": drop(new), "significance": t["significance"],
+                "heldout_mse_drop": gain, "significance": t["significance"],
                 "parameters": self._params(new)}
         return new, step
+
+    def _second_start(self, cur: Fit) -> dict[str, float]:
+        """The initial values of ``cur``'s effect parameters: a refit's second start (the
+        current optimum may have absorbed what a new effect explains)."""
+        return {k: v for k, v in self.init_values.items()
+                if k in cur.free and k not in QS_KEYS and k != "mechanics.inertia"}
 
     def _map(self, jobs, pbar=None) -> list[Fit]:
         """Run fit jobs, in parallel processes when there are several workers."""
@@ -420,8 +426,7 @@ class Calibration:
         for c in cands:
             eff = set(cur.effects) | {c}
             new = self.effect_keys(c, eff)
-            alt = {k: v for k, v in self.init_values.items()
-                   if k in cur.free and k not in QS_KEYS and k != "mechanics.inertia"}
+            alt = self._second_start(cur)
             if "brake.backlash_release" in new:  # the second start: a rotor that keeps it
                 alt["brake.backlash_release"] = 0.0
             jobs.append((self.fitter, eff, cur.values, list(cur.free) + new, new, alt, cur))
@@ -500,8 +505,7 @@ class Calibration:
                     cur, step = sw
                     steps.append(step)
                     self.removed.add(step["replaces"])
-                    found = [step["effect"] if e == step["replaces"] else e for e in found]
-                    found = [e for e in found if e != step["effect"]] + [step["effect"]]
+                    found = [e for e in found if e != step["replaces"]] + [step["effect"]]
                     cur, removed = self.prune(cur, found, pbar)
                     steps += removed
                     found = [e for e in found if e not in self.removed]
