@@ -20,7 +20,7 @@ from .interaction import Interaction, make_interaction
 from .metrics import (
     REWARD_TERMS,
     brake_engaged,
-    rendering_limit,
+    rendering_floor,
     reward_scales,
     termination_term,
     tick_terms,
@@ -153,7 +153,7 @@ class HybridEnv(gym.Env):
 
     | Term      | Per tick                                          | Scale                   |
     |-----------|---------------------------------------------------|-------------------------|
-    | rendering | `e^2`, `e = tau_b + tau_m - tau_d` clipped to ±`metrics.rendering_limit` (brake capacity + motor peak), free space included | `dt / rated_torque^2` |
+    | rendering | `min(e^2 / (tau_d^2 + tau_0^2), 4)`, `e = tau_b + tau_m - tau_d`, `tau_0 = 0.25 rated_torque` (ASSUMPTION), free space included | `dt` |
     | stiction  | brake torque opposing `tau_d` (all of it if 0)    | `dt / rated_torque`     |
     | chatter   | 1 per brake engage/disengage transition           | 0.1 (ASSUMPTION)        |
     | energy    | motor + brake-coil copper loss `R i^2 dt` [J]     | `1 / P_ref`             |
@@ -161,10 +161,15 @@ class HybridEnv(gym.Env):
     | termination | on leaving the valid range only: the protocol's unrun time [s] | `metrics.termination_rate` |
 
     with `P_ref = R_m I_max^2 + R_coil I_rated^2` (both actuators at full current).
-    So an error equal to the rated brake torque held for 1 s costs 1: episode sums are O(1).
-    The error is counted up to the torque the actuators produce together: deeper in a broken-through
-    object `tau_d = K x` keeps growing, and unbounded one such episode (-3e6) would outweigh
-    any number of good ones in a mean return.
+    So an error equal to the desired torque held for 1 s costs 1: episode sums are O(1).
+    The error is relative, as the scored rendering error is: a wall rendered alpha times too
+    stiff costs `(alpha - 1)^2` per second of a hold, one alpha times too soft
+    `(1/alpha - 1)^2`. An absolute error would cost a too-stiff wall at most the user's force
+    squared (the stiffer the wall, the shallower the handle and the smaller `tau_d = K x`), so
+    it would pay for walls rendered stiffer than asked. `tau_0` keeps free space and the first
+    and last ticks of a contact from being judged against a vanishing torque; the cap (twice
+    the desired torque, `metrics.RENDERING_CAP`) keeps one broken-through or runaway episode
+    from outweighing any number of good ones in a mean return.
     `termination_rate` is the worst per-second cost the actuators can cause while the episode
     runs, so ending an episode early (e.g. pushing the handle away before contact until it leaves
     the valid range) never scores better than finishing it. The vibration term charges
@@ -294,7 +299,7 @@ class HybridEnv(gym.Env):
         self._scales = tuple(self.reward_scales[k] for k in REWARD_TERMS)
         self._weights = tuple(self.reward_weights[k] for k in REWARD_TERMS)
         self._rated_brake = self.preset.brake.rated_torque
-        self._error_limit = rendering_limit(self.preset)
+        self._rendering_floor = rendering_floor(self.preset)
         self._command_scales = command_scales(self.preset)
         self._max_angle = self.preset.mechanics.max_angle
         self._max_speed = self.preset.mechanics.max_speed
@@ -549,7 +554,7 @@ class HybridEnv(gym.Env):
         mc, bc = dev.motor_copper, dev.brake_copper
         rend, stic, engaged, chat, en = tick_terms(
             tau_b, tau_m, tau_d, brake.capacity, brake.drag, self._rated_brake,
-            self._was_engaged, mc - self._mc, bc - self._bc, self._error_limit)
+            self._was_engaged, mc - self._mc, bc - self._bc, self._rendering_floor)
         rend *= s_r
         stic *= s_s
         chat *= s_c

@@ -41,32 +41,48 @@ def chatter_term(engaged: bool, was_engaged: bool) -> float:
     return 1.0 if engaged != was_engaged else 0.0
 
 
-def reward_rendering_term(tau_r: float, tau_d: float, limit: float) -> float:
-    """The reward's rendering term [N²·m²]: :func:`rendering_term` with the error counted up to
-    ``limit`` (:func:`rendering_limit`). Past the torque the actuators can produce, a larger
-    error says nothing more about the split (the object has been broken through); unbounded,
-    tau_d = K x grows with the depth and one runaway episode outweighs any number of good ones."""
+# ASSUMPTION: the reward judges a torque error against the torque the object asks for, never
+# against less than RENDERING_FLOOR x the rated brake torque (0.25 x 110 mN·m = 27.5 mN·m on
+# rossa_loadcell, a third to a half of its users' press torques), and counts it up to
+# RENDERING_CAP times that (docs/environments/index.md, "Reward").
+RENDERING_FLOOR = 0.25
+RENDERING_CAP = 2.0
+
+
+def rendering_floor(preset) -> float:
+    """The smallest torque [N·m] the reward's rendering error is judged against:
+    :data:`RENDERING_FLOOR` x the rated brake torque."""
+    return RENDERING_FLOOR * preset.brake.rated_torque
+
+
+def reward_rendering_term(tau_r: float, tau_d: float, floor: float) -> float:
+    """The reward's rendering term [-]: the squared error relative to the desired torque,
+    (tau_r - tau_d)^2 / (tau_d^2 + floor^2), counted up to :data:`RENDERING_CAP` squared.
+
+    Relative, as the scored rendering error is (:func:`rendering_error`): a wall rendered
+    alpha times too stiff costs (alpha - 1)^2 in a static hold, one rendered alpha times too
+    soft (1/alpha - 1)^2, up to the cap. An absolute error would charge a too-stiff wall at most
+    the user's force squared (the stiffer the wall, the shallower the handle and the smaller
+    tau_d = K x), so it pays for walls rendered stiffer than asked. ``floor``
+    (:func:`rendering_floor`) keeps the free space (tau_d = 0) and the first and last ticks of a
+    contact from being judged against a vanishing torque."""
     e = tau_r - tau_d
-    if e > limit:
-        e = limit
-    elif e < -limit:
-        e = -limit
-    return e * e
+    r = e * e / (tau_d * tau_d + floor * floor)
+    return r if r < RENDERING_CAP * RENDERING_CAP else RENDERING_CAP * RENDERING_CAP
 
 
 def tick_terms(tau_b: float, tau_m: float, tau_d: float, capacity: float, drag: float,
                rated_torque: float, was_engaged: bool, motor_copper: float,
-               brake_copper: float, error_limit: float) -> tuple[float, float, bool, float, float]:
+               brake_copper: float, floor: float) -> tuple[float, float, bool, float, float]:
     """The per-tick terms in one call (the env's hot path): ``(reward_rendering_term(tau_b +
-    tau_m, tau_d, error_limit), stiction_term(tau_b, tau_d), brake_engaged(capacity,
+    tau_m, tau_d, floor), stiction_term(tau_b, tau_d), brake_engaged(capacity,
     rated_torque, drag), chatter_term(engaged, was_engaged), energy_term(motor_copper,
     brake_copper))``, the same arithmetic as those functions (tests/test_metrics.py checks them
     equal)."""
     e = tau_b + tau_m - tau_d
-    if e > error_limit:
-        e = error_limit
-    elif e < -error_limit:
-        e = -error_limit
+    rend = e * e / (tau_d * tau_d + floor * floor)
+    if rend > RENDERING_CAP * RENDERING_CAP:
+        rend = RENDERING_CAP * RENDERING_CAP
     if tau_d > 0.0:
         stic = -tau_b if tau_b < 0.0 else 0.0
     elif tau_d < 0.0:
@@ -74,7 +90,7 @@ def tick_terms(tau_b: float, tau_m: float, tau_d: float, capacity: float, drag: 
     else:
         stic = -tau_b if tau_b < 0.0 else tau_b
     engaged = capacity - drag > ENGAGE_FRACTION * rated_torque
-    return (e * e, stic, engaged, 1.0 if engaged != was_engaged else 0.0,
+    return (rend, stic, engaged, 1.0 if engaged != was_engaged else 0.0,
             motor_copper + brake_copper)
 
 
@@ -110,27 +126,17 @@ def energy_term(motor_copper: float, brake_copper: float) -> float:
 
 def termination_rate(preset) -> float:
     """Cost per second [1/s, in reward units] charged for the time an episode that left the
-    valid range did not run: the worst the actuators can do while it runs, i.e. a rendering
-    error of their full torque (brake capacity + motor peak), a fully engaged brake against
-    tau_d and both actuators at full current, ((tau_c + tau_m) / tau_n)^2 + tau_c / tau_n + 1.
-    The reward's rendering error is bounded by the same torque (:func:`rendering_limit`), so
-    ending an episode early never costs less than finishing it with the worst torque error,
-    stiction and power the actuators can produce (chatter and vibration excepted: a split that
-    chatters or buzzes at every tick still scores worse). Without it the per-tick costs, all >= 0, make leaving the
-    valid range, e.g. by pushing the handle away before contact, the best strategy."""
+    valid range did not run: the worst the actuators can do while it runs, i.e. the rendering
+    error at its cap (:data:`RENDERING_CAP` squared), a fully engaged brake against tau_d
+    (capacity tau_c: rated torque with its magnetic-hysteresis margin, plus drag) and both
+    actuators at full current, RENDERING_CAP^2 + tau_c / tau_n + 1. So ending an episode
+    early never costs less than finishing it with the worst torque error, stiction and power
+    the actuators can produce (chatter and vibration excepted: a split that chatters or buzzes
+    at every tick still scores worse). Without it the per-tick costs, all >= 0, make leaving
+    the valid range, e.g. by pushing the handle away before contact, the best strategy."""
     b = preset.brake
     cap = b.rated_torque * (1.0 + b.magnetic_hysteresis_width) + b.drag_torque
-    tn = b.rated_torque
-    return (rendering_limit(preset) / tn) ** 2 + cap / tn + 1.0
-
-
-def rendering_limit(preset) -> float:
-    """The largest torque the actuators produce together [N·m]: the brake's capacity (rated
-    torque with its magnetic-hysteresis margin, plus drag) and the motor's peak torque; the
-    reward's rendering error is counted up to it (:func:`reward_rendering_term`)."""
-    b = preset.brake
-    cap = b.rated_torque * (1.0 + b.magnetic_hysteresis_width) + b.drag_torque
-    return cap + preset.motor.max_output_torque
+    return RENDERING_CAP * RENDERING_CAP + cap / b.rated_torque + 1.0
 
 
 def termination_term(preset, remaining: float) -> float:
@@ -148,8 +154,10 @@ def reference_power(preset) -> float:
 def reward_scales(preset) -> dict[str, float]:
     """Factors that turn the per-tick terms into O(1)-per-episode reward terms.
 
-    rendering (tau_r - tau_d)² and stiction |tau_b| are normalised by the rated brake torque and
-    integrated over the tick (x dt), so an error equal to the rated torque held for 1 s costs 1;
+    rendering (:func:`reward_rendering_term`, already relative) is integrated over the tick
+    (x dt), so an error equal to the desired torque held for 1 s costs 1; stiction |tau_b| is
+    normalised by the rated brake torque and integrated, so the rated torque against tau_d for
+    1 s costs 1;
     chatter counts transitions at :data:`CHATTER_COST` each; energy [J] is divided by
     :func:`reference_power` x 1 s; vibration (:func:`vibration_term`, already normalised) is
     divided by dt (a torque rate, integrated) times :data:`VIBRATION_TIME`, so that a smooth
@@ -157,7 +165,7 @@ def reward_scales(preset) -> dict[str, float]:
     """
     tn = preset.brake.rated_torque
     dt = preset.dt
-    return {"rendering": dt / (tn * tn), "stiction": dt / tn, "chatter": CHATTER_COST,
+    return {"rendering": dt, "stiction": dt / tn, "chatter": CHATTER_COST,
             "energy": 1.0 / reference_power(preset), "termination": 1.0,
             "vibration": VIBRATION_TIME / dt}
 

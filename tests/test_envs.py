@@ -9,13 +9,15 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import gymnasium as gym
 import hapticgym.envs
 import numpy as np
 import pytest
+from hapticgym.envs import metrics as M
 from hapticgym.envs.device.device import HybridDevice
-from hapticgym.envs.metrics import REWARD_TERMS, VIBRATION_TIME
+from hapticgym.envs.metrics import RENDERING_FLOOR, REWARD_TERMS, VIBRATION_TIME
 from hapticgym.envs.presets import PRESET_NAMES, load_preset
 from hapticgym.envs.registration import CAM_ENVS, ENVS, register_envs
 from hapticgym.envs.spaces import action_to_commands
@@ -146,7 +148,8 @@ def test_reward_is_minus_weighted_sum_and_episode_sums():
 
 
 def test_reward_terms_follow_the_physics():
-    """Energy is the copper loss actually dissipated; rendering is the squared torque error."""
+    """Energy is the copper loss actually dissipated; rendering is the squared torque error
+    relative to tau_d (floored, capped)."""
     env = gym.make(WALL, sensor_noise=False)
     u = env.unwrapped
     env.reset(seed=2)
@@ -158,7 +161,9 @@ def test_reward_terms_follow_the_physics():
         total += info["energy"]
         e = info["rendering"] / u.reward_scales["rendering"]
         tau_r = info["tau_brake"] + info["tau_motor"]
-        assert e == pytest.approx((tau_r - info["tau_d"]) ** 2, rel=1e-9, abs=1e-18)
+        td, t0 = info["tau_d"], RENDERING_FLOOR * u.preset.brake.rated_torque
+        assert e == pytest.approx(min((tau_r - td) ** 2 / (td * td + t0 * t0), 4.0),
+                                  rel=1e-9, abs=1e-18)
         # vibration: T_v times the squared rendered-torque rate over the tick, / rated^2
         rate = (tau_r - prev) / u.preset.dt / u.preset.brake.rated_torque
         assert info["vibration"] == pytest.approx(VIBRATION_TIME * rate * rate * u.preset.dt,
@@ -394,7 +399,7 @@ def test_control_rate_and_substeps_overrides():
     env = gym.make(WALL, control_rate=2000.0, substeps=3)
     u = env.unwrapped
     assert u.preset.control_rate == 2000.0 and u.interaction.device.substeps == 3
-    assert u.reward_scales["rendering"] == pytest.approx(1 / 2000 / 0.11 ** 2)
+    assert u.reward_scales["rendering"] == pytest.approx(1 / 2000)  # dt [s]
     env.reset(seed=0)
     env.step(env.action_space.sample())
     assert u.interaction.t == pytest.approx(1 / 2000)
@@ -582,3 +587,56 @@ def test_an_oscillating_wall_scores_worse_than_a_published_split():
     osc0, _ = mean_return("motor_only", {"vibration": 0.0})
     ref0, _ = mean_return("constant_ratio", {"vibration": 0.0})
     assert osc0 > ref0, (osc0, ref0)
+
+
+STIFF_SURFACE_AGENT = Path(__file__).parent / "data" / "stiff_surface_agent"
+
+
+def test_a_wall_rendered_too_stiff_scores_worse_than_a_published_split():
+    """A degenerate strategy PPO found on the earlier reward, whose rendering error was the
+    torque error in N·m over the rated torque: a stiff surface rendered almost by the motor
+    (``ppo_wall_light`` seed 0 of that reward, in tests/data; rendering error ~0.8 on its
+    training users, hardly any brake switches or stiction). That error charged a wall alpha
+    times too stiff at most the user's force squared, so on the training users the agent scored
+    above constant_ratio. The relative rendering term (the default reward) ranks it below, user
+    by user on average, and the absolute one computed from the same episodes still ranks it
+    above: the term is what charges it."""
+    from hapticgym.agents.loading import load_agent
+    from hapticgym.baselines import make_baseline
+
+    env = gym.make(WALL, preset="rossa_loadcell", sensors="light",
+                   stiffness_range=[15.0, 50.0],
+                   user={"press_torque": [0.05, 0.08], "release_time": [0.15, 0.4],
+                         "hand_scale": [0.85, 1.15]})
+    p = env.unwrapped.preset
+    tn, lim = p.brake.rated_torque, 0.26  # the earlier form's bound: brake capacity + motor peak
+    seeds = range(100000, 100010)
+
+    def mean_returns(policy):
+        """(return, return with the absolute rendering term, rendering error) per episode, mean."""
+        total = absolute = rend = 0.0
+        for s in seeds:
+            obs, _ = env.reset(seed=s)
+            policy.reset()
+            tr, td = [], []
+            while True:
+                obs, r, term, trunc, info = env.step(policy.predict(obs, deterministic=True)[0])
+                e = info["tau_brake"] + info["tau_motor"] - info["tau_d"]
+                total += r
+                absolute += r + info["rendering"] - min(e * e, lim * lim) * p.dt / tn ** 2
+                if info["contact"]:
+                    tr.append(info["tau_brake"] + info["tau_motor"])
+                    td.append(info["tau_d"])
+                if term or trunc:
+                    break
+            rend += M.rendering_error(tr, td)
+        n = len(seeds)
+        return total / n, absolute / n, rend / n
+
+    stiff, stiff_abs, stiff_rend = mean_returns(load_agent(STIFF_SURFACE_AGENT, env.unwrapped))
+    ref, ref_abs, ref_rend = mean_returns(make_baseline("constant_ratio", env.unwrapped))
+    print(f"stiff surface: return {stiff:.3f} (absolute form {stiff_abs:.3f}), rendering "
+          f"{stiff_rend:.3f}; constant_ratio: {ref:.3f} ({ref_abs:.3f}), {ref_rend:.3f}")
+    assert stiff_rend > 0.6 and stiff_rend > ref_rend + 0.1  # it does render the wall wrong
+    assert stiff < ref, (stiff, ref)
+    assert stiff_abs > ref_abs, (stiff_abs, ref_abs)

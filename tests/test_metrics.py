@@ -255,22 +255,33 @@ def test_fused_tick_terms_equal_the_individual_definitions():
         was = bool(rng.integers(2))
         mc, bc = abs(rng.normal(0.0, 1e-4, 2))
         engaged = M.brake_engaged(cap, 0.11, drag)
-        lim = rng.choice([0.03, 0.21])  # the error crosses the bound in a share of the draws
-        assert M.tick_terms(tau_b, tau_m, tau_d, cap, drag, 0.11, was, mc, bc, lim) == (
-            M.reward_rendering_term(tau_b + tau_m, tau_d, lim), M.stiction_term(tau_b, tau_d),
+        floor = rng.choice([0.005, 0.0275])  # the error crosses the cap in a share of the draws
+        assert M.tick_terms(tau_b, tau_m, tau_d, cap, drag, 0.11, was, mc, bc, floor) == (
+            M.reward_rendering_term(tau_b + tau_m, tau_d, floor), M.stiction_term(tau_b, tau_d),
             engaged,
             M.chatter_term(engaged, was), M.energy_term(mc, bc))
 
 
-def test_the_rewards_rendering_error_is_bounded_by_what_the_actuators_produce():
-    """Inside the bound the reward's rendering term is the squared error; beyond it, the bound
-    squared: a handle driven deep into a stiff wall (tau_d = K x growing without limit) costs
-    per second no more than the termination charge's rendering part, ((cap + motor) / tn)^2."""
+def test_the_rewards_rendering_error_is_relative_to_the_desired_torque():
+    """The reward's rendering term is the squared error relative to tau_d, floored at
+    RENDERING_FLOOR x the rated torque and capped at RENDERING_CAP squared: a static hold with a
+    wall alpha times too stiff (the handle at x = F / (alpha K), tau_d = F / alpha, the device
+    balancing the user's F) costs (alpha - 1)^2, as the scored rendering error (RMS(e) /
+    RMS(tau_d)) squared says, and one alpha times too soft (1/alpha - 1)^2. The absolute error
+    it replaces charged a too-stiff wall at most F^2 however stiff. No tick costs more than the
+    termination charge's rendering part per second."""
     p = load_preset("rossa_loadcell")
-    lim = M.rendering_limit(p)
-    assert lim == pytest.approx(p.brake.rated_torque * (1 + p.brake.magnetic_hysteresis_width)
-                                + p.brake.drag_torque + p.motor.max_output_torque)
-    assert M.reward_rendering_term(0.05, 0.02, lim) == M.rendering_term(0.05, 0.02)
-    assert M.reward_rendering_term(0.1, -36.0, lim) == lim * lim
+    floor = M.rendering_floor(p)
+    assert floor == pytest.approx(M.RENDERING_FLOOR * p.brake.rated_torque)
+    F = 3.0  # N·m: far above the floor, whose share of tau_d^2 is < 1e-3 here
+    for alpha in (0.5, 0.8, 1.25, 1.8, 2.5):
+        td = F / alpha
+        want = (alpha - 1.0) ** 2
+        assert M.reward_rendering_term(F, td, floor) == pytest.approx(want, rel=1e-3)
+        assert M.rendering_error([F] * 3, [td] * 3) ** 2 == pytest.approx(want, rel=1e-12)
+    assert M.reward_rendering_term(F, F / 3.5, floor) == M.RENDERING_CAP ** 2  # 2.5^2 > cap^2
+    # deep in a broken-through wall the error approaches tau_d itself: about 1 per second
+    assert M.reward_rendering_term(0.1, -36.0, floor) == pytest.approx(1.0, rel=1e-2)
+    assert M.reward_rendering_term(0.01, 0.0, floor) == pytest.approx((0.01 / floor) ** 2)
     s = M.reward_scales(p)["rendering"] / p.dt  # per second
-    assert s * lim * lim < M.termination_rate(p)
+    assert s * M.RENDERING_CAP ** 2 < M.termination_rate(p)

@@ -28,7 +28,8 @@ from ..hybrid import _CONTACT_PHASES, _KWARGS, _OPTIONS, _STIFFNESS_KINDS, Hybri
 from ..metrics import (
     ENGAGE_FRACTION,
     REWARD_TERMS,
-    rendering_limit,
+    RENDERING_CAP,
+    rendering_floor,
     termination_rate,
     vibration_term,
 )
@@ -138,7 +139,7 @@ class HybridVectorEnv(VectorEnv):
         self._weights = np.array([t._weights for t in tps]).T  # [terms, n]
         self._scales = base._scales
         self._termination_rate = termination_rate(base.preset)
-        self._error_limit = rendering_limit(base.preset)
+        self._rendering_floor_sq = rendering_floor(base.preset) ** 2
         vps = [t.virtual_params for t in tps]
         # one law per virtual kind: (kind, its envs [n] bool, its parameters), in env order
         kinds = np.array([v.kind for v in vps], dtype=object)
@@ -470,8 +471,9 @@ class HybridVectorEnv(VectorEnv):
             s_r, s_s, s_c, s_e, _, s_v = self._scales
             w_r, w_s, w_c, w_e, w_t, w_v = self._weights
             tau_r = tau_b + tau_m
-            e = np.clip(tau_r - tau_d, -self._error_limit, self._error_limit)
-            rend = e * e * s_r
+            e = tau_r - tau_d
+            rend = np.minimum(e * e / (tau_d * tau_d + self._rendering_floor_sq),
+                              RENDERING_CAP * RENDERING_CAP) * s_r
             stic = np.where(tau_d > 0.0, np.where(tau_b < 0.0, -tau_b, 0.0), np.where(
                 tau_d < 0.0, np.where(tau_b > 0.0, tau_b, 0.0),
                 np.where(tau_b < 0.0, -tau_b, tau_b))) * s_s
