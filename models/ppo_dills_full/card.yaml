@@ -11,8 +11,9 @@ note: 'The designated dills_particle config ppo_dills_full.yaml at its full budg
   on the held-out return (-0.492 +- 0.031 against energy_stiffness_bounding''s -0.801 and dills_model_based''s
   -0.886) and render as well as dills_model_based, but stick 1.3 times energy_stiffness_bounding''s impulse
   (2.35 against 1.78 mN.m.s) and switch the brake 8 times as often (4.6 against 0.55 per s). Trained on
-  the reward without its vibration term (the numbers in this note are on that reward); the held-out metrics
-  and check below are re-measured on the current reward.'
+  an earlier reward (without its vibration term, and with the rendering error in N.m over the rated torque;
+  the numbers in this note are on that reward); the held-out metrics and check below are re-measured on
+  the current reward, whose rendering error is relative to the desired torque.'
 config: configs/agents/ppo_dills_full.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
@@ -81,13 +82,13 @@ heldout:
     release_delay: 0.008806666666665696
     stuck: 0.0
     vibration: 0.0640315507107989
-    return: -0.4774736043777088
+    return: -0.47752252259953354
     max_stable_k: 320.0
 check:
   episodes: 3
   seed: 900000
   metrics:
-    return: -0.40009477635277574
+    return: -0.4001319716319956
     rendering_error: 0.0036942610753599725
     stiction_impulse: 0.0025319344174678884
     release_delay: 0.00886666666666569

@@ -9,8 +9,9 @@ note: 'The sensor-light dills_particle config ppo_dills_light.yaml at its full b
   on the held-out return (-0.501 +- 0.052 against energy_stiffness_bounding''s -0.801), but render 50
   times worse than dills_model_based with its brake-torque sensor (0.23 against 0.0043) and with five
   times its stiction impulse (11.7 against 2.2 mN.m.s); one of the five seeds is unstable at every Z-width
-  wall. Trained on the reward without its vibration term (the numbers in this note are on that reward);
-  the held-out metrics and check below are re-measured on the current reward.'
+  wall. Trained on an earlier reward (without its vibration term, and with the rendering error in N.m
+  over the rated torque; the numbers in this note are on that reward); the held-out metrics and check
+  below are re-measured on the current reward, whose rendering error is relative to the desired torque.'
 config: configs/agents/ppo_dills_light.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
@@ -77,13 +78,13 @@ heldout:
     release_delay: 0.014639999999998387
     stuck: 0.0
     vibration: 0.022123697353834276
-    return: -0.46364496886643347
+    return: -0.5479266952789348
     max_stable_k: 320.0
 check:
   episodes: 3
   seed: 900000
   metrics:
-    return: -0.46341649152920666
+    return: -0.537690043002212
     rendering_error: 0.2171039407972324
     stiction_impulse: 0.012643149633605003
     release_delay: 0.015199999999998326

@@ -2,12 +2,12 @@
 # pickled code: load only zoo files or your own runs.
 name: ppo_wall_full
 note: 'The designated config ppo_wall_full.yaml at its full budget (300 000 steps, batched engine, Z-width-gated
-  model selection): PPO rescaling the loadcell_deltaF partitioner''s brake request. Seed 1: the best of
-  the five seeds of its 5-seed sweep on the held-out return (so selected on the held-out set; the five
-  seeds'' mean and spread are on the Results page). It is not one of the robust winners the project''s
-  criterion asks for: across its five seeds the config equals loadcell_deltaF on the held-out return (-0.7068
-  +- 0.0051 against -0.7053; 3 of 5 seeds above, none by two standard errors). It diverged (left the valid
-  range) in 8 % of the held-out episodes.'
+  model selection): PPO rescaling the loadcell_deltaF partitioner''s brake request. Seed 0: the best of
+  the five seeds of its sweep on the held-out return (so selected on the held-out set; the five seeds''
+  mean and spread are on the Results page). It is not one of the robust winners the project''s criterion
+  asks for: across its five seeds the config is a little above loadcell_deltaF on the held-out return
+  (4 of 5 seeds) and no seed reaches constant_ratio''s return, the best baseline''s on this reward. It
+  diverged (left the valid range) in 6 % of the held-out episodes.'
 config: configs/agents/ppo_wall_full.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
@@ -41,12 +41,12 @@ wrappers:
   history: 4
   scale_obs: true
   vibration_penalty: 0.0
-seed: 1
+seed: 0
 training:
   total_timesteps: 301056
   config_total_timesteps: 300000
-  best_model_at_timesteps: 100352
-  best_eval_score: -0.4146818510635574
+  best_model_at_timesteps: 251904
+  best_eval_score: -0.5204453432088443
   cpu_seconds: null
 heldout:
   env_kwargs:
@@ -66,36 +66,36 @@ heldout:
   episodes: 200
   seed: 900000
   metrics:
-    energy: 8.333579542687477
+    energy: 8.338215205175501
     breakthrough: 0.0
-    diverged: 0.08
-    rendering_error: 0.1991552903423831
-    stiction_impulse: 0.003573937190059412
-    stiction_peak: 0.035119568648217143
-    chatter_rate: 2.7290833321962435
-    hf_share: 0.1490029839132302
-    motor_dissipation: 0.27308410197698874
-    release_delay: 0.03110000000000002
+    diverged: 0.06
+    rendering_error: 0.19356456873736236
+    stiction_impulse: 0.0033970235697130574
+    stiction_peak: 0.03370563563116628
+    chatter_rate: 2.659875697513138
+    hf_share: 0.1521923475055378
+    motor_dissipation: 0.27054259698195965
+    release_delay: 0.030060000000000024
     stuck: 0.0
-    vibration: 23.17755003426979
-    return: -0.7001650988986471
+    vibration: 22.595989174293027
+    return: -0.7505588926323931
     max_stable_k: 160.0
 check:
   episodes: 3
   seed: 900000
   metrics:
-    return: -0.5552065377675298
-    rendering_error: 0.18507371045826568
-    stiction_impulse: 0.005713203844319572
-    release_delay: 0.04333333333333337
-    chatter_rate: 1.5513794898864894
-    energy: 10.105874384133822
+    return: -0.6154424717638952
+    rendering_error: 0.19460978718954436
+    stiction_impulse: 0.005585746218783658
+    release_delay: 0.04700000000000004
+    chatter_rate: 1.5046985370469048
+    energy: 8.288445460918291
 reproduce:
-- hapticgym train --config configs/agents/ppo_wall_full.yaml --seed 1 --run-dir runs/ppo_wall_full_s1
-- hapticgym train --score-heldout runs/ppo_wall_full_s1
+- hapticgym train --config configs/agents/ppo_wall_full.yaml --seed 0 --run-dir runs/ppo_wall_full_s0
+- hapticgym train --score-heldout runs/ppo_wall_full_s0
 - '(or all five seeds: hapticgym sweep --config configs/agents/ppo_wall_full.yaml --seeds 0-4 --num-cpus
   2)'
 files:
   best_model.zip:
-    bytes: 547456
-    sha256: 17a6e5ae783847d727ad11532659623a41b76257cafd52777515e10bd57e6e1c
+    bytes: 547461
+    sha256: 40417d75f400ab8093f08bbe208c1618bca0e57616240229b88c5c185962c301

@@ -72,7 +72,7 @@ wrappers:
     start_fraction: 0.3
 train:
   total_timesteps: 300000
-  seed: 1
+  seed: 0
   checkpoint_freq: 50000
   keep_checkpoints: 2
   torch_threads: 1

@@ -4,9 +4,10 @@ name: ppo_wall_full_short
 note: 'A short-budget run of ppo_wall_full_fraction.yaml (the previous designated full-sensor design):
   100 000 of its 600 000 training steps, one seed (0). It is not one of the robust 5-seed winners; it
   ships so that the zoo, the export and the evaluation commands are wired and tested. Its held-out metrics
-  below are measured, not selected. Trained on the reward without its vibration term (the numbers in this
-  note are on that reward); the held-out metrics and check below are re-measured on the current reward.
-  It diverged (left the valid range) in 3 % of the held-out episodes.'
+  below are measured, not selected. Trained on an earlier reward (without its vibration term, and with
+  the rendering error in N.m over the rated torque; the numbers in this note are on that reward); the
+  held-out metrics and check below are re-measured on the current reward, whose rendering error is relative
+  to the desired torque. It diverged (left the valid range) in 3 % of the held-out episodes.'
 config: configs/agents/ppo_wall_full_fraction.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
@@ -72,13 +73,13 @@ heldout:
     release_delay: 0.024733333333333017
     stuck: 0.0
     vibration: 23.168047349809108
-    return: -0.75350090338365
+    return: -0.7552231726821405
     max_stable_k: 80.0
 check:
   episodes: 3
   seed: 900000
   metrics:
-    return: -0.5755310677585833
+    return: -0.6191722488476964
     rendering_error: 0.1434518738897962
     stiction_impulse: 0.0036721191660550588
     release_delay: 0.021666666666666685

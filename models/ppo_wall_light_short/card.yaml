@@ -4,9 +4,10 @@ name: ppo_wall_light_short
 note: 'A short-budget run of the designated config ppo_wall_light.yaml: 100 000 of its 600 000 training
   steps, one seed (0). It is not one of the robust 5-seed winners; it ships so that the zoo, the export
   and the evaluation commands are wired and tested. Its held-out metrics below are measured, not selected.
-  Trained on the reward without its vibration term (the numbers in this note are on that reward); the
-  held-out metrics and check below are re-measured on the current reward. It diverged (left the valid
-  range) in 70 % of the held-out episodes.'
+  Trained on an earlier reward (without its vibration term, and with the rendering error in N.m over the
+  rated torque; the numbers in this note are on that reward); the held-out metrics and check below are
+  re-measured on the current reward, whose rendering error is relative to the desired torque. It diverged
+  (left the valid range) in 70 % of the held-out episodes.'
 config: configs/agents/ppo_wall_light.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
@@ -71,13 +72,13 @@ heldout:
     release_delay: 0.001466666666666668
     stuck: 0.0
     vibration: 108.78220498640844
-    return: -1.7848497808116057
+    return: -1.7806407869636385
     max_stable_k: 40.0
 check:
   episodes: 3
   seed: 900000
   metrics:
-    return: -1.594658113489836
+    return: -1.6811830027841361
     rendering_error: 0.2724741841306812
     stiction_impulse: 0.0012892420870862838
     release_delay: 0.0010000000000000009
