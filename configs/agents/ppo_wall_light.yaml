@@ -25,6 +25,9 @@
 #    term (the rendered torque's rate) now charges a buzzing split, and the Z-width hold test
 #    still rejects one without looking at the held-out set. The probe runs only for a would-be
 #    best (~10 s each).
+#    A gate at 160 (on [5, 10, 20, 40, 80, 160]) picks earlier models that render and release
+#    worse (5 seeds on the relative rendering reward: rendering 0.305 against 0.235, max stable
+#    K 128 against 104; docs/results.md), so it stays at 40.
 #  - eval.episodes 20 (was 10): the selection compares scores that differ by ~0.05; 10 users
 #    were too few to rank them.
 #  - env.batched, n_envs 64, n_steps 32 (rollout still 2048 decisions): the batched engine
