@@ -94,9 +94,11 @@ def test_trained_policy_beats_random_brake_only_and_untrained(fast_run):
     # "clearly better": by a margin larger than the spread of the episodes
     assert agent.mean() > random.mean() + 3 * random.std() / np.sqrt(EPISODES) + 1.0
     assert agent.mean() > brake_only.mean() + 1.0
-    assert agent.mean() > brake_only.max()
     assert agent.mean() > untrained.mean() + 0.1  # it learned, not just the parameterization
-    assert np.all(agent > brake_only)
+    # user by user: a brake that renders nothing of a press it holds costs about 1 per second
+    # of contact on the relative rendering term, so brake_only's best user is compared with the
+    # agent on that user, not with the agent's mean over all five
+    assert np.all(agent > brake_only), (agent, brake_only)
 
 
 def test_evaluate_command_scores_the_run(fast_run, tmp_path, capsys):

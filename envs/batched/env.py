@@ -27,8 +27,8 @@ from .. import hybrid as _hybrid
 from ..hybrid import _CONTACT_PHASES, _KWARGS, _OPTIONS, _STIFFNESS_KINDS, HybridEnv
 from ..metrics import (
     ENGAGE_FRACTION,
-    REWARD_TERMS,
     RENDERING_CAP,
+    REWARD_TERMS,
     rendering_floor,
     termination_rate,
     vibration_term,
