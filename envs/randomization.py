@@ -34,7 +34,7 @@ FACTORS: dict[str, tuple[tuple[str, str], ...]] = {
     "hand_impedance": (("hand", "grip_stiffness"), ("hand", "grip_damping"),
                        ("hand", "arm_stiffness"), ("hand", "arm_damping")),
 }
-# Default ranges (issue: brake torque and coil time constant ±20 %, rotor inertia ±20 %, sensor
+# Default ranges (the robustness study: brake torque and coil time constant ±20 %, rotor inertia ±20 %, sensor
 # noise x0.5-2). ASSUMPTION: hand impedance x0.8-1.25, the spread of the users' own hand scale
 # (envs/users.py, van Beek et al. 2015 ranges), applied on top of it.
 DEFAULT_RANGES: dict[str, tuple[float, float]] = {

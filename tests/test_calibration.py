@@ -6,7 +6,7 @@ subset: a current hysteresis and a dead band on the brake rig, nothing hidden, o
 case (a coil lag and a sensor offset) and a friction on the device rig; the independent
 generator's test adds a transport delay (viscous damping and Dahl hysteresis: full run only). With ``HAPTICGYM_FULL=1`` the
 same tests run 20 s recordings over 10 seeds, every effect on both rigs, three pairs and the
-four 20 s device-rig hard cases, and check the >= 90 % rates of the issue (the published matrix
+four 20 s device-rig hard cases, and check the >= 90 % detection rates (the published matrix
 comes from ``python -m hapticgym.calibration.confusion``).
 """
 

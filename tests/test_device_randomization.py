@@ -28,7 +28,7 @@ def _field(preset, part, field):
     return getattr(getattr(preset, part), field)
 
 
-def test_defaults_are_the_issue_ranges():
+def test_defaults_are_the_documented_ranges():
     assert DEFAULT_RANGES["brake_torque"] == (0.8, 1.2)
     assert DEFAULT_RANGES["coil_time_constant"] == (0.8, 1.2)
     assert DEFAULT_RANGES["inertia"] == (0.8, 1.2)

@@ -4,7 +4,7 @@
 -n 4000`` needs nothing from us but the registration: rl_zoo3 (>= 2.x) falls back to the
 ``default`` entry of its ``hyperparams/ppo.yml`` for env ids it has no tuned entry for. The short
 version runs with ``-n 1000`` (PPO still collects one full 2048-step rollout and trains on it);
-``HAPTICGYM_FULL=1`` runs the issue's ``-n 4000``. The command runs in ``tmp_path`` so its
+``HAPTICGYM_FULL=1`` runs the full ``-n 4000``. The command runs in ``tmp_path`` so its
 ``logs/`` folder lands there.
 """
 

@@ -22,7 +22,7 @@
 #    2048 decisions = ~7 episodes per rollout, enough to average over users.
 #  - log_std_init -1: exploration noise on the torque command is itself penalized.
 #  - net_arch [128, 128] tanh: 4 x 8 inputs; twice SB3's default width for the history.
-# Changes for robustness across seeds (issue 16; diagnosis of ppo_wall_light on the Verlet
+# Changes for robustness across seeds (diagnosis of ppo_wall_light on the Verlet
 # physics, seeds 0 and 1, 600 k steps; results: docs/results.md, agents on held-out users):
 #  - eval.zwidth_gate 40 on zwidth_stiffness [5, 10, 20, 40]: model selection only among
 #    evaluations whose policy holds every wall up to K = 40 N·m/rad (inside the training range)
