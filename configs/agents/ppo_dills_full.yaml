@@ -34,7 +34,7 @@
 #  - n_steps 32 x 64 envs, batch 256, 10 epochs, lr 3e-4: SB3/rl-zoo defaults for continuous
 #    control, as ppo_wall_full.yaml.
 #  - log_std_init -1.0: exploration of +-0.37 in a0, i.e. +-18 % of the brake share.
-#  - 300 k steps: the same simulated time as ppo_wall_full (1 500 s of device time).
+#  - 300 k steps: the same simulated time as ppo_wall_full_deltaF (1 500 s of device time).
 #  - eval.zwidth_gate 160 on [40, 160] N·m/rad: selection only among evaluations whose policy
 #    holds the stiffest held-out wall in the Z-width tests (dills_model_based holds it).
 #  - env.batched, n_envs 64: the batched engine (docs/batched.md).

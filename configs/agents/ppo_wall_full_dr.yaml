@@ -1,17 +1,20 @@
 # ppo_wall_full.yaml trained on randomized devices (domain randomization, docs/training.md):
-# the same task, action (delta-F's brake rescaled by (1 + 0.3 a0), delta-F's motor command),
-# hyperparameters, selection and held-out users, but every training episode runs on a perturbed
-# copy of rossa_loadcell drawn from its own seeded stream (hapticgym.envs.randomization): brake
-# torque, coil time constant and rotor inertia x0.8-1.2, torque-sensor noise x0.5-2, hand
-# impedance x0.8-1.25 (ASSUMPTION: the users' own hand-scale spread), log-uniform.
-# Why: delta-F and the agent keep the nominal device in their constants (delta-F's threshold and
-# brake model, the observation scales), so on a device with other numbers the same commands give
-# other torques; training across the spread teaches corrections that do not rely on one brake's
-# strength and coil lag. The evaluation env (best-model selection) and the held-out users run on
-# the nominal device (device_randomization: null); score the held-out devices (every factor
-# outside these ranges) with `hapticgym train --score-heldout RUN... --devices 8`.
-# Single envs, not the batched engine (it steps one device model per batch): 8 envs x 256
-# steps keep ppo_wall_full's rollout of 2048 decisions and its minibatch of 256.
+# the same task, action, hyperparameters and held-out users, with the drum load cell in the
+# observation, but every training episode runs on a perturbed copy of rossa_loadcell drawn
+# from its own seeded stream (hapticgym.envs.randomization): brake torque, coil time constant
+# and rotor inertia x0.8-1.2, torque-sensor noise x0.5-2, hand impedance x0.8-1.25
+# (ASSUMPTION: the users' own hand-scale spread), log-uniform.
+# Why: the agent keeps the nominal device model in its transforms (observation scales,
+# brake-fraction map, as the exported controller does), so on a real or calibrated device with
+# other numbers its commands give other torques; training across the spread teaches a split
+# that does not rely on one device's exact brake strength and coil lag.
+# The evaluation env (best-model selection) and the held-out users run on the nominal device
+# (device_randomization: null) so the best model is chosen on a fixed, comparable device; score
+# the randomized held-out devices (every factor outside these ranges) with
+# `hapticgym train --score-heldout RUN --devices 8`.
+# Model selection and held-out scoring as ppo_wall_full.yaml (Z-width gate at K = 40 on
+# 5-40 N·m/rad, 20 evaluation users, 200 held-out episodes; the reasons are in its comments).
+# Single envs (8 x 256 steps, the same 2048-decision rollout): randomized devices need them.
 algo: ppo
 description: ppo_wall_full on randomized devices (domain randomization over brake, coil, rotor, sensor noise, hand)
 env:
@@ -35,20 +38,15 @@ algo_kwargs:
   gamma: 0.99
   gae_lambda: 0.95
   ent_coef: 0.0
-policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -1.5}
+policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -1.0}
 wrappers:
-  action: {mode: baseline_residual, baseline: loadcell_deltaF, residual_form: relative,
-           residual_scale: 0.3, residual_motor_scale: 0.0}
+  action: {mode: brake_fraction, motor: residual, residual_scale: 0.2}
   action_repeat: 5
   scale_obs: true
   history: 4
-train: {total_timesteps: 300000, seed: 0, checkpoint_freq: 50000, progress_bar: true}
-eval: {freq: 50000, episodes: 20, seed: 100000, zwidth_gate: 160.0,
-       zwidth_stiffness: [20.0, 80.0, 160.0], env_kwargs: {device_randomization: null}}
-# heldout.episodes 200: on this set an agent and delta-F differ by ~0.01 in return, while their
-# per-episode difference spreads by ~0.1 (one brake transition costs 0.1): 30 episodes give a
-# standard error of ~0.02 on it and decide "above delta-F" by chance, 200 give ~0.008
-# (docs/results.md, "Paired over the same users").
+train: {total_timesteps: 600000, seed: 0, checkpoint_freq: 50000, progress_bar: true}
+eval: {freq: 50000, episodes: 20, seed: 100000, zwidth_gate: 40.0,
+       zwidth_stiffness: [5.0, 10.0, 20.0, 40.0], env_kwargs: {device_randomization: null}}
 heldout:
   episodes: 200
   seed: 900000

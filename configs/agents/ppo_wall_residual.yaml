@@ -7,7 +7,7 @@
 # ppo_wall_full.yaml; 400k decisions (the delta-F baseline costs per-tick Python time).
 # Measured (the same additive form at residual_scale 0.3 and log_std_init -1.5 on the batched
 # engine, seed 0, 300 k steps): on the held-out users it holds a little brake where delta-F
-# released it (stuck share 0.70, return -0.496 against delta-F's -0.446). ppo_wall_full.yaml
+# released it (stuck share 0.70, return -0.496 against delta-F's -0.446). ppo_wall_full_deltaF.yaml
 # therefore rescales delta-F's brake request instead (residual_form relative), which cannot.
 #  - log_std_init -1.5: exploration noise of ±0.07 in env action units around the baseline.
 # Hyperparameters, and why:

@@ -1,17 +1,17 @@
 # RecurrentPPO (sb3-contrib) on the designated full task: the same env, action, budget, model
-# selection and held-out set as ppo_wall_full.yaml (the agent rescales the delta-F
+# selection and held-out set as ppo_wall_full_deltaF.yaml (the agent rescales the delta-F
 # partitioner's brake request by (1 + 0.3 a0); see that file for why), with an LSTM in place
 # of the 4-frame history, so the policy can integrate the press/hold phase it is in (what the
 # load-cell baseline does with its delta-F window). For the algorithm comparison in
 # docs/results.md.
 # Hyperparameters, and why:
 #  - wrappers (but history), total_timesteps 300 k, eval (zwidth gate 160), heldout: as
-#    ppo_wall_full, so the rows compare algorithms, nothing else.
+#    ppo_wall_full_deltaF, so the rows compare algorithms, nothing else.
 #  - history 1 + LSTM 64 units: the recurrent state carries the past instead of the stack.
-#  - env.batched, n_envs 16 x n_steps 128: 2048 decisions a rollout as ppo_wall_full, with
+#  - env.batched, n_envs 16 x n_steps 128: 2048 decisions a rollout as ppo_wall_full_deltaF, with
 #    sequences of 128 decisions (0.64 s, about a press) for backpropagation through time.
-#  - batch 256, 10 epochs, lr 3e-4, gamma 0.99, gae 0.95: as ppo_wall_full.
-#  - log_std_init -1.5: as ppo_wall_full (noise of +-0.07 around the baseline).
+#  - batch 256, 10 epochs, lr 3e-4, gamma 0.99, gae 0.95: as ppo_wall_full_deltaF.
+#  - log_std_init -1.5: as ppo_wall_full_deltaF (noise of +-0.07 around the baseline).
 #  - net_arch [64] tanh after the LSTM: the LSTM's 64 units are the feature layer.
 algo: recurrent_ppo
 description: RecurrentPPO (LSTM) rescaling the delta-F partitioner's brake, stiff walls (algorithm comparison)

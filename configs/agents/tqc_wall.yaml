@@ -1,21 +1,21 @@
 # TQC (sb3-contrib) on the designated full task: the same env, action, budget, model selection and
-# held-out set as ppo_wall_full.yaml (PPO rescaling the delta-F partitioner's brake request by
+# held-out set as ppo_wall_full_deltaF.yaml (PPO rescaling the delta-F partitioner's brake request by
 # (1 + 0.3 a0); see that file for why this action), for the algorithm comparison in
 # docs/results.md. SAC with distributional critics (Kuznetsov et al. 2020).
 # Hyperparameters, and why:
-#  - wrappers, total_timesteps 300 k, eval (zwidth gate 160), heldout: as ppo_wall_full, so
+#  - wrappers, total_timesteps 300 k, eval (zwidth gate 160), heldout: as ppo_wall_full_deltaF, so
 #    the rows compare algorithms, nothing else.
 #  - env.batched, n_envs 8, train_freq 1, gradient_steps 1: one gradient step per 8
 #    decisions, 37.5 k in all (PPO's run makes 11.7 k of the same batch size). One gradient
 #    step per decision (SB3's default) costs ~7 ms each on one core of this machine
 #    (net [128, 128], batch 256; measured): 300 k of them would be ~35 min a seed; this
 #    budget keeps a seed at ~5-10 min.
-#  - gamma 0.99: as ppo_wall_full (~0.5 s horizon; the brake coil lags 0.2 s,
+#  - gamma 0.99: as ppo_wall_full_deltaF (~0.5 s horizon; the brake coil lags 0.2 s,
 #    Load-cell paper beta = 5).
 #  - buffer 300 k (the whole run), batch 256, lr 3e-4, tau 0.005: SB3 / rl-zoo defaults.
 #  - learning_starts 5000 decisions (~17 episodes): the buffer holds every phase of the
 #    press/hold/release protocol before the first update.
-#  - net_arch [128, 128] relu: the width of ppo_wall_full's network; half SB3's default,
+#  - net_arch [128, 128] relu: the width of ppo_wall_full_deltaF's network; half SB3's default,
 #    half the cost per gradient step.
 #  - ent_coef auto_0.1: as sac_wall.
 #  - 2 critics of 25 quantiles, the top 2 per critic dropped (sb3-contrib defaults): less
