@@ -1,7 +1,7 @@
 # Resolved agent config written by `hapticgym train` (reload: --resume).
 algo: ppo
-description: "full result \u2014 PPO rescaling the delta-F partitioner's brake, stiff\
-  \ walls, held-out users"
+description: "full result \u2014 PPO, brake fraction + residual motor, load cell,\
+  \ stiff walls, held-out users"
 env:
   id: hapticgym/HybridWall-v0
   kwargs:
@@ -45,7 +45,7 @@ policy_kwargs:
   vf: []
   qf: []
   activation_fn: tanh
-  log_std_init: -1.5
+  log_std_init: -1.0
   ortho_init: true
   n_critics: 0
   n_quantiles: 0
@@ -53,13 +53,13 @@ policy_kwargs:
   n_lstm_layers: 0
 wrappers:
   action:
-    mode: baseline_residual
+    mode: brake_fraction
     baseline: loadcell_deltaF
-    motor: complement
-    residual_scale: 0.3
-    residual_motor_scale: 0.0
+    motor: residual
+    residual_scale: 0.2
+    residual_motor_scale: null
     residual_brake_max: null
-    residual_form: relative
+    residual_form: absolute
     measured_brake: false
     brake_gate: none
     release_distance: 0.001
@@ -71,8 +71,8 @@ wrappers:
     steps: 0
     start_fraction: 0.3
 train:
-  total_timesteps: 300000
-  seed: 0
+  total_timesteps: 600000
+  seed: 2
   checkpoint_freq: 50000
   keep_checkpoints: 2
   torch_threads: 1
@@ -85,12 +85,13 @@ eval:
   env_kwargs: {}
   zwidth_freq: 0
   zwidth_stiffness:
+  - 5.0
+  - 10.0
   - 20.0
-  - 80.0
-  - 160.0
+  - 40.0
   zwidth_damping:
   - 0.0
-  zwidth_gate: 160.0
+  zwidth_gate: 40.0
 heldout:
   env_kwargs:
     stiffness_range:

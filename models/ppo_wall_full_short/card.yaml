@@ -1,14 +1,14 @@
 # Zoo card, written by hapticgym.agents.zoo.write_entry. Loading best_model.zip runs
 # pickled code: load only zoo files or your own runs.
 name: ppo_wall_full_short
-note: 'A short-budget run of ppo_wall_full_fraction.yaml (the previous designated full-sensor design):
-  100 000 of its 600 000 training steps, one seed (0). It is not one of the robust 5-seed winners; it
+note: 'A short-budget run of ppo_wall_full.yaml (the designated full-sensor design, brake fraction +
+  residual motor): 100 000 of its 600 000 training steps, one seed (0). It is not one of the robust 5-seed winners; it
   ships so that the zoo, the export and the evaluation commands are wired and tested. Its held-out metrics
   below are measured, not selected. Trained on an earlier reward (without its vibration term, and with
   the rendering error in N.m over the rated torque; the numbers in this note are on that reward); the
   held-out metrics and check below are re-measured on the current reward, whose rendering error is relative
   to the desired torque. It diverged (left the valid range) in 3 % of the held-out episodes.'
-config: configs/agents/ppo_wall_full_fraction.yaml
+config: configs/agents/ppo_wall_full.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
 preset: rossa_loadcell
@@ -86,7 +86,7 @@ check:
     chatter_rate: 2.176267985946268
     energy: 10.54874940220625
 reproduce:
-- hapticgym train --config configs/agents/ppo_wall_full_fraction.yaml --total-timesteps 100000 --seed
+- hapticgym train --config configs/agents/ppo_wall_full.yaml --total-timesteps 100000 --seed
   0 --run-dir runs/ppo_wall_full_short
 - hapticgym train --score-heldout runs/ppo_wall_full_short
 files:
