@@ -5,15 +5,12 @@ note: 'The designated dills_particle config ppo_dills_full.yaml at its full budg
   engine, Z-width-gated model selection): PPO sets the brake''s share of the desired torque, the motor
   renders what the measured brake torque leaves missing, and the brake request is zero on every tick the
   measured brake torque cannot render the desired torque (Dills et al.''s passive partitioning). Seed
-  3: the best of the five seeds of its 5-seed sweep on the held-out return (so selected on the held-out
-  set; seeds 0 and 4 are within 3e-5 of it; the five seeds'' mean and spread are on the Results page).
-  It is not one of the robust winners the project''s criterion asks for: all five seeds beat every baseline
-  on the held-out return (-0.492 +- 0.031 against energy_stiffness_bounding''s -0.801 and dills_model_based''s
-  -0.886) and render as well as dills_model_based, but stick 1.3 times energy_stiffness_bounding''s impulse
-  (2.35 against 1.78 mN.m.s) and switch the brake 8 times as often (4.6 against 0.55 per s). Trained on
-  an earlier reward (without its vibration term, and with the rendering error in N.m over the rated torque;
-  the numbers in this note are on that reward); the held-out metrics and check below are re-measured on
-  the current reward, whose rendering error is relative to the desired torque.'
+  3: the best of the five seeds of its sweep on the held-out return (so selected on the held-out set;
+  the five seeds'' mean and spread are on the Results page). It is not one of the robust winners the project''s
+  criterion asks for: the config''s five seeds only equal motor_only and energy_stiffness_bounding on
+  the held-out return (-0.491 +- 0.010 against -0.498 and -0.501, none above by two standard errors);
+  it renders as well as dills_model_based (0.0041 against 0.0043) and switches its brake half as often,
+  but eight times as often as energy_stiffness_bounding, and sticks 1.3 times its impulse.'
 config: configs/agents/ppo_dills_full.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
@@ -35,6 +32,8 @@ wrappers:
     measured_brake: true
     mode: brake_fraction
     motor: complement
+    release_distance: 0.001
+    residual_brake_max: null
     residual_form: absolute
     residual_motor_scale: null
     residual_scale: 0.2
@@ -49,8 +48,8 @@ seed: 3
 training:
   total_timesteps: 301056
   config_total_timesteps: 300000
-  best_model_at_timesteps: 251904
-  best_eval_score: -0.3401654805258655
+  best_model_at_timesteps: 301056
+  best_eval_score: -0.33201082775759777
   cpu_seconds: null
 heldout:
   env_kwargs:
@@ -70,30 +69,30 @@ heldout:
   episodes: 30
   seed: 900000
   metrics:
-    energy: 10.284528533013434
+    energy: 10.278653767335022
     breakthrough: 0.0
     diverged: 0.0
-    rendering_error: 0.004096586601140176
-    stiction_impulse: 0.0023702809474884655
-    stiction_peak: 0.07644085546159572
-    chatter_rate: 4.37799075013678
-    hf_share: 0.00037019971092033403
-    motor_dissipation: 0.0706332176314323
-    release_delay: 0.008806666666665696
+    rendering_error: 0.00409880685697837
+    stiction_impulse: 0.0023564743455479716
+    stiction_peak: 0.07556481171208874
+    chatter_rate: 4.363704310477175
+    hf_share: 0.0003672667758561695
+    motor_dissipation: 0.07049772952476048
+    release_delay: 0.008793333333332366
     stuck: 0.0
-    vibration: 0.0640315507107989
-    return: -0.47752252259953354
+    vibration: 0.06374593948178682
+    return: -0.4773859402554495
     max_stable_k: 320.0
 check:
   episodes: 3
   seed: 900000
   metrics:
-    return: -0.4001319716319956
-    rendering_error: 0.0036942610753599725
-    stiction_impulse: 0.0025319344174678884
-    release_delay: 0.00886666666666569
-    chatter_rate: 2.906860352421923
-    energy: 10.107421578450628
+    return: -0.39986553397290914
+    rendering_error: 0.0037065930215568533
+    stiction_impulse: 0.0025137098602006813
+    release_delay: 0.00879999999999903
+    chatter_rate: 2.9072424768549365
+    energy: 10.094239892312876
 reproduce:
 - hapticgym train --config configs/agents/ppo_dills_full.yaml --seed 3 --run-dir runs/ppo_dills_full_s3
 - hapticgym train --score-heldout runs/ppo_dills_full_s3
@@ -101,5 +100,5 @@ reproduce:
   2)'
 files:
   best_model.zip:
-    bytes: 547456
-    sha256: e7db16eb6d212aecdae9563cdb16e371f1e4a25ce6437b18dd6f8713fe688a1c
+    bytes: 547455
+    sha256: 1c0b7a9709e5ab0d9f44bd323537aa7da2b5afa2702bbf859aa12a1c00cbb05f

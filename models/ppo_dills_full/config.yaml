@@ -58,9 +58,11 @@ wrappers:
     motor: complement
     residual_scale: 0.2
     residual_motor_scale: null
+    residual_brake_max: null
     residual_form: absolute
     measured_brake: true
     brake_gate: feasible
+    release_distance: 0.001
   vibration_penalty: 0.0
   action_repeat: 25
   scale_obs: true

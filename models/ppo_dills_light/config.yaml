@@ -59,8 +59,11 @@ wrappers:
     motor: residual
     residual_scale: 0.2
     residual_motor_scale: null
+    residual_brake_max: null
     residual_form: absolute
     measured_brake: false
+    brake_gate: none
+    release_distance: 0.001
   vibration_penalty: 0.0
   action_repeat: 25
   scale_obs: true
@@ -70,7 +73,7 @@ wrappers:
     start_fraction: 0.3
 train:
   total_timesteps: 300000
-  seed: 2
+  seed: 0
   checkpoint_freq: 50000
   keep_checkpoints: 2
   torch_threads: 1
