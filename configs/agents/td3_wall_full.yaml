@@ -7,7 +7,7 @@
 #    episodes): as ppo_wall_full, so the rows compare algorithms, nothing else.
 #  - env.batched, n_envs 16, train_freq 1, gradient_steps 1: one gradient step (batch 256) per
 #    16 decisions, 37.5 k in all, against PPO's 23.4 k of the same batch size in its 600 k-step run
-#    (600 k / 2048 rollouts x 10 epochs x 8 minibatches). One per decision (SB3's default) would cost
+#    (600 k / 2048 decisions a rollout x 10 epochs x 8 minibatches). One per decision (SB3's default) would cost
 #    ~7 ms each on one core of this machine (net [128, 128], batch 256; measured): 600 k of them
 #    would be over an hour a seed.
 #  - gamma 0.99: as ppo_wall_full (~0.5 s horizon at 5 ms decisions; the brake coil lags
