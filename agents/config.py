@@ -144,8 +144,10 @@ class ActionParams:
                       src="raw: env action; brake_fraction: a0 -> share of |tau_d| to the "
                       "brake; baseline_residual: baseline's action + residual_scale * a")
     baseline: str = param("loadcell_deltaF", src="baseline_residual: the published partitioner")
-    motor: str = param("complement", choices=("complement", "residual"),
-                       src="brake_fraction: motor = (1-f) tau_d (+ a1 * residual_scale)")
+    motor: str = param("complement", choices=("complement", "residual", "contact_residual"),
+                       src="brake_fraction: motor = (1-f) tau_d (+ a1 * residual_scale; "
+                       "contact_residual: only while tau_d != 0, so no motor torque in free "
+                       "space)")
     residual_scale: float = param(0.2, "", 0.0, 2.0, "residual share of the action range")
     residual_motor_scale: float | None = param(None, "", 0.0, 2.0, "baseline_residual: the "
                                                "motor residual's scale (None: residual_scale)")

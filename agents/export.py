@@ -206,7 +206,9 @@ def extract(agent: AgentPolicy, preset, algo: str, name: str) -> ExportSpec:
         part = {"i_tau": p.i_tau, "i_brake": p.i_brake, "i_gate": p.i_gate, "i_omega": p.i_omega,
                 "i_theta": p.i_theta, "outward": p.outward is not None,
                 "release_distance": float(p.p.release_distance),
-                "residual": p.p.motor == "residual", "residual_scale": float(p.p.residual_scale)}
+                "residual": p.p.motor != "complement",
+                "residual_in_contact_only": p.p.motor == "contact_residual",
+                "residual_scale": float(p.p.residual_scale)}
     fed = tuple(f for f in fields if f in FED_BACK)
     if fed and fields[-len(fed):] != fed:
         fed = ()  # not trailing: the controller feeds them itself
@@ -312,7 +314,7 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
         const("two", 2.0)
         const("rated", spec.brake_rated_torque)
         const("tm", spec.motor_max_output_torque)
-        if p["i_gate"] >= 0 or p["outward"]:
+        if p["i_gate"] >= 0 or p["outward"] or p.get("residual_in_contact_only"):
             const("zero", 0.0)
         cuts = {"g0": (0, 1), "gt": (p["i_tau"], p["i_tau"] + 1)}
         if p["residual"]:
@@ -379,7 +381,11 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
         if p["residual"]:
             const("res", p["residual_scale"] * spec.motor_max_output_torque)
             a1 = node("Slice", [held_out, "g1_s", "g1_e", "ax0"], "a1")
-            motor = node("Add", [motor, node("Mul", [a1, "res"], "resid")], "motor1")
+            resid = node("Mul", [a1, "res"], "resid")
+            if p.get("residual_in_contact_only"):  # no residual in free space (tau_d == 0)
+                resid = node("Where", [node("Equal", [tau, "zero"], "free_space"), "zero", resid],
+                             "resid_contact")
+            motor = node("Add", [motor, resid], "motor1")
         ab = node("Clip", [node("Sub", [node("Div", [node("Mul", [brake, "two"], "brake2"), "rated"],
                                              "brake2r"), "p1"], "ab0"), "m1", "p1"], "ab")
         am = node("Clip", [node("Div", [motor, "tm"], "am0"), "m1", "p1"], "am")
@@ -794,6 +800,8 @@ void hapticgym_policy_step(const float *obs, float *action, hapticgym_state *s)
 """
         resid = (f"        motor += s->held[1] * {_cf(p['residual_scale'] * spec.motor_max_output_torque)};\n"
                  if p["residual"] else "")
+        if p["residual"] and p.get("residual_in_contact_only"):
+            resid = f"        if (x[{p['i_tau']}] != 0.0f)\n    " + resid
         parts.append(f"""    {{ /* partition: brake fraction f of |tau_d| to the brake, the motor the rest */
         float f = (s->held[0] + 1.0f) * 0.5f;
         float brake = f * fabsf(x[{p['i_tau']}]);
@@ -1095,7 +1103,9 @@ def readme(spec: ExportSpec, source: str, check: dict | None) -> str:
                  else "`(1 - f) * tau_d`")
         if p["residual"]:
             motor += (f" + `a1 * {p['residual_scale']:g} * {spec.motor_max_output_torque:g}` N·m "
-                      "(residual motor torque)")
+                      "(residual motor torque" + (", only while `tau_d` is not 0" if
+                                                   p.get("residual_in_contact_only") else "")
+                      + ")")
         gate = (" The brake request is zero on every tick the measured brake torque cannot "
                 "render `tau_d` (it has the other sign, or it is zero while the handle does not "
                 "move against `tau_d`)." if p["i_gate"] >= 0 else "")

@@ -16,9 +16,13 @@ from .rundir import load_run_config
 from .scoring import evaluate_agent
 
 HELDOUT_METRICS = ("return", "rendering_error", "stiction_impulse", "stiction_peak",
-                   "release_delay", "stuck", "chatter_rate", "hf_share", "vibration", "energy",
+                   "release_delay", "stuck", "chatter_rate", "hf_share", "approach_torque",
+                   "vibration", "energy",
                    "breakthrough", "diverged", "max_stable_k")
 ZWIDTH_GRID = (5.0, 10.0, 20.0, 40.0, 80.0, 160.0, 320.0)  # N·m/rad, log-spaced, B = 0
+# the held-out tables' units, after SCALE (hapticgym.envs.evaluation)
+UNITS = {"stiction_impulse": "mN·m·s", "stiction_peak": "mN·m", "release_delay": "ms",
+         "hf_share": "%", "approach_torque": "mN·m", "energy": "J", "max_stable_k": "N·m/rad"}
 
 
 def score_heldout(run_dirs: list[Path], episodes: int | None = None,
@@ -139,10 +143,7 @@ def device_table(rows: list[dict]) -> tuple[str, list[dict]]:
         a["worst_device"], a["worst_return"] = worst["device"], worst.get("return", np.nan)
         a.update(paired_columns(diffs.get(p)))
         agg.append(a)
-    scale = {"stiction_impulse": 1e3, "stiction_peak": 1e3, "release_delay": 1e3,
-             "hf_share": 100.0}
-    units = {"stiction_impulse": "mN·m·s", "stiction_peak": "mN·m", "release_delay": "ms",
-             "hf_share": "%", "energy": "J"}
+    scale, units = SCALE, UNITS
     extra = f" Δ return vs {best_base} |" if diffs else ""
     head = ("| policy | " + " | ".join(c + (f" [{units[c]}]" if c in units else "")
                                        for c in cols) + " | worst device (return) |" + extra)
@@ -207,8 +208,7 @@ def heldout_table(rows: list[dict]) -> str:
     baseline (:func:`paired_return_difference`) in a last column."""
     cols = [c for c in HELDOUT_METRICS if any(c in r for r in rows)]
     best_base, diffs = paired_return_difference(rows)
-    units = {"stiction_impulse": "mN·m·s", "stiction_peak": "mN·m", "release_delay": "ms",
-             "hf_share": "%", "energy": "J", "max_stable_k": "N·m/rad"}
+    units = UNITS
     best = {}
     for c in cols:
         vals = [r.get(c, float("nan")) for r in rows]

@@ -4,7 +4,7 @@ Applied by :func:`wrap_env` in this fixed order (innermost first), each optional
 
 | wrapper              | config key                | what it does |
 |----------------------|---------------------------|--------------|
-| `PartitionAction`    | `wrappers.action.mode`    | `brake_fraction`: a0 in [-1, 1] -> f = (a0+1)/2; brake request f·abs(tau_d), motor (1-f)·tau_d (+ a1·residual_scale·max motor torque if `motor: residual`; or tau_d - measured brake torque if `measured_brake`); `brake_gate: feasible` zeroes the brake request every tick the measured brake torque cannot render tau_d (`baselines.base.brake_feasible`, Dills et al. §I.B); `brake_gate: outward` once the encoder says the handle has moved out by `release_distance` (`OutwardGate`). The device physics still decides what the brake does: a stuck brake at release is stiction the agent must learn to avoid. |
+| `PartitionAction`    | `wrappers.action.mode`    | `brake_fraction`: a0 in [-1, 1] -> f = (a0+1)/2; brake request f·abs(tau_d), motor (1-f)·tau_d (+ a1·residual_scale·max motor torque if `motor: residual`, only while tau_d ≠ 0 if `motor: contact_residual`; or tau_d - measured brake torque if `measured_brake`); `brake_gate: feasible` zeroes the brake request every tick the measured brake torque cannot render tau_d (`baselines.base.brake_feasible`, Dills et al. §I.B); `brake_gate: outward` once the encoder says the handle has moved out by `release_distance` (`OutwardGate`). The device physics still decides what the brake does: a stuck brake at release is stiction the agent must learn to avoid. |
 | `VibrationPenalty`   | `wrappers.vibration_penalty` | training reward only: minus w·((tau_r,t - tau_r,t-1)/rated brake torque)^2 per tick, from the privileged `info` torques, on top of the env's own vibration term (`hapticgym.envs.metrics.vibration_term`, 0.01 of it per tick at 1 kHz) |
 | `PartitionAction`    | `wrappers.action.mode: baseline_residual` | residual RL on a published partitioner (`action.baseline`, e.g. `loadcell_deltaF`): env action = the baseline's action + `residual_scale`·a, clipped; a = 0 is the baseline. `residual_form: relative`: the baseline's brake request times (1 + `residual_scale`·a₀), its motor command times clip(1 + `residual_motor_scale`·a₁, 0, 1): the agent rescales the baseline's brake (at most by `residual_brake_max`; 1: only weakens it), only weakens its motor, never holds a brake the baseline released |
 | `ActionRepeat`       | `wrappers.action_repeat`  | hold each agent action for k control ticks, rewards summed (shorter horizon) |
@@ -131,7 +131,7 @@ class Partition:
             motor = tau_d - float(raw_obs[self.i_brake])
         else:
             motor = (1.0 - f) * tau_d
-        if self.p.motor == "residual":
+        if self.p.motor == "residual" or (self.p.motor == "contact_residual" and tau_d != 0.0):
             motor += float(a[1]) * self.p.residual_scale * self.tm
         ab, am = self.to_action(brake, motor, self.preset)
         return np.array([ab, am], dtype=np.float32)

@@ -30,6 +30,7 @@ METRICS: dict[str, tuple[str, str]] = {
     "stuck": ("share", "low"),
     "chatter_rate": ("1/s", "low"),
     "hf_share": ("%", "low"),
+    "approach_torque": ("mN·m", "low"),
     "motor_dissipation": ("share", "low"),
     "energy": ("J", "low"),
     "transparency": ("N", "low"),
@@ -38,7 +39,8 @@ METRICS: dict[str, tuple[str, str]] = {
     "diverged": ("share", "low"),
 }
 # display scale from SI to the unit above
-SCALE = {"stiction_impulse": 1e3, "stiction_peak": 1e3, "release_delay": 1e3, "hf_share": 100.0}
+SCALE = {"stiction_impulse": 1e3, "stiction_peak": 1e3, "release_delay": 1e3, "hf_share": 100.0,
+         "approach_torque": 1e3}
 
 
 def make_env(env_id: str | None = None, **kwargs):
@@ -135,6 +137,7 @@ def episode_metrics(ep: Episode, preset, chirp_band: tuple[float, float] | None 
         out["chatter_rate"] = M.chatter_rate(d["brake_capacity"], b.rated_torque, drag, dt,
                                              contact)
         out["hf_share"] = M.high_frequency_share(tau_r, dt, contact)
+        out["approach_torque"] = M.approach_torque(tau_r, contact)
         out["motor_dissipation"] = M.motor_dissipation_share(tau_m, tau_b, d["omega"], dt)
         if ep.protocol == "press_hold_release":
             rel = d["phase"] >= PHASE_CODE["release"]

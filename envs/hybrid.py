@@ -19,6 +19,7 @@ from gymnasium import spaces
 from .interaction import Interaction, make_interaction
 from .metrics import (
     REWARD_TERMS,
+    approach_floor,
     brake_engaged,
     rendering_floor,
     reward_scales,
@@ -153,7 +154,7 @@ class HybridEnv(gym.Env):
 
     | Term      | Per tick                                          | Scale                   |
     |-----------|---------------------------------------------------|-------------------------|
-    | rendering | `min(e^2 / (tau_d^2 + tau_0^2), 4)`, `e = tau_b + tau_m - tau_d`, `tau_0 = 0.25 rated_torque` (ASSUMPTION), free space included | `dt` |
+    | rendering | `min(e^2 / (tau_d^2 + tau_0^2), 4)`, `e = tau_b + tau_m - tau_d`, `tau_0 = 0.25 rated_torque` (ASSUMPTION), free space included; before the episode's first tick with `tau_d != 0`, `tau_0 = 0.05 rated_torque` (`metrics.APPROACH_FLOOR`: a torque against the approaching hand) | `dt` |
     | stiction  | brake torque opposing `tau_d` (all of it if 0)    | `dt / rated_torque`     |
     | chatter   | 1 per brake engage/disengage transition           | 0.1 (ASSUMPTION)        |
     | energy    | motor + brake-coil copper loss `R i^2 dt` [J]     | `1 / P_ref`             |
@@ -300,6 +301,7 @@ class HybridEnv(gym.Env):
         self._weights = tuple(self.reward_weights[k] for k in REWARD_TERMS)
         self._rated_brake = self.preset.brake.rated_torque
         self._rendering_floor = rendering_floor(self.preset)
+        self._approach_floor = approach_floor(self.preset)
         self._command_scales = command_scales(self.preset)
         self._max_angle = self.preset.mechanics.max_angle
         self._max_speed = self.preset.mechanics.max_speed
@@ -469,6 +471,7 @@ class HybridEnv(gym.Env):
         self._mc, self._bc = dev.motor_copper, dev.brake_copper
         self._sums = [0.0] * len(REWARD_TERMS)
         self._tau_r = 0.0  # the rendered torque of the last tick (vibration term)
+        self._touched = False  # tau_d != 0 on some tick of this episode (approach floor)
         self._needs_reset = False
         self._trace = None
         if self.record_trace:
@@ -552,9 +555,12 @@ class HybridEnv(gym.Env):
         s_r, s_s, s_c, s_e, _, s_v = self._scales
         w_r, w_s, w_c, w_e, w_t, w_v = self._weights
         mc, bc = dev.motor_copper, dev.brake_copper
+        if tau_d != 0.0:
+            self._touched = True
         rend, stic, engaged, chat, en = tick_terms(
             tau_b, tau_m, tau_d, brake.capacity, brake.drag, self._rated_brake,
-            self._was_engaged, mc - self._mc, bc - self._bc, self._rendering_floor)
+            self._was_engaged, mc - self._mc, bc - self._bc,
+            self._rendering_floor if self._touched else self._approach_floor)
         rend *= s_r
         stic *= s_s
         chat *= s_c

@@ -49,6 +49,22 @@ RENDERING_FLOOR = 0.25
 RENDERING_CAP = 2.0
 
 
+# ASSUMPTION: on the way to the object (every tick before the episode's first contact, where
+# tau_d = 0) the error is judged against APPROACH_FLOOR x the rated brake torque (5 %: 5.5
+# mN·m on rossa_loadcell, the level below which the brake counts as off; the users approach
+# with 5-12 mN·m), not RENDERING_FLOOR: the object asks for nothing there, and any torque
+# resists the approaching hand. Against the contact floor a resistance of 5 mN·m cost 0.03 per
+# second and slowed the hand enough to soften the hit: it raised loadcell_deltaF's return on
+# the held-out users by 0.06 (docs/results.md, "A reward that paid for holding the hand back").
+APPROACH_FLOOR = ENGAGE_FRACTION
+
+
+def approach_floor(preset) -> float:
+    """The torque [N·m] the reward's rendering error is judged against before the episode's
+    first contact: :data:`APPROACH_FLOOR` x the rated brake torque."""
+    return APPROACH_FLOOR * preset.brake.rated_torque
+
+
 def rendering_floor(preset) -> float:
     """The smallest torque [N·m] the reward's rendering error is judged against:
     :data:`RENDERING_FLOOR` x the rated brake torque."""
@@ -65,7 +81,8 @@ def reward_rendering_term(tau_r: float, tau_d: float, floor: float) -> float:
     the user's force squared (the stiffer the wall, the shallower the handle and the smaller
     tau_d = K x), so it pays for walls rendered stiffer than asked. ``floor``
     (:func:`rendering_floor`) keeps the free space (tau_d = 0) and the first and last ticks of a
-    contact from being judged against a vanishing torque."""
+    contact from being judged against a vanishing torque; before the episode's first contact
+    the env passes :func:`approach_floor` instead."""
     e = tau_r - tau_d
     r = e * e / (tau_d * tau_d + floor * floor)
     return r if r < RENDERING_CAP * RENDERING_CAP else RENDERING_CAP * RENDERING_CAP
@@ -298,6 +315,17 @@ def transparency(tau_r, moment_arm: float, skip: int = 0) -> tuple[float, float]
     a = _np.abs(_np.asarray(tau_r, dtype=float)[skip:])
     m = float(a.mean()) if a.size else float("nan")
     return m, m / moment_arm
+
+
+def approach_torque(tau_r, contact) -> float:
+    """Mean abs(tau_b + tau_m) [N·m] on the way to the object: every tick before the first one
+    in contact. The object asks for no torque there, so anything rendered is resistance in
+    free space, felt by the user and slowing the approach; NaN when the first tick is in
+    contact."""
+    a = _np.abs(_np.asarray(tau_r, dtype=float))
+    hit = _np.flatnonzero(_np.asarray(contact, dtype=bool))
+    n = int(hit[0]) if hit.size else a.size
+    return float(a[:n].mean()) if n else float("nan")
 
 
 def impedance(theta, torque, dt: float, segment: float = 1.0):

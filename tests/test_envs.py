@@ -589,6 +589,58 @@ def test_an_oscillating_wall_scores_worse_than_a_published_split():
     assert osc0 > ref0, (osc0, ref0)
 
 
+def test_holding_the_hand_back_before_contact_does_not_pay():
+    """A motor torque against the approaching hand slows it, and a slower hit into the wall is
+    easier to render: judged against the contact floor (0.25 x the rated torque) a push of 5
+    mN·m, about half the users' approach torque, raised loadcell_deltaF's return on these
+    held-out users. Before the first contact the reward judges the error against the approach
+    floor (0.05 x the rated torque), and the push scores below the plain split; holding the
+    hand off until the approach times out (9 mN·m) far below."""
+    from hapticgym.baselines import make_baseline
+
+    env = gym.make(WALL, preset="rossa_loadcell", stiffness_range=[50.0, 80.0],
+                   user={"press_torque": [0.08, 0.10], "release_time": [0.08, 0.15],
+                         "hand_scale": [1.15, 1.3]})
+    u = env.unwrapped
+    p = u.preset
+    i_tau, tm = u.obs_fields.index("tau_d"), p.motor.max_output_torque
+    contact_floor = M.rendering_floor(p)
+    seeds = range(900000, 900010)
+
+    def mean_returns(push):
+        """(return, return with the contact floor before the first contact too), episode means."""
+        policy = make_baseline("loadcell_deltaF", u)
+        total = contact_form = 0.0
+        for s in seeds:
+            obs, _ = env.reset(seed=s)
+            policy.reset()
+            touched = False
+            while True:
+                a = np.array(policy.predict(obs)[0], dtype=np.float32)
+                if obs[i_tau] == 0.0 and push:
+                    a[1] = push / tm
+                obs, r, term, trunc, info = env.step(a)
+                total += r
+                touched = touched or info["tau_d"] != 0.0
+                if not touched:
+                    tr = info["tau_brake"] + info["tau_motor"]
+                    contact_form += r + info["rendering"] - M.reward_rendering_term(
+                        tr, 0.0, contact_floor) * p.dt
+                else:
+                    contact_form += r
+                if term or trunc:
+                    break
+        return total / len(seeds), contact_form / len(seeds)
+
+    plain, plain_c = mean_returns(0.0)
+    pushed, pushed_c = mean_returns(-0.005)
+    held_off, _ = mean_returns(-0.009)
+    assert plain_c == pytest.approx(plain, abs=1e-9)  # a split that renders nothing there
+    assert pushed_c > plain_c, (pushed_c, plain_c)    # the push paid on the contact floor
+    assert pushed < plain, (pushed, plain)
+    assert held_off < plain - 1.0, (held_off, plain)
+
+
 STIFF_SURFACE_AGENT = Path(__file__).parent / "data" / "stiff_surface_agent"
 
 

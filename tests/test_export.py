@@ -156,12 +156,15 @@ def _synthetic_run(tmp_path: Path, wrappers: dict, activation: str, algo: str = 
       "action_repeat": 2}, "relu", "ppo"),
     ({"action": {"mode": "raw"}, "scale_obs": False}, "elu", "ppo"),
     ({"action": {"mode": "brake_fraction", "motor": "residual"}, "history": 2}, "tanh", "sac"),
+    ({"action": {"mode": "brake_fraction", "motor": "contact_residual"}, "history": 2,
+      "action_repeat": 5}, "tanh", "ppo"),
     ({"action": {"mode": "brake_fraction"}, "action_repeat": 3}, "relu", "td3"),
     ({"action": {"mode": "brake_fraction", "measured_brake": True, "brake_gate": "feasible"},
       "action_repeat": 2}, "tanh", "ppo"),
     ({"action": {"mode": "brake_fraction", "motor": "residual", "brake_gate": "outward",
                  "release_distance": 2e-3}, "action_repeat": 3}, "tanh", "ppo"),
 ], ids=["ppo-measured_brake-history3-relu", "ppo-raw-unscaled-elu", "sac-residual-history2",
+        "ppo-contact_residual",
         "td3-repeat3", "ppo-brake_gate", "ppo-outward_gate"])
 def test_other_parameterizations_export_exactly(tmp_path, wrappers, activation, algo):
     """Untrained models (no training): the folding, not the learning, is under test."""

@@ -128,6 +128,46 @@ def test_motor_dissipation_share():
     assert M.motor_dissipation_share(np.ones(100), -np.ones(100), w, DT) == 0.0  # motor drives
 
 
+def test_approach_torque_is_the_resistance_before_the_first_contact():
+    contact = np.r_[np.zeros(4, bool), np.ones(3, bool), np.zeros(3, bool)]
+    tr = np.r_[0.002, -0.004, 0.002, -0.004, 0.1, 0.1, 0.1, 0.5, 0.5, 0.5]
+    assert M.approach_torque(tr, contact) == pytest.approx(0.003)  # after the contact: not counted
+    assert math.isnan(M.approach_torque(tr, np.ones(10, bool)))
+
+
+class _PushesBack:
+    """Motor-only wall plus a constant motor torque against the approach in free space."""
+
+    def __init__(self, env, push):
+        self.inner, self.push = make_baseline("motor_only", env), push
+        self.tm = env.unwrapped.preset.motor.max_output_torque
+        self.i_tau = env.unwrapped.obs_fields.index("tau_d")
+
+    def reset(self):
+        self.inner.reset()
+
+    def predict(self, obs, **kw):
+        a, s = self.inner.predict(obs, **kw)
+        a = np.array(a, dtype=np.float32)
+        if obs[self.i_tau] == 0.0:
+            a[1] = self.push / self.tm  # the users approach towards theta > 0
+        return a, s
+
+
+def test_a_split_that_resists_the_approach_shows_in_the_approach_torque():
+    """The wall's partitioners render nothing before the contact; a motor that pushes back at
+    the approaching hand (-5 mN·m, about half the held-out users' approach torque) reads 5
+    mN·m there, and the approach takes longer."""
+    env = make_env(preset="rossa_loadcell", virtual={"kind": "wall"})
+    clean, eps0 = evaluate(make_baseline("motor_only", env), env, episodes=3, seed=3, keep=True)
+    pushed, eps1 = evaluate(_PushesBack(env, -0.005), env, episodes=3, seed=3, keep=True)
+    assert summarize(clean)["approach_torque"] < 1e-4
+    assert summarize(pushed)["approach_torque"] == pytest.approx(0.005, rel=0.05)
+    first = [np.flatnonzero(e.data["tau_d"] != 0.0)[0] for e in eps0]
+    later = [np.flatnonzero(e.data["tau_d"] != 0.0)[0] for e in eps1]
+    assert all(b > a for a, b in zip(first, later))
+
+
 def test_motor_only_renders_the_wall_and_brake_only_sticks():
     # users pressing within the 150 mN·m motor peak and the 110 mN·m brake (Load-cell paper §III)
     env = make_env(preset="rossa_loadcell", virtual={"kind": "wall"},

@@ -38,6 +38,8 @@ class _Record(gym.Wrapper):
      "action_repeat": 2},
     {"action": {"mode": "brake_fraction", "motor": "residual", "brake_gate": "outward",
                 "release_distance": 2e-3}, "action_repeat": 2},
+    {"action": {"mode": "brake_fraction", "motor": "contact_residual"}, "action_repeat": 5,
+     "history": 4},
     {"action": {"mode": "baseline_residual", "baseline": "loadcell_deltaF"}, "history": 2,
      "action_repeat": 3, "vibration_penalty": 0.01},
     {"action": {"mode": "baseline_residual", "residual_form": "relative"}, "history": 2,
@@ -92,6 +94,15 @@ def test_brake_fraction_partition():
                                                residual_scale=0.2))
     _, motor = action_to_commands(*p(np.array([-1.0, 0.5]), obs), preset)
     assert motor == pytest.approx(-0.06 + 0.5 * 0.2 * preset.motor.max_output_torque, abs=1e-6)
+    # contact_residual: the same residual while the object asks for a torque, none in free space
+    p = Partition(fields, preset, ActionParams(mode="brake_fraction", motor="contact_residual",
+                                               residual_scale=0.2))
+    _, motor = action_to_commands(*p(np.array([-1.0, 0.5]), obs), preset)
+    assert motor == pytest.approx(-0.06 + 0.5 * 0.2 * preset.motor.max_output_torque, abs=1e-6)
+    free = np.zeros(len(fields))
+    for a in (np.array([-1.0, 1.0]), np.array([1.0, -1.0]), np.array([0.3, 0.7])):
+        brake, motor = action_to_commands(*p(a, free), preset)
+        assert brake == pytest.approx(0.0, abs=1e-9) and motor == 0.0
     # the sensor-light env has no brake-torque sensor to compensate with
     light = gym.make("hapticgym/HybridWall-v0", sensors="light").unwrapped
     with pytest.raises(ConfigError, match="measured_brake"):

@@ -29,6 +29,7 @@ from ..metrics import (
     ENGAGE_FRACTION,
     RENDERING_CAP,
     REWARD_TERMS,
+    approach_floor,
     rendering_floor,
     termination_rate,
     vibration_term,
@@ -140,6 +141,7 @@ class HybridVectorEnv(VectorEnv):
         self._scales = base._scales
         self._termination_rate = termination_rate(base.preset)
         self._rendering_floor_sq = rendering_floor(base.preset) ** 2
+        self._approach_floor_sq = approach_floor(base.preset) ** 2
         vps = [t.virtual_params for t in tps]
         # one law per virtual kind: (kind, its envs [n] bool, its parameters), in env order
         kinds = np.array([v.kind for v in vps], dtype=object)
@@ -172,6 +174,7 @@ class HybridVectorEnv(VectorEnv):
         self._mc, self._bc = z(n), z(n)
         self._sums = z((len(REWARD_TERMS), n))
         self._tau_r = z(n)  # the rendered torque of the last tick (vibration term)
+        self._touched = np.zeros(n, dtype=bool)  # tau_d != 0 on some tick of the episode
         # the users' per-episode draws and per-tick intent
         for name in ("u_approach", "u_press", "u_pull", "u_t1", "u_t2", "u_t3", "u_t4",
                      "u_release", "u_amp", "u_freq", "u_wall", "u_force", "u_ref", "u_ref_vel",
@@ -275,6 +278,7 @@ class HybridVectorEnv(VectorEnv):
         self._mc[ia], self._bc[ia] = dev.motor_copper[ia], dev.brake_copper[ia]
         self._sums[:, ia] = 0.0
         self._tau_r[ia] = 0.0
+        self._touched[ia] = False
 
     def _reset_info(self, mask: np.ndarray) -> dict[str, Any]:
         info: dict[str, Any] = {}
@@ -472,7 +476,9 @@ class HybridVectorEnv(VectorEnv):
             w_r, w_s, w_c, w_e, w_t, w_v = self._weights
             tau_r = tau_b + tau_m
             e = tau_r - tau_d
-            rend = np.minimum(e * e / (tau_d * tau_d + self._rendering_floor_sq),
+            self._touched |= tau_d != 0.0
+            floor_sq = np.where(self._touched, self._rendering_floor_sq, self._approach_floor_sq)
+            rend = np.minimum(e * e / (tau_d * tau_d + floor_sq),
                               RENDERING_CAP * RENDERING_CAP) * s_r
             stic = np.where(tau_d > 0.0, np.where(tau_b < 0.0, -tau_b, 0.0), np.where(
                 tau_d < 0.0, np.where(tau_b > 0.0, tau_b, 0.0),

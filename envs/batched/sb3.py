@@ -125,8 +125,11 @@ class BatchedSB3VecEnv(VecEnv):
             if self.outward is not None:
                 brake = np.where(self.outward(raw[:, self.i_theta], tau_d), brake, 0.0)
             motor = tau_d - raw[:, self.i_brake] if self.i_brake >= 0 else (1.0 - f) * tau_d
-            if self.wp.action.motor == "residual":
-                motor = motor + a[:, 1] * self.wp.action.residual_scale * self.tm
+            if self.wp.action.motor != "complement":
+                res = a[:, 1] * self.wp.action.residual_scale * self.tm
+                if self.wp.action.motor == "contact_residual":
+                    res = np.where(tau_d != 0.0, res, 0.0)
+                motor = motor + res
             out = np.empty((self.num_envs, 2), dtype=np.float32)
             out[:, 0] = np.clip(2.0 * brake / self.preset.brake.rated_torque - 1.0, -1.0, 1.0)
             out[:, 1] = np.clip(motor / self.tm, -1.0, 1.0)  # commands_to_action over arrays
