@@ -3,11 +3,15 @@
 # cheaper device a user without an F/T sensor builds. Same task, held-out set, selection and
 # hyperparameters as ppo_dills_full.yaml (see its comments); only the action differs.
 # Action (wrappers.action, brake_fraction + residual motor): a0 -> f = (a0 + 1)/2; brake
-# request f |tau_d|, motor (1 - f) tau_d + a1 0.2 x the motor's peak. Why: without the brake's
+# request f |tau_d|, motor (1 - f) tau_d + a1 0.2 x the motor's peak while tau_d != 0. Why: without the brake's
 # measured torque the motor cannot close the torque loop on it (ppo_dills_full.yaml), so the
 # agent gets a motor correction of its own, as ppo_wall_light.yaml on rossa_loadcell; 0.2 of
 # the peak (0.18 N·m) covers the Dahl loop's width around the command (Dills et al. Fig. 12:
 # ~6 % of the rated torque) with room.
+# The residual is off in free space (motor contact_residual): with it on, seed 0 learned to hold
+# the approaching hand back with 81 mN·m against the users' ~86 mN·m approach torque, so the
+# handle reached the wall 0.68 s late on average (docs/results.md, "A reward that paid for
+# holding the hand back").
 # No brake gate. brake_gate outward (release_distance 1 mrad: the brake request is zero once
 # the encoder says the handle has moved 1 mrad out of the wall since it last moved in,
 # wrappers.OutwardGate) was tried over 5 seeds and is worse: held-out return -0.631 +- 0.144
@@ -37,7 +41,7 @@ algo_kwargs:
   ent_coef: 0.0
 policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -1.0}
 wrappers:
-  action: {mode: brake_fraction, motor: residual, residual_scale: 0.2}
+  action: {mode: brake_fraction, motor: contact_residual, residual_scale: 0.2}
   action_repeat: 25
   scale_obs: true
   history: 4

@@ -24,6 +24,13 @@
 #    2048 decisions = ~7 episodes per rollout, enough to average over users.
 #  - log_std_init -1: exploration noise on the torque command is itself penalized.
 #  - net_arch [128, 128] tanh: 4 x 8 inputs; twice SB3's default width for the history.
+#  - motor contact_residual: the motor residual acts only while tau_d != 0. With a residual
+#    in free space too, the seed-0 policies of this config and of ppo_wall_light pushed back at
+#    the approaching hand (5-7 mN·m against the held-out users' ~9 mN·m approach torque), so
+#    the handle reached the wall 75-350 ms later and slower, and every seed of SAC, TD3, TQC
+#    and RecurrentPPO on this task did the same (2-10 mN·m; SAC held the hand off until the
+#    approach timed out). A real user keeps the speed they mean and feels the drag; the
+#    reward charges it before the first contact (docs/results.md, "A reward that paid for holding the hand back").
 # Changes for robustness across seeds (diagnosis of ppo_wall_light on the Verlet
 # physics, seeds 0 and 1, 600 k steps; results: docs/results.md, agents on held-out users):
 #  - eval.zwidth_gate 40 on zwidth_stiffness [5, 10, 20, 40]: model selection only among
@@ -61,7 +68,7 @@ algo_kwargs:
   ent_coef: 0.0
 policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -1.0}
 wrappers:
-  action: {mode: brake_fraction, motor: residual, residual_scale: 0.2}
+  action: {mode: brake_fraction, motor: contact_residual, residual_scale: 0.2}
   action_repeat: 5
   scale_obs: true
   history: 4

@@ -40,7 +40,7 @@ algo_kwargs:
   ent_coef: 0.0
 policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -1.0}
 wrappers:
-  action: {mode: brake_fraction, motor: residual, residual_scale: 0.2}
+  action: {mode: brake_fraction, motor: contact_residual, residual_scale: 0.2}
   action_repeat: 5
   scale_obs: true
   history: 4

@@ -1,5 +1,5 @@
 # RecurrentPPO (sb3-contrib) on the designated full task: the same env, action (brake share of
-# |tau_d| + a residual motor torque), sensors (load cell), budget, model selection and held-out
+# |tau_d| + a residual motor torque while tau_d != 0), sensors (load cell), budget, model selection and held-out
 # set as ppo_wall_full.yaml, with an LSTM in place of the 4-frame history, so the policy can
 # integrate the press/hold phase it is in (what the load-cell baseline does with its delta-F
 # window). For the algorithm comparison in docs/results.md.
@@ -31,7 +31,7 @@ algo_kwargs:
   ent_coef: 0.0
 policy_kwargs: {net_arch: [64], activation_fn: tanh, log_std_init: -1.0, lstm_hidden_size: 64}
 wrappers:
-  action: {mode: brake_fraction, motor: residual, residual_scale: 0.2}
+  action: {mode: brake_fraction, motor: contact_residual, residual_scale: 0.2}
   action_repeat: 5
   scale_obs: true
   history: 1

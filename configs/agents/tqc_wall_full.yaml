@@ -1,5 +1,5 @@
 # TQC on the designated full task: the same env, action (brake share of |tau_d| +
-# a residual motor torque of up to 20 % of the motor's peak), sensors (load cell),
+# a residual motor torque of up to 20 % of the motor's peak while tau_d != 0), sensors (load cell),
 # budget, model selection and held-out set as ppo_wall_full.yaml (see that file for why
 # this action), for the algorithm comparison in docs/results.md.
 # Hyperparameters, and why:
@@ -42,7 +42,7 @@ algo_kwargs:
   top_quantiles_to_drop_per_net: 2
 policy_kwargs: {net_arch: [128, 128], activation_fn: relu, n_critics: 2, n_quantiles: 25}
 wrappers:
-  action: {mode: brake_fraction, motor: residual, residual_scale: 0.2}
+  action: {mode: brake_fraction, motor: contact_residual, residual_scale: 0.2}
   action_repeat: 5
   scale_obs: true
   history: 4
