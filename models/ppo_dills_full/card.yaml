@@ -8,9 +8,10 @@ note: 'The designated dills_particle config ppo_dills_full.yaml at its full budg
   3: the best of the five seeds of its sweep on the held-out return (so selected on the held-out set;
   the five seeds'' mean and spread are on the Results page). It is not one of the robust winners the project''s
   criterion asks for: the config''s five seeds only equal motor_only and energy_stiffness_bounding on
-  the held-out return (-0.491 +- 0.010 against -0.498 and -0.501, none above by two standard errors);
-  it renders as well as dills_model_based (0.0041 against 0.0043) and switches its brake half as often,
-  but eight times as often as energy_stiffness_bounding, and sticks 1.3 times its impulse.'
+  the held-out return (-0.491 +- 0.010 against -0.498 and -0.501, none above by two standard errors, scored
+  before the reward''s approach floor, which charges the brake''s drag on the way to the wall); it renders
+  as well as dills_model_based (0.0041 against 0.0043) and switches its brake half as often, but eight
+  times as often as energy_stiffness_bounding, and sticks 1.3 times its impulse.'
 config: configs/agents/ppo_dills_full.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
@@ -77,17 +78,18 @@ heldout:
     stiction_peak: 0.07556481171208874
     chatter_rate: 4.363704310477175
     hf_share: 0.0003672667758561695
+    approach_torque: 0.0015211314672158645
     motor_dissipation: 0.07049772952476048
     release_delay: 0.008793333333332366
     stuck: 0.0
     vibration: 0.06374593948178682
-    return: -0.4773859402554495
+    return: -0.4774298544634204
     max_stable_k: 320.0
 check:
   episodes: 3
   seed: 900000
   metrics:
-    return: -0.39986553397290914
+    return: -0.3999108389644877
     rendering_error: 0.0037065930215568533
     stiction_impulse: 0.0025137098602006813
     release_delay: 0.00879999999999903

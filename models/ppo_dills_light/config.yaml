@@ -56,7 +56,7 @@ wrappers:
   action:
     mode: brake_fraction
     baseline: loadcell_deltaF
-    motor: residual
+    motor: contact_residual
     residual_scale: 0.2
     residual_motor_scale: null
     residual_brake_max: null
@@ -73,7 +73,7 @@ wrappers:
     start_fraction: 0.3
 train:
   total_timesteps: 300000
-  seed: 0
+  seed: 3
   checkpoint_freq: 50000
   keep_checkpoints: 2
   torch_threads: 1

@@ -55,7 +55,7 @@ wrappers:
   action:
     mode: brake_fraction
     baseline: loadcell_deltaF
-    motor: residual
+    motor: contact_residual
     residual_scale: 0.2
     residual_motor_scale: null
     residual_brake_max: null
@@ -72,7 +72,7 @@ wrappers:
     start_fraction: 0.3
 train:
   total_timesteps: 600000
-  seed: 2
+  seed: 4
   checkpoint_freq: 50000
   keep_checkpoints: 2
   torch_threads: 1

@@ -1,13 +1,10 @@
 # Zoo card, written by hapticgym.agents.zoo.write_entry. Loading best_model.zip runs
 # pickled code: load only zoo files or your own runs.
 name: ppo_wall_full_short
-note: 'A short-budget run of ppo_wall_full.yaml (the designated full-sensor design, brake fraction +
-  residual motor): 100 000 of its 600 000 training steps, one seed (0). It is not one of the robust 5-seed winners; it
-  ships so that the zoo, the export and the evaluation commands are wired and tested. Its held-out metrics
-  below are measured, not selected. Trained on an earlier reward (without its vibration term, and with
-  the rendering error in N.m over the rated torque; the numbers in this note are on that reward); the
-  held-out metrics and check below are re-measured on the current reward, whose rendering error is relative
-  to the desired torque. It diverged (left the valid range) in 3 % of the held-out episodes.'
+note: 'A short-budget run of the designated full-sensor config ppo_wall_full.yaml (brake share + a motor
+  residual that acts only in contact, load cell): 100 000 of its 600 000 training steps, one seed (0),
+  on the current reward. It is not one of the 5-seed results; it ships so that the zoo, the export and
+  the evaluation commands are wired and tested. Its held-out metrics below are measured, not selected.'
 config: configs/agents/ppo_wall_full.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
@@ -25,9 +22,14 @@ obs_fields:
 wrappers:
   action:
     baseline: loadcell_deltaF
+    brake_gate: none
     measured_brake: false
     mode: brake_fraction
-    motor: residual
+    motor: contact_residual
+    release_distance: 0.001
+    residual_brake_max: null
+    residual_form: absolute
+    residual_motor_scale: null
     residual_scale: 0.2
   action_repeat: 5
   curriculum:
@@ -41,8 +43,8 @@ training:
   total_timesteps: 100352
   config_total_timesteps: 600000
   best_model_at_timesteps: 100352
-  best_eval_score: -0.3399599885861112
-  cpu_seconds: 78.89
+  best_eval_score: -0.4576249513552163
+  cpu_seconds: null
 heldout:
   env_kwargs:
     stiffness_range:
@@ -58,38 +60,39 @@ heldout:
       hand_scale:
       - 1.15
       - 1.3
-  episodes: 30
+  episodes: 200
   seed: 900000
   metrics:
-    energy: 9.553588616266333
+    energy: 9.460786089147364
     breakthrough: 0.0
-    diverged: 0.03333333333333333
-    rendering_error: 0.2578925449211869
-    stiction_impulse: 0.00259621426252501
-    stiction_peak: 0.017630812551938158
-    chatter_rate: 1.9745012242548
-    hf_share: 0.0711058457713717
-    motor_dissipation: 0.40950463931660686
-    release_delay: 0.024733333333333017
+    diverged: 0.0
+    rendering_error: 0.27392253620701035
+    stiction_impulse: 0.004228204428694257
+    stiction_peak: 0.03222295548106353
+    chatter_rate: 1.89981752956653
+    hf_share: 0.0026709584991972376
+    approach_torque: 1.5017365149916693e-07
+    motor_dissipation: 0.2691675281286346
+    release_delay: 0.039875000000000035
     stuck: 0.0
-    vibration: 23.168047349809108
-    return: -0.7552231726821405
+    vibration: 17.007540632752015
+    return: -0.6792134493291664
     max_stable_k: 80.0
 check:
   episodes: 3
   seed: 900000
   metrics:
-    return: -0.6191722488476964
-    rendering_error: 0.1434518738897962
-    stiction_impulse: 0.0036721191660550588
-    release_delay: 0.021666666666666685
-    chatter_rate: 2.176267985946268
-    energy: 10.54874940220625
+    return: -0.625280543277693
+    rendering_error: 0.23089099061105411
+    stiction_impulse: 0.003929947383307299
+    release_delay: 0.04766666666666671
+    chatter_rate: 1.5982545718059902
+    energy: 9.88178546427119
 reproduce:
-- hapticgym train --config configs/agents/ppo_wall_full.yaml --total-timesteps 100000 --seed
-  0 --run-dir runs/ppo_wall_full_short
+- hapticgym train --config configs/agents/ppo_wall_full.yaml --total-timesteps 100000 --seed 0 --run-dir
+  runs/ppo_wall_full_short
 - hapticgym train --score-heldout runs/ppo_wall_full_short
 files:
   best_model.zip:
-    bytes: 536660
-    sha256: a7fb69721af6b020aaf525f0a63fa936251f60e69552d792542ce959c77fa542
+    bytes: 547448
+    sha256: ae5774a0670d739735d13a925b3a42d59fd816d57a739b9effd38fcd967d71fb

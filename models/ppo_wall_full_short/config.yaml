@@ -1,7 +1,7 @@
 # Resolved agent config written by `hapticgym train` (reload: --resume).
 algo: ppo
-description: "full result \u2014 PPO, brake fraction + residual motor, stiff walls,\
-  \ held-out users"
+description: "full result \u2014 PPO, brake fraction + residual motor, load cell,\
+  \ stiff walls, held-out users"
 env:
   id: hapticgym/HybridWall-v0
   kwargs:
@@ -19,14 +19,15 @@ env:
       hand_scale:
       - 0.85
       - 1.15
-  n_envs: 1
+  n_envs: 64
+  batched: true
 algo_kwargs:
   learning_rate: 0.0003
   lr_schedule: constant
   gamma: 0.99
   use_sde: false
   sde_sample_freq: -1
-  n_steps: 2048
+  n_steps: 32
   batch_size: 256
   n_epochs: 10
   gae_lambda: 0.95
@@ -54,9 +55,14 @@ wrappers:
   action:
     mode: brake_fraction
     baseline: loadcell_deltaF
-    motor: residual
+    motor: contact_residual
     residual_scale: 0.2
+    residual_motor_scale: null
+    residual_brake_max: null
+    residual_form: absolute
     measured_brake: false
+    brake_gate: none
+    release_distance: 0.001
   vibration_penalty: 0.0
   action_repeat: 5
   scale_obs: true
@@ -74,16 +80,18 @@ train:
   log_interval: 1
 eval:
   freq: 50000
-  episodes: 10
+  episodes: 20
   seed: 100000
   env_kwargs: {}
   zwidth_freq: 0
   zwidth_stiffness:
-  - 0.5
-  - 2.0
-  - 8.0
+  - 5.0
+  - 10.0
+  - 20.0
+  - 40.0
   zwidth_damping:
   - 0.0
+  zwidth_gate: 40.0
 heldout:
   env_kwargs:
     stiffness_range:
@@ -99,7 +107,7 @@ heldout:
       hand_scale:
       - 1.15
       - 1.3
-  episodes: 30
+  episodes: 200
   seed: 900000
 env_id: hapticgym/HybridWall-v0
 env_kwargs:

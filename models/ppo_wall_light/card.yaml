@@ -2,12 +2,13 @@
 # pickled code: load only zoo files or your own runs.
 name: ppo_wall_light
 note: 'The designated sensor-light config ppo_wall_light.yaml at its full budget (600 000 steps, batched
-  engine, Z-width-gated model selection), seed 0: encoder and currents only. Seed 0 has the best held-out
-  return of the five seeds of its sweep (so selected on the held-out set; the five seeds'' mean and spread
-  are on the Results page). On the 200 held-out episodes it beats loadcell_deltaF with its load cell on
-  the return, the rendering error, the stiction impulse and the brake switches, and holds half its wall
-  (max stable K 80 against 160 N.m/rad). It is not one of the robust winners the project''s criterion
-  asks for: the config''s five-seed mean renders worse than loadcell_deltaF and holds softer walls.'
+  engine, Z-width-gated model selection): brake share + a motor residual that acts only in contact, from
+  the encoder and the currents only. Seed 1: the best of the five seeds on the 8 held-out devices and
+  the second best on the nominal held-out return, with no divergence (seed 3 returns a little more on
+  the nominal users but diverges on 2 % of them and falls to constant_ratio on the devices); so selected
+  on the held-out sets, the five seeds'' mean and spread are on the Results page. On the 200 held-out
+  episodes it beats every baseline on the return and holds K = 160 N.m/rad as loadcell_deltaF does, but
+  renders the wall worse than it (0.25 against 0.19) with a little more stiction (3.9 against 3.5 mN.m.s).'
 config: configs/agents/ppo_wall_light.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
@@ -27,7 +28,7 @@ wrappers:
     brake_gate: none
     measured_brake: false
     mode: brake_fraction
-    motor: residual
+    motor: contact_residual
     release_distance: 0.001
     residual_brake_max: null
     residual_form: absolute
@@ -40,12 +41,12 @@ wrappers:
   history: 4
   scale_obs: true
   vibration_penalty: 0.0
-seed: 0
+seed: 1
 training:
   total_timesteps: 600064
   config_total_timesteps: 600000
-  best_model_at_timesteps: 301056
-  best_eval_score: -0.38261963151604006
+  best_model_at_timesteps: 450560
+  best_eval_score: -0.40358809652343197
   cpu_seconds: null
 heldout:
   env_kwargs:
@@ -65,36 +66,37 @@ heldout:
   episodes: 200
   seed: 900000
   metrics:
-    energy: 8.82374110978505
+    energy: 8.921389010556718
     breakthrough: 0.0
     diverged: 0.0
-    rendering_error: 0.1873381768085779
-    stiction_impulse: 0.0032376498190316875
-    stiction_peak: 0.028905791350791486
-    chatter_rate: 1.7695648208478054
-    hf_share: 0.004701388681668053
-    motor_dissipation: 0.14351331923594887
-    release_delay: 0.035394999999999587
+    rendering_error: 0.24789500310374254
+    stiction_impulse: 0.003934499255230594
+    stiction_peak: 0.029757115778788864
+    chatter_rate: 1.6861948050857996
+    hf_share: 0.0004549662663184203
+    approach_torque: 1.5017365149916693e-07
+    motor_dissipation: 0.10348554014892539
+    release_delay: 0.03758500000000003
     stuck: 0.0
-    vibration: 5.68502857477793
-    return: -0.5173058289273785
-    max_stable_k: 80.0
+    vibration: 2.6612512830644186
+    return: -0.5384154876255404
+    max_stable_k: 160.0
 check:
   episodes: 3
   seed: 900000
   metrics:
-    return: -0.49879876144472907
-    rendering_error: 0.14137662621365346
-    stiction_impulse: 0.004291004705758747
-    release_delay: 0.04400000000000004
-    chatter_rate: 1.543131558775155
-    energy: 10.800579136203693
+    return: -0.4804764160669704
+    rendering_error: 0.18892578839336957
+    stiction_impulse: 0.001793387616667944
+    release_delay: 0.038333333333333365
+    chatter_rate: 1.4829234455248335
+    energy: 8.979160580029145
 reproduce:
-- hapticgym train --config configs/agents/ppo_wall_light.yaml --seed 0 --run-dir runs/ppo_wall_light_s0
-- hapticgym train --score-heldout runs/ppo_wall_light_s0
+- hapticgym train --config configs/agents/ppo_wall_light.yaml --seed 1 --run-dir runs/ppo_wall_light_s1
+- hapticgym train --score-heldout runs/ppo_wall_light_s1
 - '(or all five seeds: hapticgym sweep --config configs/agents/ppo_wall_light.yaml --seeds 0-4 --num-cpus
   2)'
 files:
   best_model.zip:
-    bytes: 533708
-    sha256: fa5515d9ede183bf11ccb21aeacecdf08a3f2205ae4fbc87afe90da7d7fb2563
+    bytes: 533665
+    sha256: 98aa82cacbb0907bacb08a722b59c6e2545196fdfe9eb1eaa9b5d2928c9129ee
