@@ -7,8 +7,8 @@ note: 'The sensor-light dills_particle config ppo_dills_light.yaml at its full b
   return (so selected on the held-out set; the five seeds'' mean and spread are on the Results page),
   and the only one above motor_only (by +0.006, well inside one standard error). It renders the wall better
   than motor_only and energy_stiffness_bounding (0.16 against 0.30 and 0.27) but, without a brake-torque
-  sensor, releases the brake late: six times their stiction impulse. Not one of the robust winners the
-  project''s criterion asks for. It diverged (left the valid range) in 3 % of the held-out episodes.'
+  sensor, releases the brake late: six times their stiction impulse. It is not one of the robust winners
+  the project''s criterion asks for. It diverged (left the valid range) in 3 % of the held-out episodes.'
 config: configs/agents/ppo_dills_light.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0

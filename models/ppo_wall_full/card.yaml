@@ -8,7 +8,9 @@ note: 'The designated config ppo_wall_full.yaml at its full budget (600 000 step
   sets; the five seeds'' mean and spread are on the Results page), and the one of them that holds K =
   160 N.m/rad as loadcell_deltaF does. On the 200 held-out episodes it beats every baseline on the return,
   sticks about as little as loadcell_deltaF and switches the brake a third less often, but renders the
-  wall worse than it (rendering error 0.23 against 0.19).'
+  wall worse than it (rendering error 0.23 against 0.19). It is not one of the robust winners the project''s
+  criterion asks for: its config''s five seeds render worse than loadcell_deltaF, hold softer walls and
+  switch the brake a little more often than constant_ratio.'
 config: configs/agents/ppo_wall_full.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0

@@ -3,8 +3,8 @@
 name: ppo_wall_full_short
 note: 'A short-budget run of the designated full-sensor config ppo_wall_full.yaml (brake share + a motor
   residual that acts only in contact, load cell): 100 000 of its 600 000 training steps, one seed (0),
-  on the current reward. It is not one of the 5-seed results; it ships so that the zoo, the export and
-  the evaluation commands are wired and tested. Its held-out metrics below are measured, not selected.'
+  on the current reward. It is not one of the robust 5-seed results; it ships so that the zoo, the export
+  and the evaluation commands are wired and tested. Its held-out metrics below are measured, not selected.'
 config: configs/agents/ppo_wall_full.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0

@@ -8,7 +8,10 @@ note: 'The designated sensor-light config ppo_wall_light.yaml at its full budget
   the nominal users but diverges on 2 % of them and falls to constant_ratio on the devices); so selected
   on the held-out sets, the five seeds'' mean and spread are on the Results page. On the 200 held-out
   episodes it beats every baseline on the return and holds K = 160 N.m/rad as loadcell_deltaF does, but
-  renders the wall worse than it (0.25 against 0.19) with a little more stiction (3.9 against 3.5 mN.m.s).'
+  renders the wall worse than it (0.25 against 0.19) with a little more stiction (3.9 against 3.5 mN.m.s).
+  It is not one of the robust winners the project''s criterion asks for in full: its config''s five seeds
+  meet every clause against constant_ratio, the best baseline on the return, but render worse than loadcell_deltaF
+  and hold softer walls on one seed.'
 config: configs/agents/ppo_wall_light.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0

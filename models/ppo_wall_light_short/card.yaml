@@ -3,9 +3,9 @@
 name: ppo_wall_light_short
 note: 'A short-budget run of the designated sensor-light config ppo_wall_light.yaml (brake share + a motor
   residual that acts only in contact, encoder and currents): 100 000 of its 600 000 training steps, one
-  seed (0), on the current reward. It is not one of the 5-seed results; it ships so that the zoo, the
-  export and the evaluation commands are wired and tested. Its held-out metrics below are measured, not
-  selected.'
+  seed (0), on the current reward. It is not one of the robust 5-seed results; it ships so that the zoo,
+  the export and the evaluation commands are wired and tested. Its held-out metrics below are measured,
+  not selected.'
 config: configs/agents/ppo_wall_light.yaml
 algo: ppo
 env_id: hapticgym/HybridWall-v0
