@@ -314,7 +314,7 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
         const("two", 2.0)
         const("rated", spec.brake_rated_torque)
         const("tm", spec.motor_max_output_torque)
-        if p["i_gate"] >= 0 or p["outward"] or p.get("residual_in_contact_only"):
+        if p["i_gate"] >= 0 or p["outward"] or p["residual_in_contact_only"]:
             const("zero", 0.0)
         cuts = {"g0": (0, 1), "gt": (p["i_tau"], p["i_tau"] + 1)}
         if p["residual"]:
@@ -382,7 +382,7 @@ def write_onnx(spec: ExportSpec, path: Path) -> None:
             const("res", p["residual_scale"] * spec.motor_max_output_torque)
             a1 = node("Slice", [held_out, "g1_s", "g1_e", "ax0"], "a1")
             resid = node("Mul", [a1, "res"], "resid")
-            if p.get("residual_in_contact_only"):  # no residual in free space (tau_d == 0)
+            if p["residual_in_contact_only"]:  # no residual in free space (tau_d == 0)
                 resid = node("Where", [node("Equal", [tau, "zero"], "free_space"), "zero", resid],
                              "resid_contact")
             motor = node("Add", [motor, resid], "motor1")
@@ -800,7 +800,7 @@ void hapticgym_policy_step(const float *obs, float *action, hapticgym_state *s)
 """
         resid = (f"        motor += s->held[1] * {_cf(p['residual_scale'] * spec.motor_max_output_torque)};\n"
                  if p["residual"] else "")
-        if p["residual"] and p.get("residual_in_contact_only"):
+        if p["residual"] and p["residual_in_contact_only"]:
             resid = f"        if (x[{p['i_tau']}] != 0.0f)\n    " + resid
         parts.append(f"""    {{ /* partition: brake fraction f of |tau_d| to the brake, the motor the rest */
         float f = (s->held[0] + 1.0f) * 0.5f;
@@ -1104,7 +1104,7 @@ def readme(spec: ExportSpec, source: str, check: dict | None) -> str:
         if p["residual"]:
             motor += (f" + `a1 * {p['residual_scale']:g} * {spec.motor_max_output_torque:g}` N·m "
                       "(residual motor torque" + (", only while `tau_d` is not 0" if
-                                                   p.get("residual_in_contact_only") else "")
+                                                   p["residual_in_contact_only"] else "")
                       + ")")
         gate = (" The brake request is zero on every tick the measured brake torque cannot "
                 "render `tau_d` (it has the other sign, or it is zero while the handle does not "

@@ -143,13 +143,12 @@ def device_table(rows: list[dict]) -> tuple[str, list[dict]]:
         a["worst_device"], a["worst_return"] = worst["device"], worst.get("return", np.nan)
         a.update(paired_columns(diffs.get(p)))
         agg.append(a)
-    scale, units = SCALE, UNITS
     extra = f" Δ return vs {best_base} |" if diffs else ""
-    head = ("| policy | " + " | ".join(c + (f" [{units[c]}]" if c in units else "")
+    head = ("| policy | " + " | ".join(c + (f" [{UNITS[c]}]" if c in UNITS else "")
                                        for c in cols) + " | worst device (return) |" + extra)
     lines = [head, "|" + "---|" * (len(cols) + 2 + bool(diffs))]
     for a in agg:
-        cells = [f"{a[c] * scale.get(c, 1.0):.4g} ± {a[c + '_std'] * scale.get(c, 1.0):.2g}"
+        cells = [f"{a[c] * SCALE.get(c, 1.0):.4g} ± {a[c + '_std'] * SCALE.get(c, 1.0):.2g}"
                  for c in cols]
         lines.append(f"| {a['policy']} | " + " | ".join(cells)
                      + f" | {a['worst_device']} ({a['worst_return']:.4g}) |"
@@ -208,7 +207,6 @@ def heldout_table(rows: list[dict]) -> str:
     baseline (:func:`paired_return_difference`) in a last column."""
     cols = [c for c in HELDOUT_METRICS if any(c in r for r in rows)]
     best_base, diffs = paired_return_difference(rows)
-    units = UNITS
     best = {}
     for c in cols:
         vals = [r.get(c, float("nan")) for r in rows]
@@ -216,7 +214,7 @@ def heldout_table(rows: list[dict]) -> str:
         if fin:
             best[c] = max(fin) if c in ("return", "max_stable_k") else min(fin)
     extra = [f"Δ return vs {best_base}"] if diffs else []
-    head = "| policy | " + " | ".join([c + (f" [{units[c]}]" if c in units else "")
+    head = "| policy | " + " | ".join([c + (f" [{UNITS[c]}]" if c in UNITS else "")
                                        for c in cols] + extra) + " |"
     lines = [head, "|" + "---|" * (len(cols) + len(extra) + 1)]
     for r in rows:
