@@ -19,6 +19,10 @@
 #  - policy_delay 2, target noise 0.2 (clip 0.5): the TD3 paper's values.
 #  - Gaussian exploration noise sigma 0.1 (of the [-1, 1] action): a 5 % change of the brake
 #    share; larger noise on a torque command is itself penalized.
+# Measured (3 seeds, 200 held-out episodes; docs/results.md, "The other algorithms on the
+# designated task"): return -0.654 +- 0.138, 2 of 3 seeds above constant_ratio; the selected
+# policies' training scores do not carry to the held-out users, and a second training of the
+# same seeds gave -0.667 +- 0.067 (did not reproduce).
 algo: td3
 description: TD3, brake fraction + residual motor, load cell, stiff walls (algorithm comparison)
 env:

@@ -19,6 +19,9 @@
 #  - ent_coef auto_0.1: as sac_wall_full.
 #  - 2 critics x 25 quantiles, drop the top 2 per net: sb3-contrib's defaults (TQC paper), a
 #    critic that does not overrate the rare large return of a lucky release.
+# Measured (3 seeds, 200 held-out episodes; docs/results.md, "The other algorithms on the
+# designated task"): return -0.476 +- 0.015, every seed above constant_ratio by > 2 SE, the best
+# mean return of the algorithms; renders worse than delta-F (0.242 vs 0.193). ~30-40 min a seed.
 algo: tqc
 description: TQC, brake fraction + residual motor, load cell, stiff walls (algorithm comparison)
 env:
