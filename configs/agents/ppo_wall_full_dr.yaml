@@ -15,6 +15,9 @@
 # Model selection and held-out scoring as ppo_wall_full.yaml (Z-width gate at K = 40 on
 # 5-40 N·m/rad, 20 evaluation users, 200 held-out episodes; the reasons are in its comments).
 # Single envs (8 x 256 steps, the same 2048-decision rollout): randomized devices need them.
+# Measured (5 seeds, 200 held-out episodes on the nominal device; docs/results.md, "Trained on
+# randomized devices"): -0.544 +- 0.024, every seed above constant_ratio by > 2 SE; on the 8
+# held-out devices -0.629 +- 0.064. ~13-16 min a seed, two at a time.
 algo: ppo
 description: ppo_wall_full on randomized devices (domain randomization over brake, coil, rotor, sensor noise, hand)
 env:
